@@ -1,0 +1,41 @@
+# mixadv_ros: the two commands of the README are `make run` and `make test`.
+# Each creates (once) a virtual environment with the pinned dependencies, then reuses it.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= out
+
+# DDS never leaves loopback, and every invocation gets its own ROS domain.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 5 )))
+export MUJOCO_GL ?= egl
+export PYTHONUNBUFFERED := 1
+
+.PHONY: venv run test lint bench map clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements/base.txt requirements/standalone.txt requirements/test.txt setup.py
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements/standalone.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+run: $(STAMP)  ## the main job on its built-in default
+	$(PY) -m mixadv_ros.cell.demo --out $(OUT)/cell
+
+test: $(STAMP)  ## unit, physics, node and lint tests
+	$(PY) -m pytest -q test
+
+lint: $(STAMP)
+	$(PY) -m ruff check mixadv_ros test
+
+bench: $(STAMP)  ## speed benchmarks (numbers go into the README)
+	$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
+
+map: $(STAMP)  ## one full paper-size ground-truth map: make map OBJECT=bottle
+	$(PY) -m mixadv_ros.cell.robustness --object $(or $(OBJECT),bottle) --out $(OUT)/maps
+
+clean:
+	rm -rf $(VENV) $(OUT) build *.egg-info

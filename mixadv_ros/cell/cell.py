@@ -1,0 +1,513 @@
+"""The robot cell's episode API: reset -> grasp -> perturb, decided by MuJoCo physics.
+
+An episode follows the paper's game (Sec. IV): the robot observes the state image s,
+executes a top-down grasp a^R = (x, y, theta) and observes s+ (object lifted or not);
+if it holds the object, the second agent applies a force a^A for a while and the robot
+observes s++. Whether the grasp lifts and whether the object withstands the force
+follow from contacts, friction and the force-limited fingers; the cell never decides
+an outcome geometrically.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.cell.objects import ObjectSpec, resolve_object
+from mixadv_ros.cell.scene import GRIPPER_GEOM_GROUP, CellModel, SceneParameters, build_cell_model
+
+log = logging.getLogger(__name__)
+
+
+class Direction(enum.Enum):
+    """The four force directions of the paper, as seen from the top camera.
+
+    ``LEFT``/``RIGHT`` are image left/right (world -x/+x); ``INWARD`` points to the
+    image top (world +y, away from the robot's base), ``OUTWARD`` to the image bottom.
+    """
+
+    LEFT = (-1.0, 0.0)
+    RIGHT = (1.0, 0.0)
+    INWARD = (0.0, 1.0)
+    OUTWARD = (0.0, -1.0)
+
+    @property
+    def vector(self) -> np.ndarray:
+        return np.array([*self.value, 0.0])
+
+    @classmethod
+    def parse(cls, value: Direction | str | int) -> Direction:
+        """Accept a Direction, its name (case-insensitive) or its index 0..3."""
+        if isinstance(value, Direction):
+            return value
+        members = list(cls)
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            if 0 <= int(value) < len(members):
+                return members[int(value)]
+        elif isinstance(value, str) and value.upper() in cls.__members__:
+            return cls[value.upper()]
+        raise ValueError(
+            f"unknown force direction {value!r}: expected one of "
+            f"{[m.name.lower() for m in members]} or an index 0..3"
+        )
+
+
+class GraspFailure(enum.Enum):
+    """Why a grasp did not lift the object (``None`` on success)."""
+
+    MISSED = "missed"  # fingers closed on nothing
+    SLIPPED = "slipped"  # closed on the object, but it stayed behind during the lift
+
+
+class SimulationError(RuntimeError):
+    """MuJoCo went unstable (NaN/Inf or huge accelerations): the episode is invalid.
+
+    Callers reset and never learn from such an episode.
+    """
+
+
+@dataclass(frozen=True)
+class GraspConfiguration:
+    """A grasp in image coordinates: centre (u, v) in pixels, closing-axis angle theta
+    in radians in [0, pi) (see ``mixadv_ros.cell.camera`` for the conventions)."""
+
+    u: float
+    v: float
+    theta: float
+
+
+@dataclass(frozen=True)
+class ObjectPose:
+    """Planar pose of the object's body frame on the table: metres and radians."""
+
+    x: float
+    y: float
+    z: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class GraspOutcome:
+    """Result of ``RobotCell.grasp``: pre-success and the lifted image s+."""
+
+    pre_success: bool
+    failure: GraspFailure | None
+    image: np.ndarray | None  # s+ (None when rendering is off)
+    held: GraspConfiguration | None  # configuration the gripper holds, in s+
+    lift: float  # how far the object was raised, metres
+
+
+@dataclass(frozen=True)
+class PerturbOutcome:
+    """Result of ``RobotCell.perturb``: whether the grasp withstood the force, and s++."""
+
+    held: bool
+    image: np.ndarray | None  # s++ (None when rendering is off)
+    held_after: GraspConfiguration | None  # configuration held in s++ (None if dropped)
+    force: np.ndarray  # the applied force vector in world coordinates, N
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Everything that shapes an episode. Defaults follow the paper and the authors' code.
+
+    Times are seconds, lengths metres, forces newtons.
+    """
+
+    scene: SceneParameters = field(default_factory=SceneParameters)
+    image_size: int = 285  # square state image, as the paper's 285x285 maps
+    camera_height: float = 2.0  # a high camera keeps the lifted object's scale change small
+    field_of_view: float = 0.5  # table width seen by the camera
+    position_range: float = 0.03  # object centre uniform in +-range (x and y)
+    yaw_range: float = math.pi / 4  # object yaw uniform in +-range (authors: +-45 deg)
+    grasp_plane: float = 0.02  # a grasp pixel is mapped onto this plane (objects' mid-height)
+    approach_height: float = 0.10  # pad tips start this high above the table
+    grasp_height: float = 0.004  # pad tips stop this high above the table
+    lift_target: float = 0.36  # hand raise of the lift
+    lift_height: float = 0.30  # a lift counts when the object is raised more than this
+    descend_time: float = 0.2
+    close_time: float = 0.2
+    squeeze_time: float = 0.1
+    lift_time: float = 0.6
+    settle_time: float = 0.15
+    force_duration: float = 0.4  # authors: force applied for ~0.4 s
+    post_force_time: float = 0.3
+    control_substeps: int = 5  # physics steps between set-point updates
+    render_gripper: bool = False  # draw the gripper in state images (it occludes the object)
+
+    def __post_init__(self) -> None:
+        positive = (
+            "image_size camera_height field_of_view approach_height grasp_height lift_target "
+            "lift_height descend_time close_time squeeze_time lift_time settle_time "
+            "force_duration post_force_time control_substeps"
+        ).split()
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"CellConfig.{name} must be positive and finite, got {value}")
+        for name in ("position_range", "yaw_range", "post_force_time"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"CellConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.lift_height >= self.lift_target:
+            raise ValueError(
+                f"lift_height ({self.lift_height}) must be below lift_target ({self.lift_target})"
+            )
+        if self.grasp_height >= self.approach_height:
+            raise ValueError("grasp_height must be below approach_height")
+        if self.lift_target + 0.2 >= self.camera_height:
+            raise ValueError("camera_height must clear the lifted object by 0.2 m")
+
+    @property
+    def fovy_deg(self) -> float:
+        return math.degrees(2.0 * math.atan(0.5 * self.field_of_view / self.camera_height))
+
+
+def _ease(s: float) -> float:
+    """Smooth 0 -> 1 profile (zero velocity at both ends): stiff position actuators
+    driven by step set-points would shake the object out of the fingers."""
+    s = min(max(s, 0.0), 1.0)
+    return 0.5 - 0.5 * math.cos(math.pi * s)
+
+
+class RobotCell:
+    """A MuJoCo robot cell with one object, a floating parallel-jaw gripper and a top camera.
+
+    Parameters
+    ----------
+    config:
+        Episode constants; see ``CellConfig``.
+    render:
+        Whether ``reset``/``grasp``/``perturb`` return images. Off for ground-truth
+        maps and benchmarks, where only outcomes matter.
+    """
+
+    def __init__(self, config: CellConfig | None = None, render: bool = True) -> None:
+        self.config = config or CellConfig()
+        self.render_enabled = render
+        self.camera = TopCamera(
+            self.config.image_size, self.config.image_size, self.config.fovy_deg,
+            self.config.camera_height,
+        )
+        self._models: dict[str, CellModel] = {}
+        self._cell: CellModel | None = None
+        self._data: mujoco.MjData | None = None
+        self._renderer: mujoco.Renderer | None = None
+        self._scene_option = mujoco.MjvOption()
+        self._scene_option.geomgroup[GRIPPER_GEOM_GROUP] = int(self.config.render_gripper)
+        self._initial_pose: ObjectPose | None = None
+        self._holding = False
+        self._grasped = False
+
+    # ----------------------------------------------------------------- set-up
+    def load(self, obj: str | ObjectSpec) -> CellModel:
+        """Compile (once, then cached) the cell with ``obj``: a built-in name, an MJCF path
+        or an ``ObjectSpec``."""
+        spec = obj if isinstance(obj, ObjectSpec) else resolve_object(obj)
+        key = str(spec.path)
+        if key not in self._models:
+            cell = build_cell_model(spec, self.config.scene)
+            model = cell.model
+            model.cam_pos[cell.camera] = (0.0, 0.0, self.config.camera_height)
+            model.cam_fovy[cell.camera] = self.config.fovy_deg
+            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.config.image_size)
+            model.vis.global_.offheight = max(model.vis.global_.offheight, self.config.image_size)
+            self._models[key] = cell
+        return self._models[key]
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self._require_reset().model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        self._require_reset()
+        return self._data
+
+    def reset(self, obj: str | ObjectSpec, seed: int | np.random.Generator | None = None,
+              pose: ObjectPose | None = None) -> np.ndarray | None:
+        """Start an episode: place ``obj`` at a random pose (or ``pose``) and return s.
+
+        Parameters
+        ----------
+        obj:
+            Built-in object name (see ``PAPER_OBJECTS``), MJCF path, or ``ObjectSpec``.
+        seed:
+            Seed or generator for the object's pose (position in +-position_range,
+            yaw in +-yaw_range).
+        pose:
+            Explicit pose instead of a random one (z is ignored: the object rests on
+            the table).
+
+        Returns
+        -------
+        The state image s (H x W x 3 uint8), or ``None`` when rendering is off.
+        """
+        cell = self.load(obj)
+        if self._cell is not cell:
+            self._cell = cell
+            self._data = mujoco.MjData(cell.model)
+            if self._renderer is not None:
+                self._renderer.close()
+                self._renderer = None
+        if pose is None:
+            rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+            c = self.config
+            x, y = rng.uniform(-c.position_range, c.position_range, size=2)
+            yaw = rng.uniform(-c.yaw_range, c.yaw_range)
+        else:
+            values = (pose.x, pose.y, pose.yaw)
+            if not all(np.isfinite(values)):
+                raise ValueError(f"object pose must be finite, got {pose}")
+            x, y, yaw = values
+        data = self._data
+        mujoco.mj_resetData(cell.model, data)
+        q = cell.object_qpos
+        data.qpos[q : q + 3] = (x, y, cell.resting_height + 1e-4)
+        data.qpos[q + 3 : q + 7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        self._park_gripper()
+        mujoco.mj_forward(cell.model, data)
+        self._run(0.05)  # let the contacts settle
+        self._initial_pose = self.object_pose()
+        self._holding = False
+        self._grasped = False
+        return self._render()
+
+    # --------------------------------------------------------------- episode
+    def grasp(self, u: float, v: float, theta: float) -> GraspOutcome:
+        """Execute a top-down grasp centred at pixel (u, v), closing axis at ``theta``.
+
+        The hand descends over the point, closes its force-limited fingers, and lifts.
+        Pre-success means the object was raised more than ``lift_height`` and is
+        between both fingers.
+
+        Raises
+        ------
+        ValueError
+            If (u, v, theta) is not finite or the centre lies outside the image.
+        RuntimeError
+            If called twice in an episode or before ``reset``.
+        SimulationError
+            If the physics went unstable (the episode is invalid).
+        """
+        cell = self._require_reset()
+        if self._grasped:
+            raise RuntimeError("grasp() was already called in this episode; reset() first")
+        values = (u, v, theta)
+        if not all(isinstance(x, (int, float, np.number)) and np.isfinite(x) for x in values):
+            raise ValueError(f"grasp (u, v, theta) must be finite numbers, got {values}")
+        if not self.camera.contains(u, v):
+            raise ValueError(
+                f"grasp centre ({u:.1f}, {v:.1f}) px is outside the workspace image "
+                f"[0, {self.camera.width - 1}] x [0, {self.camera.height_px - 1}]"
+            )
+        self._grasped = True
+        c = self.config
+        theta = float(theta) % math.pi
+        x, y = self.camera.pixel_to_world(u, v, c.grasp_plane)
+        data = self._data
+
+        hand = np.array([x, y, c.approach_height, theta])
+        data.qpos[cell.hand_qpos] = hand
+        data.qvel[:] = 0.0
+        data.ctrl[cell.hand_actuators] = hand
+        data.ctrl[cell.finger_actuators] = 0.0
+        mujoco.mj_forward(cell.model, data)
+
+        z_down = c.grasp_height
+        self._run(c.descend_time, hand_z=(c.approach_height, z_down))
+        closed = cell.finger_closed
+        self._run(c.close_time, fingers=(0.0, closed))
+        self._run(c.squeeze_time)
+        if np.all(data.qpos[cell.finger_qpos] > closed - 1.5e-3):
+            self._check_stable("closing")
+            return GraspOutcome(False, GraspFailure.MISSED, self._render(), None, self._lift())
+        self._run(c.lift_time, hand_z=(z_down, c.lift_target), abort_if_dropped=True)
+        self._run(c.settle_time, abort_if_dropped=True)
+        self._check_stable("lift")
+        self._holding = self._is_held()
+        if not self._holding:
+            return GraspOutcome(False, GraspFailure.SLIPPED, self._render(), None, self._lift())
+        return GraspOutcome(True, None, self._render(), self.held_configuration(), self._lift())
+
+    def perturb(self, direction: Direction | str | int, magnitude: float,
+                duration: float | None = None) -> PerturbOutcome:
+        """The second agent's action a^A: push the held object with a constant force.
+
+        The force acts on the object's centre of mass (``xfrc_applied``) for
+        ``duration`` seconds (default ``force_duration``), then the cell waits
+        ``post_force_time`` and checks whether the object is still held.
+
+        Raises
+        ------
+        ValueError
+            For an unknown direction or a magnitude/duration that is negative or not finite.
+        RuntimeError
+            If no object is held.
+        SimulationError
+            If the physics went unstable (the episode is invalid).
+        """
+        cell = self._require_reset()
+        direction = Direction.parse(direction)
+        duration = self.config.force_duration if duration is None else duration
+        for name, value in (("magnitude", magnitude), ("duration", duration)):
+            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)):
+                raise ValueError(f"force {name} must be a finite number, got {value!r}")
+            if value < 0:
+                raise ValueError(f"force {name} must be >= 0, got {value}")
+        if not self._holding:
+            raise RuntimeError("perturb() needs a held object: the last grasp did not lift it")
+        force = direction.vector * float(magnitude)
+        data = self._data
+        data.xfrc_applied[cell.object_body, :3] = force
+        self._run(duration, abort_if_dropped=True)
+        data.xfrc_applied[cell.object_body, :] = 0.0
+        self._run(self.config.post_force_time, abort_if_dropped=True)
+        self._check_stable("force")
+        self._holding = self._is_held()
+        held_after = self.held_configuration() if self._holding else None
+        return PerturbOutcome(self._holding, self._render(), held_after, force)
+
+    # ---------------------------------------------------------- observations
+    def held_configuration(self) -> GraspConfiguration | None:
+        """a^{R+}_s: the grasp the gripper now holds, in image coordinates (the
+        projection of the grasp centre at its current height, and the hand's yaw), or
+        ``None`` if nothing is held."""
+        if not self._holding:
+            return None
+        cell, data = self._cell, self._data
+        x, y, z = data.site_xpos[cell.grasp_site]
+        u, v = self.camera.world_to_pixel(x, y, z + self.config.grasp_plane)
+        return GraspConfiguration(u, v, float(data.qpos[cell.hand_qpos[3]]) % math.pi)
+
+    def held_grasp_on_table(self) -> GraspConfiguration | None:
+        """The held grasp, expressed as the grasp on the object at its reset pose that
+        has the same gripper-to-object relation (ground truth for evaluation)."""
+        if not self._holding:
+            return None
+        cell, data = self._cell, self._data
+        obj_pos = data.xpos[cell.object_body]
+        obj_rot = data.xmat[cell.object_body].reshape(3, 3)
+        local = obj_rot.T @ (data.site_xpos[cell.grasp_site] - obj_pos)
+        hand_yaw = float(data.qpos[cell.hand_qpos[3]])
+        object_yaw = math.atan2(obj_rot[1, 0], obj_rot[0, 0])
+        p0 = self._initial_pose
+        c0, s0 = math.cos(p0.yaw), math.sin(p0.yaw)
+        x = p0.x + c0 * local[0] - s0 * local[1]
+        y = p0.y + s0 * local[0] + c0 * local[1]
+        u, v = self.camera.world_to_pixel(x, y, self.config.grasp_plane)
+        return GraspConfiguration(u, v, (hand_yaw - object_yaw + p0.yaw) % math.pi)
+
+    def object_pose(self) -> ObjectPose:
+        """Ground truth: the object's body-frame pose now."""
+        cell = self._require_reset()
+        q = self._data.qpos[cell.object_qpos : cell.object_qpos + 7]
+        w, x, y, z = q[3:]
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return ObjectPose(float(q[0]), float(q[1]), float(q[2]), yaw)
+
+    @property
+    def initial_pose(self) -> ObjectPose:
+        """The object's pose at reset (the pose of the state image s)."""
+        self._require_reset()
+        return self._initial_pose
+
+    def contacts(self) -> list[tuple[str, str, float]]:
+        """Ground truth: (geom, geom, normal force N) for every active contact."""
+        cell = self._require_reset()
+        model, data = cell.model, self._data
+        out = []
+        wrench = np.zeros(6)
+        for i in range(data.ncon):
+            con = data.contact[i]
+            mujoco.mj_contactForce(model, data, i, wrench)
+            names = [
+                mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+                for g in (con.geom1, con.geom2)
+            ]
+            out.append((names[0], names[1], float(wrench[0])))
+        return out
+
+    def render(self) -> np.ndarray:
+        """Render the top camera now (H x W x 3 uint8), whatever ``render`` was set to."""
+        self._require_reset()
+        return self._render(force=True)
+
+    def close(self) -> None:
+        """Free the renderer's GL context."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -------------------------------------------------------------- internals
+    def _require_reset(self) -> CellModel:
+        if self._cell is None:
+            raise RuntimeError("call reset(object, seed) first")
+        return self._cell
+
+    def _park_gripper(self) -> None:
+        cell, data = self._cell, self._data
+        parked = np.array([0.0, 0.0, self.config.lift_target + 0.1, 0.0])
+        data.qpos[cell.hand_qpos] = parked
+        data.ctrl[cell.hand_actuators] = parked
+        data.qpos[cell.finger_qpos] = 0.0
+        data.ctrl[cell.finger_actuators] = 0.0
+
+    def _run(self, duration: float, hand_z: tuple[float, float] | None = None,
+             fingers: tuple[float, float] | None = None, abort_if_dropped: bool = False) -> None:
+        """Step the physics for ``duration`` s, easing set-points along the way."""
+        cell, model, data = self._cell, self._cell.model, self._data
+        n = self.config.control_substeps
+        chunks = max(1, round(duration / (model.opt.timestep * n)))
+        z_act = cell.hand_actuators[2]
+        for k in range(1, chunks + 1):
+            s = _ease(k / chunks)
+            if hand_z is not None:
+                data.ctrl[z_act] = hand_z[0] + (hand_z[1] - hand_z[0]) * s
+            if fingers is not None:
+                data.ctrl[cell.finger_actuators] = fingers[0] + (fingers[1] - fingers[0]) * s
+            mujoco.mj_step(model, data, n)
+            if abort_if_dropped and k % 10 == 0 and self._dropped():
+                return
+
+    def _lift(self) -> float:
+        return float(self._data.qpos[self._cell.object_qpos + 2] - self._initial_pose.z)
+
+    def _dropped(self) -> bool:
+        """The object is well below the fingers: it has slipped out."""
+        cell, data = self._cell, self._data
+        gap = data.site_xpos[cell.grasp_site][2] - data.xipos[cell.object_body][2]
+        return gap > 0.08
+
+    def _is_held(self) -> bool:
+        """Raised above ``lift_height`` and touched by both pads."""
+        if self._lift() <= self.config.lift_height:
+            return False
+        cell, data = self._cell, self._data
+        g1, g2 = data.contact.geom1[: data.ncon], data.contact.geom2[: data.ncon]
+        on_object = np.isin(g1, cell.object_geoms) | np.isin(g2, cell.object_geoms)
+        return all(np.any(on_object & ((g1 == pad) | (g2 == pad))) for pad in cell.pad_geoms)
+
+    def _check_stable(self, phase: str) -> None:
+        data = self._data
+        bad = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if bad > 0 or not np.all(np.isfinite(data.qpos)):
+            raise SimulationError(
+                f"MuJoCo went unstable during the {phase} phase "
+                f"(object {self._cell.object_name!r}); the episode is invalid"
+            )
+
+    def _render(self, force: bool = False) -> np.ndarray | None:
+        if not (self.render_enabled or force):
+            return None
+        if self._renderer is None:
+            size = self.config.image_size
+            self._renderer = mujoco.Renderer(self._cell.model, size, size)
+        self._renderer.update_scene(self._data, camera=self._cell.camera,
+                                    scene_option=self._scene_option)
+        return self._renderer.render().copy()

@@ -1,0 +1,36 @@
+"""ament_python package mixadv_ros (also pip-installable on its own; see README)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "mixadv_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    package_data={"mixadv_ros.cell": ["models/*.xml", "models/objects/*.xml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/msg_docs", glob("msg_docs/*.md")),
+    ],
+    # ROS 2 (rclpy, messages) comes from the system or from requirements/standalone.txt;
+    # it is deliberately not an install requirement.
+    install_requires=["numpy", "mujoco", "opencv-python-headless", "scipy", "tqdm", "PyYAML"],
+    zip_safe=False,
+    maintainer="mixadv_ros maintainers",
+    maintainer_email="maintainers@mixadv-ros.invalid",
+    description="Robot learning of robust grasps in mixed adversarial/collaborative settings",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "cell_demo = mixadv_ros.cell.demo:main",
+            "robustness_map = mixadv_ros.cell.robustness:main",
+            "cell_benchmark = mixadv_ros.cell.benchmark:main",
+        ],
+    },
+)
