@@ -199,3 +199,17 @@ def test_episode_order_is_enforced(cell):
     _grasp_world(cell, 0.0, 0.0, ACROSS)
     with pytest.raises(RuntimeError, match="already called"):
         _grasp_world(cell, 0.0, 0.0, ACROSS)
+
+
+def test_settings_file_loads_and_refuses_unknown_keys(tmp_path):
+    from mixadv_ros.cell.settings import load_cell_settings
+
+    config, forces = load_cell_settings()  # the shipped config/cell.yaml
+    assert config == CellConfig() and forces.bounds() == pytest.approx((3.5, 10.15))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("cell:\n  lift_heigth: 0.3\n")
+    with pytest.raises(ValueError, match="unknown CellConfig keys \\['lift_heigth'\\]"):
+        load_cell_settings(bad)
+    bad.write_text("forces:\n  base: -2\n")
+    with pytest.raises(ValueError, match="base must be positive"):
+        load_cell_settings(bad)

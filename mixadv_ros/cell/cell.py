@@ -163,6 +163,28 @@ class CellConfig:
         if self.lift_target + 0.2 >= self.camera_height:
             raise ValueError("camera_height must clear the lifted object by 0.2 m")
 
+    @classmethod
+    def from_dict(cls, values: dict) -> CellConfig:
+        """Build from a mapping (e.g. the ``cell:`` section of ``config/cell.yaml``).
+
+        Raises
+        ------
+        ValueError
+            On an unknown key or a bad value.
+        """
+        values = dict(values)
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown CellConfig keys {unknown}; known: {sorted(known)}")
+        scene = values.pop("scene", None)
+        if isinstance(scene, dict):
+            scene_known = set(SceneParameters.__dataclass_fields__)
+            if set(scene) - scene_known:
+                raise ValueError(f"unknown scene keys {sorted(set(scene) - scene_known)}")
+            values["scene"] = SceneParameters(**scene)
+        return cls(**values)
+
     @property
     def fovy_deg(self) -> float:
         return math.degrees(2.0 * math.atan(0.5 * self.field_of_view / self.camera_height))

@@ -13,6 +13,7 @@ import numpy as np
 from mixadv_ros.cell.cell import CellConfig, ObjectPose, RobotCell
 from mixadv_ros.cell.objects import PAPER_OBJECTS
 from mixadv_ros.cell.robustness import MapConfig, compute_map
+from mixadv_ros.cell.settings import load_cell_settings
 
 log = logging.getLogger(__name__)
 
@@ -47,15 +48,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=MapConfig.trials)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None, help="default: all cores")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="cell YAML (default: the installed config/cell.yaml)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    cell_config, forces = load_cell_settings(args.config)
 
-    sheet = render_objects(args.out, args.seed)
+    sheet = render_objects(args.out, args.seed, cell_config)
     log.info("top-camera images -> %s", sheet)
     pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
-    result = compute_map(args.object, pose, MapConfig(args.grid_step, args.trials, seed=args.seed),
-                         workers=args.workers)
-    cell = RobotCell(render=True)
+    config = MapConfig(args.grid_step, args.trials, forces, args.seed)
+    result = compute_map(args.object, pose, config, cell_config, workers=args.workers)
+    cell = RobotCell(cell_config, render=True)
     paths = result.save(args.out, cell.reset(args.object, pose=pose))
     cell.close()
     log.info("ground-truth robustness map of %s (%d x %d points x %d grasps) in %.1f s: "

@@ -56,12 +56,15 @@ def scene_path() -> Path:
 # Order and names as in the paper's tables.
 PAPER_OBJECTS: tuple[str, ...] = ("bottle", "t_shape", "bar", "half_nut", "round_nut")
 
+# Calibrated here (as the authors did per object) so that a random grasp that lifts the
+# object withstands the random force about 60-75 % of the time: then the force
+# separates robust from fragile grasps instead of snatching all or none of them.
 _FORCE_SCALE = {
-    "bottle": 1.0,
-    "t_shape": 1.0,
-    "bar": 1.0,
-    "half_nut": 1.0,
-    "round_nut": 1.0,
+    "bottle": 2.0,
+    "t_shape": 1.3,
+    "bar": 1.6,
+    "half_nut": 1.3,
+    "round_nut": 2.0,
 }
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from mixadv_ros.cell.cell import CellConfig, ObjectPose, RobotCell, SimulationError
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
+from mixadv_ros.cell.settings import load_cell_settings
 
 log = logging.getLogger(__name__)
 
@@ -184,19 +185,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--yaw", type=float, default=0.0, help="object yaw, degrees")
     parser.add_argument("--grid-step", type=int, default=MapConfig.grid_step)
     parser.add_argument("--trials", type=int, default=MapConfig.trials)
-    parser.add_argument("--force-base", type=float, default=ForceRange.base, help="N")
-    parser.add_argument("--force-low", type=float, default=ForceRange.low)
-    parser.add_argument("--force-high", type=float, default=ForceRange.high)
+    parser.add_argument("--config", type=Path, default=None,
+                        help="cell YAML (default: the installed config/cell.yaml)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None, help="default: all cores")
     parser.add_argument("--out", type=Path, default=Path("out/maps"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    config = MapConfig(args.grid_step, args.trials,
-                       ForceRange(args.force_base, args.force_low, args.force_high), args.seed)
+    cell_config, forces = load_cell_settings(args.config)
+    config = MapConfig(args.grid_step, args.trials, forces, args.seed)
     pose = ObjectPose(args.x, args.y, 0.0, math.radians(args.yaw))
-    result = compute_map(args.object, pose, config, workers=args.workers)
-    cell = RobotCell(render=True)
+    result = compute_map(args.object, pose, config, cell_config, workers=args.workers)
+    cell = RobotCell(cell_config, render=True)
     image = cell.reset(args.object, pose=pose)
     cell.close()
     paths = result.save(args.out, image)

@@ -1,0 +1,83 @@
+"""Benchmark of the robot cell: grasp episodes per second per core, with and without
+rendering, and the wall time of one paper-size ground-truth map.
+
+Run with ``make bench`` (or ``python -m mixadv_ros.cell.benchmark``); the README quotes
+its output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mixadv_ros.cell.cell import ObjectPose, RobotCell
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
+from mixadv_ros.cell.robustness import MapConfig, compute_map
+
+log = logging.getLogger(__name__)
+
+
+def episodes_per_second(render: bool, episodes: int, seed: int = 0) -> dict[str, float]:
+    """Run full episodes (reset at a random pose, a random grasp over the object's
+    footprint, and a random force if it lifted) on one core, cycling the five objects."""
+    cell = RobotCell(render=render)
+    rng = np.random.default_rng(seed)
+    forces = ForceRange()
+    lifted = 0
+    start = time.perf_counter()
+    for k in range(episodes):
+        obj = PAPER_OBJECTS[k % len(PAPER_OBJECTS)]
+        cell.reset(obj, seed=rng)
+        pose = cell.initial_pose
+        dx, dy = rng.uniform(-0.06, 0.06, size=2)
+        u, v = cell.camera.world_to_pixel(pose.x + dx, pose.y + dy, cell.config.grasp_plane)
+        outcome = cell.grasp(u, v, float(rng.uniform(0, math.pi)))
+        if outcome.pre_success:
+            lifted += 1
+            cell.perturb(*forces.sample(rng, resolve_object(obj).force_scale))
+    seconds = time.perf_counter() - start
+    cell.close()
+    return {"episodes": episodes, "seconds": seconds, "episodes_per_s": episodes / seconds,
+            "lift_fraction": lifted / episodes}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--rendered-episodes", type=int, default=200)
+    parser.add_argument("--map-object", default="bottle")
+    parser.add_argument("--skip-map", action="store_true")
+    parser.add_argument("--out", type=Path, default=Path("out/bench"))
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    results = {"cpu_cores": os.cpu_count()}
+    results["cell.no_render"] = episodes_per_second(False, args.episodes)
+    log.info("cell.no_render: %.1f episodes/s on one core (%d episodes, %.0f %% lifted)",
+             results["cell.no_render"]["episodes_per_s"], args.episodes,
+             100 * results["cell.no_render"]["lift_fraction"])
+    results["cell.render"] = episodes_per_second(True, args.rendered_episodes)
+    log.info("cell.render: %.1f episodes/s on one core (3 images of %d px per episode)",
+             results["cell.render"]["episodes_per_s"], RobotCell().config.image_size)
+    if not args.skip_map:
+        config = MapConfig()
+        result = compute_map(args.map_object, ObjectPose(0.0, 0.0, 0.0, 0.0), config)
+        grasps = len(result.grid_u) * len(result.grid_v) * config.trials
+        results["map.paper_size"] = {"object": args.map_object, "grasps": grasps,
+                                     "seconds": result.seconds, "workers": os.cpu_count()}
+        log.info("map.paper_size: %s, %d grasps in %.1f s on %d cores", args.map_object, grasps,
+                 result.seconds, os.cpu_count())
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "cell_benchmark.json").write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
