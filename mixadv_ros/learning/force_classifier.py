@@ -1,0 +1,285 @@
+"""Classification of the second agent's force a^A (paper Sec. V, "Categorizing Forces").
+
+If the force removed the object (s++ terminal) it was adversarial. Otherwise the robot
+compares the reward that its CNN predicts for the grasp configuration it holds,
+a^{R+}_{s+} = (x_g+, y_g+, theta_g+), before (s+) and after (s++) the force: a force
+with R_{s++} - R_{s+} >= 0 belongs to A^Col, the collaborative set, and any other force
+to A^Adv = A^A minus A^Col. For robustness the comparison is a vote over grasp samples
+((x_g+, y_g+) + eps, theta_g+), eps ~ N(0, Sigma), drawn around the held configuration;
+the majority wins.
+
+The baseline (Duan et al. 2019) treats every force as adversarial:
+:class:`AlwaysAdversarial` is that rule behind the same interface.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+from dataclasses import dataclass
+from enum import Enum
+from typing import Protocol
+
+import numpy as np
+
+from mixadv_ros.learning.grasp_net import GraspNet, check_image
+from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose, predict_rewards
+
+_LOG = logging.getLogger(__name__)
+
+#: Defaults from the authors' code: 17 votes, sigma ~ 9 px on the grasp centre.
+DEFAULT_NUM_SAMPLES = 17
+DEFAULT_SIGMA_PX = 9.0
+#: The paper perturbs the grasp position only; theta_g+ is kept.
+DEFAULT_SIGMA_THETA = 0.0
+
+
+#: The grasp configuration a^{R+} the gripper holds: (u, v, theta) in image coordinates.
+HeldGrasp = GraspPose | Grasp | tuple[float, float, float]
+
+
+class ForceLabel(Enum):
+    """Which set of the second agent's actions a force belongs to."""
+
+    ADVERSARIAL = "adversarial"  # A^Adv: learnt from
+    COLLABORATIVE = "collaborative"  # A^Col: ignored by the learner
+
+
+class RewardPredictor(Protocol):
+    """Batched predicted reward R_s(a) of grasp configurations (u, v, theta) in image s."""
+
+    def __call__(
+        self, image: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray
+    ) -> np.ndarray:
+        """Return an (N,) array of predicted rewards for (N,) arrays u, v, theta."""
+        ...
+
+
+@dataclass(frozen=True)
+class ForceClassification:
+    """A force label with the evidence behind it."""
+
+    # The verdict.
+    label: ForceLabel
+    # The object left the gripper (s++ terminal): adversarial without a vote.
+    dropped: bool
+    # Samples with R_{s++} >= R_{s+}.
+    votes_collaborative: int
+    # Samples with R_{s++} < R_{s+}.
+    votes_adversarial: int
+    # Mean predicted reward R_{s+} over the samples (None when no vote was taken).
+    mean_predicted_before: float | None
+    # Mean predicted reward R_{s++} over the samples (None when no vote was taken).
+    mean_predicted_after: float | None
+
+
+class ForceClassifier(Protocol):
+    """A rule that labels the force applied between s+ and s++."""
+
+    def __call__(
+        self,
+        image_before: np.ndarray,
+        image_after: np.ndarray,
+        held_before: HeldGrasp,
+        held_after: HeldGrasp,
+        dropped: bool,
+        rng: np.random.Generator,
+    ) -> ForceClassification:
+        """Label the force; see :func:`classify_force` for the arguments."""
+        ...
+
+
+def _dropped_result() -> ForceClassification:
+    return ForceClassification(ForceLabel.ADVERSARIAL, True, 0, 0, None, None)
+
+
+def _as_pose(name: str, held: HeldGrasp) -> GraspPose:
+    if isinstance(held, Grasp):
+        held = held.pose
+    try:
+        pose = GraspPose(*(float(x) for x in held))
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be a (u, v, theta) grasp configuration, got {held!r}"
+        ) from None
+    if not all(np.isfinite(pose)):
+        raise ValueError(f"{name} must be finite, got {held!r}")
+    return pose
+
+
+def _check_vote_settings(num_samples: int, sigma_px: float, sigma_theta: float) -> None:
+    if isinstance(num_samples, bool) or not isinstance(num_samples, int) or num_samples < 1:
+        raise ValueError(f"num_samples must be a positive int, got {num_samples!r}")
+    for name, sigma in (("sigma_px", sigma_px), ("sigma_theta", sigma_theta)):
+        if isinstance(sigma, bool) or not isinstance(sigma, (int, float)):
+            raise ValueError(f"{name} must be a number, got {sigma!r}")
+        if not np.isfinite(sigma) or sigma < 0.0:
+            raise ValueError(f"{name} must be finite and >= 0, got {sigma!r}")
+
+
+def _predict(
+    predict: RewardPredictor, image: np.ndarray, samples: np.ndarray, name: str
+) -> np.ndarray:
+    height, width = image.shape[:2]
+    # Samples that fall off the image are moved to its border pixel.
+    u = np.clip(samples[:, 0], 0.0, width - 1.0)
+    v = np.clip(samples[:, 1], 0.0, height - 1.0)
+    rewards = np.asarray(predict(image, u, v, samples[:, 2]), dtype=np.float64)
+    if rewards.shape != (len(samples),) or not np.all(np.isfinite(rewards)):
+        raise ValueError(
+            f"predict must return {len(samples)} finite rewards for {name}, got "
+            f"shape {rewards.shape}"
+        )
+    return rewards
+
+
+def classify_force(
+    image_before: np.ndarray,
+    image_after: np.ndarray,
+    held_before: HeldGrasp,
+    held_after: HeldGrasp,
+    predict: RewardPredictor,
+    dropped: bool,
+    rng: np.random.Generator,
+    num_samples: int = DEFAULT_NUM_SAMPLES,
+    sigma_px: float = DEFAULT_SIGMA_PX,
+    sigma_theta: float = DEFAULT_SIGMA_THETA,
+) -> ForceClassification:
+    """Label the second agent's force as adversarial or collaborative (Algorithm 1, l. 9-17).
+
+    Parameters
+    ----------
+    image_before, image_after
+        uint8 H x W x 3 top-camera images of s+ (object lifted, before the force) and
+        s++ (after the force).
+    held_before, held_after
+        The grasp configuration (u, v, theta) the gripper holds in s+ and in s++, in
+        image coordinates (usually the same pose: the hand stays, the object moves); a
+        :class:`~mixadv_ros.learning.policy.Grasp` is accepted too.
+    predict
+        Predicted reward R_s(a) of grasp configurations, batched; see
+        :func:`reward_predictor` for the CNN adapter.
+    dropped
+        s++ is terminal: the force removed the object from the gripper.
+    rng
+        Source of the N(0, Sigma) perturbations.
+    num_samples
+        Number of votes; odd avoids ties.
+    sigma_px, sigma_theta
+        Sigma = diag(sigma_px^2, sigma_px^2, sigma_theta^2): standard deviation of the
+        perturbation of the grasp centre (px, each axis) and of theta (rad).
+
+    Returns
+    -------
+    ForceClassification
+        Sample i adds one perturbation eps_i (the same draw in s+ and s++) to the held
+        configuration and votes collaborative if R_{s++}(a_i) >= R_{s+}(a_i), else
+        adversarial. The label is collaborative when collaborative votes are a strict
+        majority; a tie (even ``num_samples``) is adversarial, the baseline's default.
+        Perturbed centres off the image are clipped to its border.
+    """
+    if not isinstance(dropped, (bool, np.bool_)):
+        raise ValueError(f"dropped must be a bool, got {dropped!r}")
+    if dropped:
+        return _dropped_result()
+    check_image(image_before, "image_before")
+    check_image(image_after, "image_after")
+    _check_vote_settings(num_samples, sigma_px, sigma_theta)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    before = np.asarray(_as_pose("held_before", held_before))
+    after = np.asarray(_as_pose("held_after", held_after))
+    noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, sigma_theta])
+    rewards_before = _predict(predict, image_before, before + noise, "s+")
+    rewards_after = _predict(predict, image_after, after + noise, "s++")
+    collaborative = int(np.count_nonzero(rewards_after >= rewards_before))
+    adversarial = num_samples - collaborative
+    label = ForceLabel.COLLABORATIVE if collaborative > adversarial else ForceLabel.ADVERSARIAL
+    result = ForceClassification(
+        label=label,
+        dropped=False,
+        votes_collaborative=collaborative,
+        votes_adversarial=adversarial,
+        mean_predicted_before=float(rewards_before.mean()),
+        mean_predicted_after=float(rewards_after.mean()),
+    )
+    _LOG.debug("force classified: %s", result)
+    return result
+
+
+def reward_predictor(model: GraspNet | GraspPolicy) -> RewardPredictor:
+    """The CNN's predicted reward as a :class:`RewardPredictor` (see
+    :func:`mixadv_ros.learning.policy.predict_rewards`)."""
+    if isinstance(model, GraspPolicy):
+        return model.predict_rewards
+    if isinstance(model, GraspNet):
+        return functools.partial(predict_rewards, model)
+    raise TypeError(f"model must be a GraspNet or GraspPolicy, got {type(model).__name__}")
+
+
+class VotingForceClassifier:
+    """The paper's force classification (:func:`classify_force`) as a :class:`ForceClassifier`.
+
+    Parameters
+    ----------
+    predict
+        Predicted reward R_s(a), e.g. ``reward_predictor(policy)``.
+    num_samples, sigma_px, sigma_theta
+        See :func:`classify_force`.
+    """
+
+    def __init__(
+        self,
+        predict: RewardPredictor,
+        num_samples: int = DEFAULT_NUM_SAMPLES,
+        sigma_px: float = DEFAULT_SIGMA_PX,
+        sigma_theta: float = DEFAULT_SIGMA_THETA,
+    ) -> None:
+        if not callable(predict):
+            raise TypeError(f"predict must be callable, got {type(predict).__name__}")
+        _check_vote_settings(num_samples, sigma_px, sigma_theta)
+        self.predict = predict
+        self.num_samples = num_samples
+        self.sigma_px = sigma_px
+        self.sigma_theta = sigma_theta
+
+    def __call__(
+        self,
+        image_before: np.ndarray,
+        image_after: np.ndarray,
+        held_before: HeldGrasp,
+        held_after: HeldGrasp,
+        dropped: bool,
+        rng: np.random.Generator,
+    ) -> ForceClassification:
+        """Label the force; see :func:`classify_force`."""
+        return classify_force(
+            image_before,
+            image_after,
+            held_before,
+            held_after,
+            self.predict,
+            dropped,
+            rng,
+            num_samples=self.num_samples,
+            sigma_px=self.sigma_px,
+            sigma_theta=self.sigma_theta,
+        )
+
+
+class AlwaysAdversarial:
+    """The baseline rule (Duan et al. 2019): every force is adversarial; no vote is taken."""
+
+    def __call__(
+        self,
+        image_before: np.ndarray,
+        image_after: np.ndarray,
+        held_before: HeldGrasp,
+        held_after: HeldGrasp,
+        dropped: bool,
+        rng: np.random.Generator,
+    ) -> ForceClassification:
+        """Return ADVERSARIAL; ``dropped`` is recorded, the other arguments are unused."""
+        if not isinstance(dropped, (bool, np.bool_)):
+            raise ValueError(f"dropped must be a bool, got {dropped!r}")
+        return ForceClassification(ForceLabel.ADVERSARIAL, bool(dropped), 0, 0, None, None)

@@ -1,0 +1,200 @@
+"""Force classification: drop rule, reward comparison, majority vote, baseline rule."""
+
+import numpy as np
+import pytest
+import torch
+
+from mixadv_ros.learning.force_classifier import (
+    AlwaysAdversarial,
+    ForceClassification,
+    ForceLabel,
+    VotingForceClassifier,
+    classify_force,
+    reward_predictor,
+)
+from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose
+
+BEFORE = np.full((64, 64, 3), 100, dtype=np.uint8)
+AFTER = np.full((64, 64, 3), 160, dtype=np.uint8)
+HELD = GraspPose(32.0, 30.0, 0.5)
+
+
+def _brightness_predictor(image, u, v, theta):
+    """Predicted reward grows with image brightness, the same at every grasp."""
+    return np.full(len(u), image.mean() / 255.0)
+
+
+def _split_predictor(higher_after: int):
+    """In s++ the first ``higher_after`` samples predict more than in s+, the rest less."""
+
+    def predict(image, u, v, theta):
+        if image is BEFORE:
+            return np.zeros(len(u))
+        rewards = np.full(len(u), -0.5)
+        rewards[:higher_after] = 0.5
+        return rewards
+
+    return predict
+
+
+def _never_called(image, u, v, theta):
+    raise AssertionError("a dropped object needs no prediction")
+
+
+def test_drop_is_adversarial_without_prediction() -> None:
+    result = classify_force(
+        BEFORE, AFTER, HELD, HELD, _never_called, dropped=True, rng=np.random.default_rng(0)
+    )
+    assert result == ForceClassification(ForceLabel.ADVERSARIAL, True, 0, 0, None, None)
+
+
+def test_force_that_raises_predicted_reward_is_collaborative() -> None:
+    result = classify_force(
+        BEFORE, AFTER, HELD, HELD, _brightness_predictor, False, np.random.default_rng(0)
+    )
+    assert result.label is ForceLabel.COLLABORATIVE
+    assert (result.votes_collaborative, result.votes_adversarial) == (17, 0)
+    assert result.mean_predicted_after > result.mean_predicted_before
+
+
+def test_force_that_lowers_predicted_reward_is_adversarial() -> None:
+    result = classify_force(
+        AFTER, BEFORE, HELD, HELD, _brightness_predictor, False, np.random.default_rng(0)
+    )
+    assert result.label is ForceLabel.ADVERSARIAL
+    assert (result.votes_collaborative, result.votes_adversarial) == (0, 17)
+
+
+def test_unchanged_prediction_counts_as_collaborative() -> None:
+    # R(s++) >= R(s+) is collaborative (A^Col includes equality).
+    result = classify_force(
+        BEFORE, BEFORE.copy(), HELD, HELD, _brightness_predictor, False, np.random.default_rng(0)
+    )
+    assert result.label is ForceLabel.COLLABORATIVE
+
+
+@pytest.mark.parametrize(
+    ("higher_after", "label"),
+    [(10, ForceLabel.COLLABORATIVE), (9, ForceLabel.COLLABORATIVE), (8, ForceLabel.ADVERSARIAL)],
+)
+def test_vote_follows_the_majority(higher_after: int, label: ForceLabel) -> None:
+    result = classify_force(
+        BEFORE, AFTER, HELD, HELD, _split_predictor(higher_after), False, np.random.default_rng(0)
+    )
+    assert result.label is label
+    assert (result.votes_collaborative, result.votes_adversarial) == (
+        higher_after,
+        17 - higher_after,
+    )
+
+
+def test_tie_is_adversarial() -> None:
+    result = classify_force(
+        BEFORE,
+        AFTER,
+        HELD,
+        HELD,
+        _split_predictor(8),
+        False,
+        np.random.default_rng(0),
+        num_samples=16,
+    )
+    assert (result.votes_collaborative, result.label) == (8, ForceLabel.ADVERSARIAL)
+
+
+def test_same_noise_draw_before_and_after() -> None:
+    calls = []
+
+    def recorder(image, u, v, theta):
+        calls.append(np.stack([u, v, theta], axis=1))
+        return np.zeros(len(u))
+
+    table = np.zeros((400, 400, 3), dtype=np.uint8)  # large enough that nothing is clipped
+    held = GraspPose(200.0, 190.0, 0.5)
+    moved = GraspPose(held.u + 2.0, held.v - 1.0, held.theta)
+    classify_force(
+        table, table, held, moved, recorder, False, np.random.default_rng(0), num_samples=2001
+    )
+    before, after = calls
+    np.testing.assert_allclose(after - before, np.broadcast_to([2.0, -1.0, 0.0], before.shape))
+    # Sigma: 9 px on each centre axis, theta kept (the paper perturbs the position only).
+    assert np.std(before[:, 0]) == pytest.approx(9.0, rel=0.1)
+    assert np.std(before[:, 1]) == pytest.approx(9.0, rel=0.1)
+    np.testing.assert_array_equal(before[:, 2], held.theta)
+
+
+def test_samples_off_the_image_are_clipped_to_it() -> None:
+    seen = []
+
+    def recorder(image, u, v, theta):
+        seen.append((u.min(), u.max(), v.min(), v.max()))
+        return np.zeros(len(u))
+
+    classify_force(
+        BEFORE,
+        AFTER,
+        (0.0, 63.0, 0.0),
+        (0.0, 63.0, 0.0),
+        recorder,
+        False,
+        np.random.default_rng(0),
+        sigma_px=30.0,
+    )
+    for u_min, u_max, v_min, v_max in seen:
+        assert u_min >= 0.0 and u_max <= 63.0 and v_min >= 0.0 and v_max <= 63.0
+
+
+def test_classifier_refuses_bad_input() -> None:
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="num_samples"):
+        classify_force(BEFORE, AFTER, HELD, HELD, _brightness_predictor, False, rng, num_samples=0)
+    with pytest.raises(ValueError, match="sigma_px"):
+        classify_force(BEFORE, AFTER, HELD, HELD, _brightness_predictor, False, rng, sigma_px=-1.0)
+    with pytest.raises(ValueError, match="held_before"):
+        classify_force(BEFORE, AFTER, (1.0, 2.0), HELD, _brightness_predictor, False, rng)
+    with pytest.raises(ValueError, match="image_after"):
+        classify_force(BEFORE, AFTER[..., 0], HELD, HELD, _brightness_predictor, False, rng)
+    with pytest.raises(ValueError, match="17 finite rewards"):
+        classify_force(BEFORE, AFTER, HELD, HELD, lambda *a: np.zeros(3), False, rng)
+    with pytest.raises(ValueError, match="dropped must be a bool"):
+        classify_force(BEFORE, AFTER, HELD, HELD, _brightness_predictor, None, rng)
+
+
+def test_voting_classifier_and_baseline_share_the_interface() -> None:
+    voting = VotingForceClassifier(_brightness_predictor)
+    baseline = AlwaysAdversarial()
+    arguments = (BEFORE, AFTER, HELD, HELD, False, np.random.default_rng(0))
+    assert voting(*arguments).label is ForceLabel.COLLABORATIVE
+    assert baseline(*arguments) == ForceClassification(
+        ForceLabel.ADVERSARIAL, False, 0, 0, None, None
+    )
+    dropped = baseline(BEFORE, AFTER, HELD, HELD, True, np.random.default_rng(0))
+    assert dropped.label is ForceLabel.ADVERSARIAL and dropped.dropped
+    with pytest.raises(ValueError, match="num_samples"):
+        VotingForceClassifier(_brightness_predictor, num_samples=-3)
+
+
+def test_cnn_adapter_predicts_like_the_policy() -> None:
+    torch.manual_seed(0)
+    net = GraspNet()
+    policy = GraspPolicy(net)
+    image = np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8)
+    u, v, theta = np.array([10.0, 40.0]), np.array([20.0, 50.0]), np.array([0.0, 1.0])
+    from_net = reward_predictor(net)(image, u, v, theta)
+    np.testing.assert_array_equal(from_net, reward_predictor(policy)(image, u, v, theta))
+    assert from_net[1] == pytest.approx(policy.predict_reward(image, (40.0, 50.0, 1.0)))
+    result = VotingForceClassifier(reward_predictor(net))(
+        image, image[::-1].copy(), HELD, HELD, False, np.random.default_rng(0)
+    )
+    assert result.votes_collaborative + result.votes_adversarial == 17
+    with pytest.raises(TypeError, match="GraspNet or GraspPolicy"):
+        reward_predictor(object())
+
+
+def test_held_configuration_may_be_a_policy_grasp() -> None:
+    grasp = Grasp(u=32.0, v=30.0, theta=0.5, angle_index=3, probability=0.7, explored=False)
+    result = classify_force(
+        BEFORE, AFTER, grasp, grasp, _brightness_predictor, False, np.random.default_rng(0)
+    )
+    assert result.label is ForceLabel.COLLABORATIVE

@@ -1,0 +1,149 @@
+"""Grasp CNN: config validation, patch extraction, and dense mode == patch mode."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from mixadv_ros.learning.grasp_net import (
+    GraspNet,
+    GraspNetConfig,
+    extract_patches,
+    grasp_angles,
+    nearest_angle_index,
+    preprocess,
+)
+
+
+@pytest.fixture(scope="module")
+def net() -> GraspNet:
+    torch.manual_seed(0)
+    return GraspNet()
+
+
+def _random_image(height: int, width: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).integers(0, 256, (height, width, 3), dtype=np.uint8)
+
+
+def _grid_centres(net: GraspNet, image: np.ndarray) -> np.ndarray:
+    us, vs = net.dense_centres(*image.shape[:2])
+    grid_u, grid_v = np.meshgrid(us, vs)  # (Hc, Wc), row-major like the dense output
+    return np.stack([grid_u.ravel(), grid_v.ravel()], axis=1)
+
+
+def test_default_config_geometry() -> None:
+    config = GraspNetConfig()
+    assert (config.patch_size, config.num_angles, config.stride) == (48, 18, 8)
+    assert config.feature_size == 4
+    assert GraspNetConfig.from_dict(config.to_dict()) == config
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"patch_size": 47}, "pool1 needs an even size"),
+        ({"patch_size": 0}, "patch_size must be a positive int"),
+        ({"num_angles": 0}, "num_angles"),
+        ({"conv_kernel_sizes": (5, 3)}, "one kernel per stage"),
+        ({"conv_channels": [16, 32, 64]}, "conv_channels must be a tuple"),
+        ({"dropout": 1.0}, "dropout"),
+    ],
+)
+def test_config_refuses_bad_values(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        GraspNetConfig(**kwargs)
+
+
+def test_config_from_dict_refuses_unknown_keys() -> None:
+    data = GraspNetConfig().to_dict() | {"colour": "red"}
+    with pytest.raises(ValueError, match="unknown \\['colour'\\]"):
+        GraspNetConfig.from_dict(data)
+
+
+def test_patch_forward_gives_na_logits(net: GraspNet) -> None:
+    patches = _random_image(48 * 3, 48)[: 48 * 3].reshape(3, 48, 48, 3)
+    probabilities = net.predict(patches)
+    assert probabilities.shape == (3, 18)
+    assert np.all((probabilities > 0) & (probabilities < 1))
+    with pytest.raises(ValueError, match="patches must be"):
+        net(torch.zeros(1, 3, 40, 40))
+
+
+def test_preprocess_scales_to_unit_range_chw() -> None:
+    image = np.zeros((2, 3, 3), dtype=np.uint8)
+    image[0, 1] = (255, 0, 128)
+    tensor = preprocess(image)
+    assert tensor.shape == (1, 3, 2, 3)
+    assert tensor[0, :, 0, 1].tolist() == pytest.approx([1.0, -1.0, 0.5 / 127.5])
+    with pytest.raises(ValueError, match="uint8"):
+        preprocess(image.astype(np.float32))
+
+
+def test_extract_patches_centre_and_edge_padding() -> None:
+    image = np.arange(10 * 12 * 3, dtype=np.uint8).reshape(10, 12, 3)
+    patches = extract_patches(image, np.array([[5, 4], [0, 0], [11, 9]]), 6)
+    assert patches.shape == (3, 6, 6, 3)
+    # Centre pixel sits at index P//2: rows v - 3 .. v + 2, columns u - 3 .. u + 2.
+    np.testing.assert_array_equal(patches[0], image[1:7, 2:8])
+    # Top-left corner: the first row/column replicated.
+    np.testing.assert_array_equal(patches[1][:3, :3], np.broadcast_to(image[0, 0], (3, 3, 3)))
+    np.testing.assert_array_equal(patches[1][3:, 3:], image[:3, :3])
+    # Bottom-right corner: the last pixel replicated.
+    np.testing.assert_array_equal(patches[2][:3, :3], image[6:9, 8:11])
+    np.testing.assert_array_equal(patches[2][3:, 3:], np.broadcast_to(image[9, 11], (3, 3, 3)))
+    # v = 9.6 rounds to row 10, one past the last row.
+    with pytest.raises(ValueError, match="outside the 12x10 image"):
+        extract_patches(image, np.array([[11.4, 9.6]]), 6)
+
+
+def test_extract_patches_rounds_half_up() -> None:
+    image = np.arange(10 * 12 * 3, dtype=np.uint8).reshape(10, 12, 3)
+    np.testing.assert_array_equal(
+        extract_patches(image, np.array([[4.5, 3.49]]), 4), extract_patches(image, [[5, 3]], 4)
+    )
+
+
+@pytest.mark.parametrize(("height", "width"), [(285, 285), (61, 45), (48, 50)])
+def test_dense_scores_equal_patch_scores_everywhere(net: GraspNet, height: int, width: int) -> None:
+    image = _random_image(height, width, seed=height)
+    centres = _grid_centres(net, image)
+    dense_logits = net.dense_logits(image)
+    hc, wc = math.ceil(height / 8), math.ceil(width / 8)
+    assert dense_logits.shape == (18, hc, wc)
+    with torch.no_grad():
+        patch_logits = net(preprocess(extract_patches(image, centres, net.patch_size))).numpy()
+    # Dense [k, i, j] <-> centre row i * Wc + j of the grid.
+    np.testing.assert_allclose(dense_logits.reshape(18, -1).T, patch_logits, atol=1e-4, rtol=0)
+    dense = net.dense_scores(image).reshape(18, -1).T
+    np.testing.assert_allclose(dense, torch.sigmoid(torch.from_numpy(patch_logits)), atol=1e-5)
+
+
+def test_dense_agrees_at_border_centres(net: GraspNet) -> None:
+    # A table image with bright borders: wrong padding at the edges would show up here.
+    image = np.full((285, 285, 3), 90, dtype=np.uint8)
+    image[:3], image[:, -2:] = 250, 10
+    image[100:140, 60:220] = (200, 30, 30)
+    us, vs = net.dense_centres(285, 285)
+    border = np.array([[us[0], vs[0]], [us[-1], vs[0]], [us[0], vs[-1]], [us[-1], vs[-1]]])
+    assert border.max() == 280
+    dense = net.dense_scores(image)
+    patch = net.predict(extract_patches(image, border, 48))
+    for row, (u, v) in enumerate(border):
+        np.testing.assert_allclose(dense[:, v // 8, u // 8], patch[row], atol=1e-5)
+
+
+def test_dense_and_predict_restore_training_mode(net: GraspNet) -> None:
+    net.train()
+    net.dense_scores(_random_image(60, 60))
+    assert net.training
+    net.eval()
+
+
+def test_nearest_angle_index_wraps_modulo_pi() -> None:
+    step = math.pi / 18
+    assert nearest_angle_index(3 * step + 0.01, 18) == 3
+    assert nearest_angle_index(3.6 * step, 18) == 4
+    assert nearest_angle_index(math.pi - 0.01, 18) == 0
+    assert nearest_angle_index(-step, 18) == 17
+    np.testing.assert_array_equal(nearest_angle_index(grasp_angles(18), 18), np.arange(18))
