@@ -425,6 +425,15 @@ class RobotCell:
         u, v = self.camera.world_to_pixel(x, y, self.config.grasp_plane)
         return GraspConfiguration(u, v, (hand_yaw - object_yaw + p0.yaw) % math.pi)
 
+    def lever_arm(self) -> np.ndarray | None:
+        """Ground truth: the object's centre of mass minus the grasp centre, world x and
+        y in metres (the arm through which a force at the centre of mass twists the
+        object in the fingers), or ``None`` if nothing is held."""
+        if not self._holding:
+            return None
+        cell, data = self._cell, self._data
+        return np.array(data.xipos[cell.object_body][:2] - data.site_xpos[cell.grasp_site][:2])
+
     def object_pose(self) -> ObjectPose:
         """Ground truth: the object's body-frame pose now."""
         cell = self._require_reset()

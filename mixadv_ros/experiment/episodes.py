@@ -1,0 +1,153 @@
+"""One episode of the paper's game in the in-process cell, and the ground-truth label of
+the second agent's force.
+
+The ROS graph runs the same steps across nodes (sim_bridge executes, grasp_planner
+chooses, perturber pushes, learner observes); here they run in one process.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mixadv_ros.cell.cell import GraspConfiguration, RobotCell, SimulationError
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.learning.agents import AgentForce, SecondAgent
+from mixadv_ros.learning.algorithm import Transition
+from mixadv_ros.learning.force_classifier import ForceLabel
+from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose
+
+
+@dataclass(frozen=True)
+class EpisodeStreams:
+    """One random stream per role, so that the ROS graph (a node per role, each seeded
+    with its own stream) replays exactly what the in-process runner does.
+
+    ``cell``: object poses (sim_bridge); ``policy``: candidate patches and exploration
+    (grasp_planner); ``agent``: the second agent's forces (perturber); ``judge``: the
+    ground-truth labels (sim only).
+    """
+
+    cell: np.random.Generator
+    policy: np.random.Generator
+    agent: np.random.Generator
+    judge: np.random.Generator
+
+    ROLES = ("cell", "policy", "agent", "judge")
+
+    @classmethod
+    def from_seed(cls, seed: int | list[int]) -> EpisodeStreams:
+        return cls(*(np.random.default_rng(s) for s in role_seeds(seed)))
+
+
+def role_seeds(seed: int | list[int]) -> list[np.random.SeedSequence]:
+    """The seed sequences of the roles (``EpisodeStreams.ROLES`` order) for a run seed."""
+    return np.random.SeedSequence(seed).spawn(len(EpisodeStreams.ROLES))
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """An episode's transition plus what only the simulator knows."""
+
+    transition: Transition
+    grasp: Grasp
+    force: AgentForce | None
+    robustness_before: float | None  # ground-truth robustness of the held configuration
+    robustness_after: float | None
+
+
+def _pose(config: GraspConfiguration | None) -> GraspPose | None:
+    return None if config is None else GraspPose(config.u, config.v, config.theta)
+
+
+def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
+                             grasp: GraspConfiguration, forces: ForceRange, scale: float,
+                             trials: int, seed: int) -> float:
+    """Ground-truth robustness of a grasp on the object at the episode's reset pose: the
+    paper's score (0 / 0.5 / 1) averaged over ``trials`` random forces. The same seed
+    gives the same forces (common random numbers), so two configurations compare with
+    little noise."""
+    from mixadv_ros.cell.robustness import score_grasp
+
+    rng = np.random.default_rng(seed)
+    pose = cell.initial_pose
+    total = 0.0
+    for _ in range(trials):
+        total += score_grasp(judge, obj, pose, grasp.u, grasp.v, grasp.theta, forces, rng, scale)
+    return total / trials
+
+
+def run_episode(cell: RobotCell, obj: str, policy: GraspPolicy, agent: SecondAgent,
+                streams: EpisodeStreams, episode: int, previous_failed: bool = False,
+                scale: float = 1.0, apply_force: bool = True, judge: RobotCell | None = None,
+                label_trials: int = 0, forces: ForceRange | None = None,
+                images: bool = True) -> EpisodeResult:
+    """Reset, grasp with the policy, let the agent push, and package the transition.
+
+    Parameters
+    ----------
+    images:
+        Whether to render s+ and s++ (the learner needs them; evaluation does not).
+    judge, label_trials:
+        With a second (non-rendering) cell and ``label_trials > 0``, the force gets a
+        ground-truth label: collaborative if the true robustness of the held
+        configuration did not go down (the paper's rule, on the truth), else adversarial;
+        a snatch is adversarial.
+
+    Raises
+    ------
+    SimulationError
+        If MuJoCo went unstable; the caller discards the episode.
+    """
+    rendering = cell.render_enabled
+    cell.render_enabled = True
+    image = cell.reset(obj, seed=streams.cell)
+    grasp = policy.act(image, streams.policy, previous_failed=previous_failed)
+    cell.render_enabled = rendering and images
+    try:
+        return _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force,
+                     judge, label_trials, forces)
+    finally:
+        cell.render_enabled = rendering
+
+
+def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, judge,
+          label_trials, forces) -> EpisodeResult:
+    outcome = cell.grasp(grasp.u, grasp.v, grasp.theta)
+    pose = GraspPose(grasp.u, grasp.v, grasp.theta)
+    if not outcome.pre_success:
+        return EpisodeResult(Transition(episode, image, pose, False), grasp, None, None, None)
+    if not apply_force:
+        t = Transition(episode, image, pose, True, outcome.image, _pose(outcome.held))
+        return EpisodeResult(t, grasp, None, None, None)
+    held_on_table = cell.held_grasp_on_table()
+    force = agent.act(streams.agent, cell.lever_arm(), scale)
+    perturbed = cell.perturb(force.direction, force.magnitude)
+    held_on_table_after = cell.held_grasp_on_table()
+    before = after = None
+    label = None
+    if judge is not None and label_trials > 0:
+        if not perturbed.held:
+            label = ForceLabel.ADVERSARIAL
+        else:
+            seed = int(streams.judge.integers(2**31))
+            forces = forces or ForceRange()
+            before = configuration_robustness(judge, obj, cell, held_on_table, forces, scale,
+                                              label_trials, seed)
+            after = configuration_robustness(judge, obj, cell, held_on_table_after, forces,
+                                             scale, label_trials, seed)
+            label = ForceLabel.COLLABORATIVE if after >= before else ForceLabel.ADVERSARIAL
+    t = Transition(
+        episode, image, pose, True, outcome.image, _pose(outcome.held), True,
+        perturbed.image, _pose(perturbed.held_after), not perturbed.held, label,
+    )
+    return EpisodeResult(t, grasp, force, before, after)
+
+
+def safe_episode(*args, **kwargs) -> EpisodeResult | None:
+    """``run_episode``, or ``None`` for an episode in which MuJoCo went unstable."""
+    try:
+        return run_episode(*args, **kwargs)
+    except SimulationError:
+        return None

@@ -1,0 +1,294 @@
+"""Algorithm 1 of the paper: learning from the second agent's forces, adversarial only.
+
+``Learner.observe`` takes one episode (a ``Transition``: s, a^R, s+, a^A, s++) and
+decides what is learned from it:
+
+* failed grasp (s+ terminal): record (s, a^R, r = -1);
+* held object, force applied: classify the force — the baseline (previous work) calls
+  every force adversarial, the mixed learner votes with its own CNN (Sec. V,
+  "Categorizing Forces") once the first ``unclassified_iterations`` are over;
+  collaborative forces are ignored, adversarial ones recorded with r of Eq. 2
+  (0 if snatched, +1 if held, for alpha = 1).
+
+``Learner.update`` then trains W on everything recorded so far (the growing data set of
+Algorithm 1, line 22), with the exact symmetries of a top-down view as augmentation.
+The ROS learner node and the in-process experiment both call exactly this code.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from mixadv_ros.learning.force_classifier import (
+    AlwaysAdversarial,
+    ForceClassification,
+    ForceLabel,
+    RewardPredictor,
+    VotingForceClassifier,
+    reward_predictor,
+)
+from mixadv_ros.learning.grasp_net import GraspNet, extract_patches, nearest_angle_index
+from mixadv_ros.learning.policy import GraspPose
+from mixadv_ros.learning.rewards import Reward, reward_to_target, robot_reward
+
+log = logging.getLogger(__name__)
+
+LEARNER_KINDS = ("mixed", "baseline")
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One episode as the learner sees it (everything the robot observed).
+
+    ``true_label`` is the simulator's ground truth for scoring the classifier; the
+    learner never reads it.
+    """
+
+    episode: int
+    image: np.ndarray  # s, uint8 H x W x 3
+    grasp: GraspPose  # a^R executed in s
+    pre_success: bool
+    image_lifted: np.ndarray | None = None  # s+ (None when the grasp failed)
+    held_before: GraspPose | None = None  # a^{R+} in s+
+    force_applied: bool = False
+    image_after: np.ndarray | None = None  # s++
+    held_after: GraspPose | None = None  # a^{R+} in s++ (None if snatched)
+    snatched: bool | None = None  # s++ terminal
+    true_label: ForceLabel | None = None
+
+    def __post_init__(self) -> None:
+        if self.snatched and not self.pre_success:
+            raise ValueError(f"episode {self.episode}: snatched without a successful grasp")
+        if self.force_applied:
+            missing = [n for n in ("held_before", "snatched") if getattr(self, n) is None]
+            if missing:
+                raise ValueError(f"episode {self.episode}: a force was applied but {missing} "
+                                 "are missing")
+            if not self.snatched and self.held_after is None:
+                raise ValueError(f"episode {self.episode}: held after the force but no "
+                                 "held_after configuration")
+        for name in ("u", "v", "theta"):
+            if not np.isfinite(getattr(self.grasp, name)):
+                raise ValueError(f"episode {self.episode}: grasp {name} is not finite")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What ``Learner.observe`` made of a transition."""
+
+    label: ForceLabel | None  # None when no force was applied
+    classification: ForceClassification | None
+    reward: Reward | None  # None when ignored
+    recorded: bool
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Settings of Algorithm 1 and of the updates of W."""
+
+    kind: str = "mixed"  # "mixed" (force classification) or "baseline" (all adversarial)
+    alpha: float = 1.0  # Eq. 2 trade-off between grasping and withstanding the force
+    unclassified_iterations: int = 25  # first iterations treat every force as adversarial
+    learning_rate: float = 1e-3
+    weight_decay: float = 1e-4
+    batch_size: int = 64
+    updates_per_iteration: int = 25  # gradient steps after each batch of episodes
+    vote_samples: int = 17  # grasp samples of the classification vote
+    vote_sigma_px: float = 9.0  # sigma of N(0, Sigma) around the held configuration
+    augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.kind not in LEARNER_KINDS:
+            raise ValueError(f"unknown learner kind {self.kind!r}: expected {LEARNER_KINDS}")
+        for name in ("learning_rate", "batch_size", "updates_per_iteration", "vote_samples"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"LearnerConfig.{name} must be positive")
+        if self.unclassified_iterations < 0 or self.vote_sigma_px < 0:
+            raise ValueError("unclassified_iterations and vote_sigma_px must be >= 0")
+
+
+class ReplayData:
+    """The recorded (patch of s, angle index of a^R, training target) triples."""
+
+    def __init__(self, patch_size: int) -> None:
+        self.patch_size = patch_size
+        self._patches: list[np.ndarray] = []
+        self._angles: list[int] = []
+        self._targets: list[float] = []
+
+    def __len__(self) -> int:
+        return len(self._targets)
+
+    def add(self, patch: np.ndarray, angle_index: int, target: float) -> None:
+        self._patches.append(patch)
+        self._angles.append(int(angle_index))
+        self._targets.append(float(target))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return (np.stack(self._patches) if self._patches else
+                np.zeros((0, self.patch_size, self.patch_size, 3), np.uint8),
+                np.array(self._angles, np.int64), np.array(self._targets, np.float32))
+
+    def targets(self) -> np.ndarray:
+        return np.array(self._targets, np.float32)
+
+
+@dataclass
+class LearnerStats:
+    """Counters over the learner's life (for logs, diagnostics and reports)."""
+
+    observed: int = 0
+    recorded: int = 0
+    ignored_collaborative: int = 0
+    forces: int = 0
+    labelled_adversarial: int = 0
+    losses: list[float] = field(default_factory=list)
+
+
+class Learner:
+    """Algorithm 1 around a grasp CNN W.
+
+    Parameters
+    ----------
+    net:
+        The grasp CNN; trained in place.
+    config:
+        See ``LearnerConfig``.
+    predictor:
+        Predicted reward R_s(a) used by the vote; default: the net's own
+        (``reward_predictor(net)``).
+    """
+
+    def __init__(self, net: GraspNet, config: LearnerConfig | None = None,
+                 predictor: RewardPredictor | None = None) -> None:
+        self.net = net
+        self.config = config or LearnerConfig()
+        self.iteration = 0
+        self.data = ReplayData(net.patch_size)
+        self.stats = LearnerStats()
+        self.rng = np.random.default_rng(self.config.seed)
+        self._torch_gen = torch.Generator().manual_seed(self.config.seed)
+        self.optimizer = torch.optim.Adam(net.parameters(), lr=self.config.learning_rate,
+                                          weight_decay=self.config.weight_decay)
+        self._voting = VotingForceClassifier(predictor or reward_predictor(net),
+                                             self.config.vote_samples,
+                                             self.config.vote_sigma_px)
+        self._always = AlwaysAdversarial()
+
+    def fork(self, kind: str) -> Learner:
+        """An independent copy (net, optimizer, data, iteration) that continues as
+        ``kind``: both learners of the paper share the prior and the first iterations."""
+        import copy
+        import dataclasses
+
+        net = copy.deepcopy(self.net)
+        child = Learner(net, dataclasses.replace(self.config, kind=kind))
+        child.optimizer.load_state_dict(self.optimizer.state_dict())
+        child.iteration = self.iteration
+        child.data = copy.deepcopy(self.data)
+        child.stats = copy.deepcopy(self.stats)
+        child.rng = copy.deepcopy(self.rng)
+        return child
+
+    # ------------------------------------------------------------- Algorithm 1
+    @property
+    def classifying(self) -> bool:
+        """Whether forces are classified now (mixed learner, past the prior phase)."""
+        return (self.config.kind == "mixed"
+                and self.iteration >= self.config.unclassified_iterations)
+
+    def classify(self, t: Transition) -> ForceClassification:
+        """Label the force of ``t`` (Algorithm 1, lines 9-17)."""
+        classifier = self._voting if self.classifying else self._always
+        if self.classifying and not t.snatched and (t.image_lifted is None
+                                                    or t.image_after is None):
+            raise ValueError(f"episode {t.episode}: classifying a force needs the images "
+                             "s+ and s++")
+        held_after = t.held_after if t.held_after is not None else t.held_before
+        return classifier(t.image_lifted, t.image_after, t.held_before, held_after,
+                          bool(t.snatched), self.rng)
+
+    def observe(self, t: Transition) -> Decision:
+        """Decide what to learn from one episode and record it (lines 6-21)."""
+        self.stats.observed += 1
+        if not t.pre_success:
+            reward = robot_reward(False, None, self.config.alpha)
+            self.record(t.image, t.grasp, reward)
+            return Decision(None, None, reward, True)
+        if not t.force_applied:
+            # Grasp-only data (the initialisation on R^R): held = +1.
+            reward = robot_reward(True, None, self.config.alpha)
+            self.record(t.image, t.grasp, reward)
+            return Decision(None, None, reward, True)
+        self.stats.forces += 1
+        classification = self.classify(t)
+        if classification.label is ForceLabel.COLLABORATIVE:
+            self.stats.ignored_collaborative += 1
+            return Decision(classification.label, classification, None, False)
+        self.stats.labelled_adversarial += 1
+        reward = robot_reward(True, bool(t.snatched), self.config.alpha)
+        self.record(t.image, t.grasp, reward)
+        return Decision(classification.label, classification, reward, True)
+
+    def record(self, image: np.ndarray, grasp: GraspPose, reward: Reward) -> None:
+        """Record (s, a^R, r) (line 21)."""
+        patch = extract_patches(image, np.array([[grasp.u, grasp.v]]), self.net.patch_size)[0]
+        angle = nearest_angle_index(grasp.theta, self.net.num_angles)
+        self.data.add(patch, angle, reward_to_target(reward.total))
+        self.stats.recorded += 1
+
+    def update(self, steps: int | None = None) -> float:
+        """Train W on the recorded data (line 22); returns the mean loss. Ends an iteration."""
+        steps = self.config.updates_per_iteration if steps is None else steps
+        self.iteration += 1
+        if len(self.data) == 0 or steps == 0:
+            return float("nan")
+        patches, angles, targets = self.data.arrays()
+        self.net.train()
+        losses = []
+        for _ in range(steps):
+            idx = torch.randint(len(targets), (min(self.config.batch_size, len(targets)),),
+                                generator=self._torch_gen).numpy()
+            batch, batch_angles = self._augment(patches[idx], angles[idx])
+            x = _to_input(batch)
+            logits = self.net(x)
+            chosen = logits[torch.arange(len(idx)), torch.from_numpy(batch_angles)]
+            loss = torch.nn.functional.binary_cross_entropy_with_logits(
+                chosen, torch.from_numpy(targets[idx]))
+            self.optimizer.zero_grad()
+            loss.backward()
+            self.optimizer.step()
+            losses.append(float(loss.detach()))
+        self.net.eval()
+        mean = float(np.mean(losses))
+        self.stats.losses.append(mean)
+        return mean
+
+    def _augment(self, patches: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mirror patches at random: a mirror image maps a grasp at theta to pi - theta
+        (angle bin k -> (Na - k) mod Na) and keeps its outcome, since the physics and
+        the force distribution are mirror-symmetric."""
+        if not self.config.augment:
+            return patches, angles
+        na = self.net.num_angles
+        flip_u = self.rng.random(len(angles)) < 0.5
+        flip_v = self.rng.random(len(angles)) < 0.5
+        out = patches.copy()
+        out[flip_u] = out[flip_u][:, :, ::-1]
+        out[flip_v] = out[flip_v][:, ::-1, :]
+        # The patch centre sits at index P//2: mirroring an even-sized patch moves it by
+        # one pixel, which the grasp's own pixel rounding already allows.
+        mirrored = flip_u ^ flip_v
+        angles = np.where(mirrored, (na - angles) % na, angles)
+        return out, angles
+
+
+def _to_input(patches: np.ndarray) -> torch.Tensor:
+    from mixadv_ros.learning.grasp_net import preprocess
+
+    return preprocess(np.ascontiguousarray(patches))

@@ -1,0 +1,54 @@
+"""The second agents: the paper's random one and the scripted roles."""
+
+import numpy as np
+import pytest
+
+from mixadv_ros.cell import Direction
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.learning.agents import (
+    AdversarialAgent,
+    CollaborativeAgent,
+    Intent,
+    MixedAgent,
+    RandomAgent,
+    make_agent,
+)
+
+FORCES = ForceRange(base=2.0, low=1.0, high=3.0)  # 2 .. 6 N
+
+
+def test_random_agent_draws_all_directions_within_the_range():
+    rng = np.random.default_rng(0)
+    forces = [RandomAgent(FORCES).act(rng, None, 1.0) for _ in range(400)]
+    assert {f.direction for f in forces} == set(Direction)
+    magnitudes = np.array([f.magnitude for f in forces])
+    assert magnitudes.min() >= 2.0 and magnitudes.max() <= 6.0
+    assert all(f.intent is Intent.UNKNOWN for f in forces)
+    scaled = RandomAgent(FORCES).act(rng, None, 2.0)
+    assert 4.0 <= scaled.magnitude <= 12.0
+
+
+def test_adversarial_agent_twists_and_collaborative_agent_aligns():
+    rng = np.random.default_rng(1)
+    arm = np.array([0.08, 0.01])  # centre of mass 8 cm to the right of the grasp
+    adversarial = AdversarialAgent(FORCES).act(rng, arm, 1.0)
+    assert adversarial.direction in (Direction.INWARD, Direction.OUTWARD)  # perpendicular
+    assert adversarial.magnitude >= 4.0 and adversarial.intent is Intent.ADVERSARIAL
+    collaborative = CollaborativeAgent(FORCES).act(rng, arm, 1.0)
+    assert collaborative.direction is Direction.LEFT  # pushes the centre of mass to the grasp
+    assert collaborative.magnitude <= 4.0 and collaborative.intent is Intent.COLLABORATIVE
+
+
+def test_mixed_agent_helps_with_the_given_probability():
+    rng = np.random.default_rng(2)
+    intents = [MixedAgent(0.3, FORCES).act(rng, np.array([0.0, 0.05]), 1.0).intent
+               for _ in range(2000)]
+    share = np.mean([i is Intent.COLLABORATIVE for i in intents])
+    assert share == pytest.approx(0.3, abs=0.04)
+
+
+def test_bad_agent_settings():
+    with pytest.raises(ValueError, match="p_help"):
+        MixedAgent(1.5)
+    with pytest.raises(ValueError, match="unknown second agent 'friendly'"):
+        make_agent("friendly")

@@ -1,0 +1,118 @@
+"""Algorithm 1: what the baseline and the mixed learner learn from each episode."""
+
+import numpy as np
+import pytest
+import torch
+
+from mixadv_ros.learning.algorithm import Learner, LearnerConfig, Transition
+from mixadv_ros.learning.force_classifier import ForceLabel
+from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
+from mixadv_ros.learning.policy import GraspPose
+
+NET = GraspNetConfig(patch_size=48)
+IMAGE = np.full((96, 96, 3), 120, np.uint8)
+GRASP = GraspPose(48.0, 48.0, 0.5)
+
+
+def _force(snatched: bool, episode: int = 0) -> Transition:
+    return Transition(episode, IMAGE, GRASP, True, IMAGE, GRASP, True, IMAGE,
+                      None if snatched else GRASP, snatched)
+
+
+def _learner(kind: str, predictor=None, unclassified: int = 0) -> Learner:
+    torch.manual_seed(0)
+    config = LearnerConfig(kind=kind, unclassified_iterations=unclassified, seed=0)
+    return Learner(GraspNet(NET), config, predictor)
+
+
+def rising(image, u, v, theta):
+    """Fake R_s: s++ (the image marked with 200) scores higher than s+."""
+    return np.full(len(np.atleast_1d(u)), 0.5 if image[0, 0, 0] == 200 else 0.1)
+
+
+def test_failed_grasp_is_recorded_with_minus_one():
+    learner = _learner("mixed")
+    decision = learner.observe(Transition(0, IMAGE, GRASP, False))
+    assert decision.recorded and decision.reward.total == -1 and decision.label is None
+    assert learner.data.targets().tolist() == [0.0]  # (r + 1) / 2
+
+
+def test_baseline_records_every_force_as_adversarial():
+    learner = _learner("baseline", rising)
+    after = IMAGE.copy()
+    after[0, 0] = 200
+    held = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, after, GRASP, False)
+    decision = learner.observe(held)
+    assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 1
+    snatched = learner.observe(_force(True))
+    assert snatched.reward.total == 0
+    assert learner.data.targets().tolist() == [1.0, 0.5]
+
+
+def test_mixed_learner_ignores_a_force_that_raised_the_predicted_reward():
+    learner = _learner("mixed", rising)
+    after = IMAGE.copy()
+    after[0, 0] = 200
+    t = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, after, GRASP, False)
+    decision = learner.observe(t)
+    assert decision.label is ForceLabel.COLLABORATIVE and not decision.recorded
+    assert decision.classification.votes_collaborative == 17
+    assert len(learner.data) == 0 and learner.stats.ignored_collaborative == 1
+    # the reverse (quality fell) is an ineffective adversarial force: recorded as +1
+    reverse = Transition(1, after, GRASP, True, after, GRASP, True, IMAGE, GRASP, False)
+    assert learner.observe(reverse).reward.total == 1
+
+
+def test_mixed_learner_treats_all_forces_as_adversarial_during_the_prior_phase():
+    learner = _learner("mixed", rising, unclassified=2)
+    after = IMAGE.copy()
+    after[0, 0] = 200
+    t = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, after, GRASP, False)
+    assert learner.observe(t).label is ForceLabel.ADVERSARIAL
+    learner.update(1)
+    learner.update(1)
+    assert learner.classifying and learner.observe(t).label is ForceLabel.COLLABORATIVE
+
+
+def test_a_snatch_is_adversarial_for_the_mixed_learner():
+    learner = _learner("mixed", rising)
+    decision = learner.observe(_force(True))
+    assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 0
+
+
+def test_update_fits_the_recorded_targets():
+    learner = _learner("baseline")
+    rng = np.random.default_rng(0)
+    for k in range(40):
+        bright = k % 2 == 0
+        image = np.full((96, 96, 3), 230 if bright else 30, np.uint8)
+        image += rng.integers(0, 10, image.shape, dtype=np.uint8)
+        learner.observe(Transition(k, image, GRASP, bright))
+    first = learner.update(3)
+    for _ in range(4):
+        last = learner.update(15)
+    assert last < first * 0.5
+    assert learner.iteration == 5
+
+
+def test_fork_is_independent_of_its_parent():
+    parent = _learner("baseline")
+    parent.observe(Transition(0, IMAGE, GRASP, False))
+    child = parent.fork("mixed")
+    assert child.config.kind == "mixed" and len(child.data) == 1
+    before = [p.detach().clone() for p in parent.net.parameters()]
+    child.observe(Transition(1, IMAGE, GRASP, True))
+    child.update(3)
+    assert len(parent.data) == 1
+    assert all(torch.equal(a, b) for a, b in zip(before, parent.net.parameters(), strict=True))
+
+
+def test_inconsistent_transitions_are_refused():
+    with pytest.raises(ValueError, match="snatched without a successful grasp"):
+        Transition(0, IMAGE, GRASP, False, snatched=True)
+    with pytest.raises(ValueError, match="missing"):
+        Transition(0, IMAGE, GRASP, True, force_applied=True)
+    with pytest.raises(ValueError, match="not finite"):
+        Transition(0, IMAGE, GraspPose(float("nan"), 1.0, 0.0), False)
+    with pytest.raises(ValueError, match="unknown learner kind"):
+        LearnerConfig(kind="greedy")

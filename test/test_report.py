@@ -1,0 +1,240 @@
+"""The evaluation report: files written, markdown cells against the data and the paper,
+CSV round trips, figures, refusals."""
+
+import math
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from mixadv_ros.experiment.report import (
+    PAPER,
+    plot_reward_maps,
+    read_classification_csv,
+    read_results_csv,
+    write_report,
+)
+from mixadv_ros.experiment.stats import (
+    BASELINE,
+    LEARNERS,
+    MIXED,
+    OBJECT_ORDER,
+    ForceRecord,
+    TestResult,
+    compare_learners,
+    two_way_anova,
+)
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def make_results() -> list[TestResult]:
+    rng = np.random.default_rng(3)
+    results = []
+    for name in OBJECT_ORDER:
+        for learner in LEARNERS:
+            for test in range(1, 6):
+                pre = int(rng.binomial(98, 0.85))
+                post = int(rng.binomial(pre, 0.85 if learner == MIXED else 0.6))
+                results.append(TestResult(name, learner, test, 98, pre, post))
+    return results
+
+
+def make_records() -> list[ForceRecord]:
+    adv, col = "adversarial", "collaborative"
+    records = [ForceRecord("bottle", adv, adv)] * 10 + [ForceRecord("bottle", adv, col)] * 4
+    records += [ForceRecord("bottle", col, col)] * 19 + [ForceRecord("bottle", col, adv)] * 6
+    records += [ForceRecord("bar", adv, adv), ForceRecord("bar", col, adv)]
+    return records
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    results, records = make_results(), make_records()
+    files = write_report(
+        out, results, records, seeds={"train": 11, "test": 12}, extra=["training took 42 s"]
+    )
+    return files, results, records, files.report_md.read_text(encoding="utf-8")
+
+
+def table_after(markdown: str, heading: str) -> list[dict[str, str]]:
+    """The first markdown table after ``heading``, as dicts from header to cell."""
+    lines = markdown.splitlines()
+    start = lines.index(heading)
+    table = []
+    for line in lines[start + 1:]:
+        if line.startswith("|"):
+            table.append([cell.strip() for cell in line.strip("|").split("|")])
+        elif table:
+            break
+    header, _, *rows = table
+    return [dict(zip(header, row, strict=True)) for row in rows]
+
+
+def row_of(rows: list[dict[str, str]], column: str, value: str) -> dict[str, str]:
+    matches = [row for row in rows if row[column] == value]
+    assert len(matches) == 1, (value, rows)
+    return matches[0]
+
+
+def mean_of(results, name, learner, attribute):
+    return np.mean([getattr(r, attribute) for r in results
+                    if r.object == name and r.learner == learner])
+
+
+def test_all_files_are_written(report):
+    files, *_ = report
+    names = {path.name for path in files.paths()}
+    assert names == {
+        "results.csv", "classification.csv", "report.md", "fig5_averages.png",
+        "fig6_per_test.png",
+    }
+    assert all(path.is_file() and path.stat().st_size > 0 for path in files.paths())
+    assert len({path.parent for path in files.paths()}) == 1
+
+
+def test_table_one_holds_measured_and_paper_pre_success_rates(report):
+    _, results, _, markdown = report
+    rows = table_after(markdown, "## Table I: pre-success rate (%), mean over tests")
+    assert [row["object"] for row in rows] == list(OBJECT_ORDER)
+    bar = row_of(rows, "object", "bar")
+    expected = 100 * mean_of(results, "bar", MIXED, "pre_success_rate")
+    assert float(bar["with force classification"]) == pytest.approx(expected, abs=0.005)
+    expected = 100 * mean_of(results, "bar", BASELINE, "pre_success_rate")
+    assert float(bar["without force classification"]) == pytest.approx(expected, abs=0.005)
+    assert bar["paper: finetuned baseline"] == "83.38"
+    assert row_of(rows, "object", "round_nut")["paper: finetuned baseline"] == "91.86"
+
+
+def test_table_two_holds_counts_and_paper_fractions(report):
+    _, _, _, markdown = report
+    rows = table_after(
+        markdown, "## Table II: force classification (detected / total per true class)"
+    )
+    bottle = [row for row in rows if row["object"] == "bottle"]
+    assert [(r["force"], r["detected / total"], r["fraction"], r["paper"]) for r in bottle] == [
+        ("adversarial", "10/14", "0.714", "0.714"),
+        ("collaborative", "19/25", "0.760", "0.760"),
+    ]
+    bar = [row for row in rows if row["object"] == "bar"]
+    bar_cells = [(r["detected / total"], r["paper"]) for r in bar]
+    assert bar_cells == [("1/1", "0.861"), ("0/1", "0.828")]
+
+
+def test_tables_three_and_four_follow_the_papers_layout(report):
+    _, results, _, markdown = report
+    rows = table_after(markdown, "## Table III: post-successes per test (of 98 episodes)")
+    assert [row["test #"] for row in rows] == ["1", "2", "3", "4", "5", "average", "paper average"]
+    third = next(r for r in results if (r.object, r.learner, r.test) == ("half_nut", BASELINE, 3))
+    assert row_of(rows, "test #", "3")["half_nut without"] == str(third.post_success)
+    average = row_of(rows, "test #", "average")
+    expected = mean_of(results, "round_nut", MIXED, "post_success")
+    assert float(average["round_nut with"]) == pytest.approx(expected, abs=0.05)
+    paper = row_of(rows, "test #", "paper average")
+    assert (paper["round_nut with"], paper["round_nut without"]) == ("73.0", "23.8")
+    assert (paper["t_shape with"], paper["t_shape without"]) == ("71.6", "64.6")
+
+    rows = table_after(markdown, "## Table IV: robust rates per test")
+    average = row_of(rows, "test #", "average")
+    expected = mean_of(results, "bottle", BASELINE, "robust_rate")
+    assert float(average["bottle without"]) == pytest.approx(expected, abs=5e-4)
+    paper = row_of(rows, "test #", "paper average")
+    assert (paper["bottle with"], paper["bottle without"]) == ("0.808", "0.652")
+    assert paper["bar without"] == "0.945"
+
+
+def test_statistics_sections_agree_with_the_statistics(report):
+    _, results, _, markdown = report
+    rows = table_after(markdown, "### post_success")  # first: the ANOVA section
+    learner = row_of(rows, "term", "learner")
+    assert float(learner["p"]) == pytest.approx(
+        two_way_anova(results, "post_success").term("learner").p, rel=1e-2
+    )
+    tukey = table_after(markdown, "## Post-hoc Tukey HSD (with - without, FWER = 0.05)")
+    assert len(tukey) == 2 * (2 + len(OBJECT_ORDER))
+    overall = [row for row in tukey if row["scope"] == "all objects (two-way error)"]
+    assert [row["measure"] for row in overall] == ["post_success", "robust_rate"]
+    assert [row["reject"] for row in overall] == ["yes", "yes"]  # 0.85 vs 0.6 by construction
+    assert float(overall[0]["mean diff"]) == pytest.approx(
+        np.mean([r.post_success for r in results if r.learner == MIXED])
+        - np.mean([r.post_success for r in results if r.learner == BASELINE]),
+        abs=1e-4,
+    )
+
+    section = markdown[markdown.index("## Per-object comparison"):]
+    rows = table_after(section, "### robust_rate")
+    comparison = compare_learners(results, "robust_rate").for_object("t_shape")
+    t_shape = row_of(rows, "object", "t_shape")
+    assert float(t_shape["with"]) == pytest.approx(comparison.mean_mixed, abs=5e-4)
+    assert float(t_shape["difference"]) == pytest.approx(comparison.difference, abs=5e-4)
+    assert (t_shape["paper with"], t_shape["paper without"]) == ("0.827", "0.786")
+    assert "paper: higher on 4 of 5" in section
+
+
+def test_run_section_lists_seeds_and_extra_lines(report):
+    *_, markdown = report
+    assert "- seed train: 11" in markdown and "- seed test: 12" in markdown
+    assert "- training took 42 s" in markdown
+
+
+def test_csv_files_round_trip(report):
+    files, results, records, _ = report
+    assert sorted(read_results_csv(files.results_csv), key=repr) == sorted(results, key=repr)
+    assert read_classification_csv(files.classification_csv) == records
+    header = files.results_csv.read_text().splitlines()[0].split(",")
+    assert header[:6] == ["object", "learner", "test", "episodes", "pre_success", "post_success"]
+    assert "robust_rate" in header
+
+
+def test_figures_are_non_empty_pngs(report):
+    files, *_ = report
+    for path in (files.fig5, files.fig6):
+        assert path.read_bytes()[:8] == PNG_MAGIC
+        pixels = imread(path)
+        assert pixels.shape[0] > 200 and pixels.shape[1] > 400
+        assert pixels[..., :3].std() > 0.05  # something was drawn
+
+
+def test_reward_maps_plot_and_its_refusals(tmp_path):
+    rng = np.random.default_rng(0)
+    image = rng.integers(0, 256, (40, 50, 3), dtype=np.uint8)
+    truth = rng.random((40, 50))
+    predicted = np.clip(truth + 0.1, 0.0, 1.0)
+    path = plot_reward_maps(tmp_path / "fig4.png", image, truth, predicted, title="bottle")
+    assert path.read_bytes()[:8] == PNG_MAGIC and imread(path)[..., :3].std() > 0.05
+    with pytest.raises(ValueError, match="uint8"):
+        plot_reward_maps(tmp_path / "x.png", image.astype(float), truth, predicted)
+    with pytest.raises(ValueError, match="ground_truth map has shape"):
+        plot_reward_maps(tmp_path / "x.png", image, truth[:, :10], predicted)
+    with pytest.raises(ValueError, match=r"predicted map must hold finite values in \[0, 1\]"):
+        plot_reward_maps(tmp_path / "x.png", image, truth, predicted + 1.0)
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_report_without_force_records(tmp_path):
+    results = make_results()
+    files = write_report(tmp_path, results)
+    markdown = files.report_md.read_text(encoding="utf-8")
+    assert "No force records were given." in markdown and "- seeds: none" in markdown
+    assert read_classification_csv(files.classification_csv) == []
+
+
+def test_bad_results_are_refused_before_anything_is_written(tmp_path):
+    out = tmp_path / "out"
+    only_mixed = [r for r in make_results() if r.learner == MIXED]
+    with pytest.raises(ValueError, match="single learner"):
+        write_report(out, only_mixed, make_records())
+    assert not out.exists()
+    with pytest.raises(ValueError, match="no test results"):
+        write_report(out, [])
+
+
+def test_paper_constant_holds_the_papers_numbers():
+    assert PAPER.robust_rate["round_nut"] == {MIXED: 0.869, BASELINE: 0.259}
+    assert PAPER.post_success["bottle"] == {MIXED: 49.4, BASELINE: 52.4}
+    assert PAPER.classification["half_nut"] == {"adversarial": 0.876, "collaborative": 0.704}
+    assert PAPER.pre_success_pct["t_shape"] == 82.18
+    for table in (PAPER.robust_rate, PAPER.post_success, PAPER.classification):
+        assert list(table) == list(OBJECT_ORDER)
+    assert not any(math.isnan(v) for v in PAPER.pre_success_pct.values())
