@@ -31,6 +31,13 @@ setup(
             "cell_demo = mixadv_ros.cell.demo:main",
             "robustness_map = mixadv_ros.cell.robustness:main",
             "cell_benchmark = mixadv_ros.cell.benchmark:main",
+            "experiment = mixadv_ros.experiment.protocol:main",
+            "sim_bridge = mixadv_ros.nodes.sim_bridge:main",
+            "grasp_planner = mixadv_ros.nodes.grasp_planner:main",
+            "perturber = mixadv_ros.nodes.perturber:main",
+            "learner = mixadv_ros.nodes.learner:main",
+            "recorder = mixadv_ros.nodes.recorder:main",
+            "bringup = mixadv_ros.nodes.bringup:main",
         ],
     },
 )

@@ -113,10 +113,15 @@ class ObjectRun:
     training: dict[str, dict]
 
 
-def _train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: str,
+def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: str,
                      policy: GraspPolicy, agent, streams: EpisodeStreams,
                      config: ExperimentConfig, scale: float,
                      forces_log: list[ForceOutcome], state: dict) -> None:
+    """One iteration of Algorithm 1 (lines 3-22): M episodes, then one update of W.
+
+    ``state`` carries the episode counter and whether the last grasp failed (the
+    exploration rule) across iterations.
+    """
     for _ in range(config.episodes_per_iteration):
         label = learner.classifying and config.label_trials > 0
         result = safe_episode(cell, obj, policy, agent, streams, state["episode"],
@@ -200,7 +205,7 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
     state = {"episode": config.pretrain_episodes, "failed": False}
     t0 = time.perf_counter()
     for _ in range(config.unclassified_iterations):
-        _train_iteration(learner, cell, judge, obj, policy, agent, streams, config, scale,
+        train_iteration(learner, cell, judge, obj, policy, agent, streams, config, scale,
                          forces_log, state)
     seconds["shared_iterations"] = time.perf_counter() - t0
 
@@ -213,7 +218,7 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
         branch_streams = EpisodeStreams.from_seed([*seed, 1 + LEARNER_KINDS.index(kind)])
         branch_state = dict(state)
         while branch.iteration < config.iterations:
-            _train_iteration(branch, cell, judge, obj, branch_policy, agent, branch_streams,
+            train_iteration(branch, cell, judge, obj, branch_policy, agent, branch_streams,
                              config, scale, forces_log, branch_state)
         seconds[f"train_{kind}"] = time.perf_counter() - t0
         save_checkpoint(out_dir / f"{obj}_{kind}.safetensors", branch.net,
