@@ -149,13 +149,20 @@ def compute_map(obj: str, pose: ObjectPose | None = None,
     scores = np.zeros(len(tasks))
     invalid = 0
     start = time.perf_counter()
-    ctx = mp.get_context("fork")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(obj, cell_config)) as pool:
-        results = pool.imap_unordered(_score_point, tasks, chunksize=4)
+    def collect(results) -> None:
+        nonlocal invalid
         for index, score, bad in tqdm(results, total=len(tasks), disable=not progress,
                                       desc=f"robustness map {obj}", unit="pt"):
             scores[index] = score
             invalid += bad
+
+    if workers == 1:  # in this process (also from inside a worker of another pool)
+        _init_worker(obj, cell_config)
+        collect(map(_score_point, tasks))
+    else:
+        ctx = mp.get_context("fork")
+        with ctx.Pool(workers, initializer=_init_worker, initargs=(obj, cell_config)) as pool:
+            collect(pool.imap_unordered(_score_point, tasks, chunksize=4))
     grid_scores = scores.reshape(len(grid_v), len(grid_u))
     return RobustnessMap(
         object_name=Path(str(obj)).stem, pose=pose, grid_u=grid_u, grid_v=grid_v,

@@ -7,6 +7,7 @@ chooses, perturber pushes, learner observes); here they run in one process.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,6 +79,13 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     return total / trials
 
 
+def _moved(before: GraspConfiguration, after: GraspConfiguration,
+           position_px: float = 0.5, angle_rad: float = math.radians(0.5)) -> bool:
+    """Whether the held configuration changed by more than half a pixel or half a degree."""
+    turn = abs((after.theta - before.theta + math.pi / 2) % math.pi - math.pi / 2)
+    return math.hypot(after.u - before.u, after.v - before.v) > position_px or turn > angle_rad
+
+
 def run_episode(cell: RobotCell, obj: str, policy: GraspPolicy, agent: SecondAgent,
                 streams: EpisodeStreams, episode: int, previous_failed: bool = False,
                 scale: float = 1.0, apply_force: bool = True, judge: RobotCell | None = None,
@@ -130,6 +138,10 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     if judge is not None and label_trials > 0:
         if not perturbed.held:
             label = ForceLabel.ADVERSARIAL
+        elif not _moved(held_on_table, held_on_table_after):
+            # The object did not move in the fingers: the configuration, hence its true
+            # robustness, is unchanged (R(s++) = R(s+) counts as collaborative).
+            label = ForceLabel.COLLABORATIVE
         else:
             seed = int(streams.judge.integers(2**31))
             forces = forces or ForceRange()

@@ -54,6 +54,8 @@ class ExperimentConfig:
     p_help: float = 0.5  # mixed agent: probability of helping
     label_trials: int = 8  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
+    map_trials: int = 20  # grasps per point of the ground-truth map of Fig. 4 (0: no map)
+    map_grid_step: int = 10  # px between its grid points
     seed: int = 0
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
@@ -79,6 +81,7 @@ PROFILES: dict[str, ExperimentConfig] = {
         objects=("bar", "round_nut"), pretrain_episodes=250, pretrain_updates=300,
         iterations=8, episodes_per_iteration=6, unclassified_iterations=2,
         updates_per_iteration=15, tests=2, test_episodes=15, label_trials=3, num_patches=64,
+        map_trials=2, map_grid_step=20,
     ),
 }
 
@@ -138,7 +141,29 @@ def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: st
             forces_log.append(ForceOutcome(
                 obj, learner.config.kind, learner.iteration, t.true_label.value,
                 decision.label.value, result.force.intent.value, bool(t.snatched)))
-    learner.update()
+    loss = learner.update()
+    s = learner.stats
+    log.info("%s %s iteration %d: loss %.3f, %d recorded, %d forces, %d ignored as "
+             "collaborative", obj, learner.config.kind, learner.iteration, loss, len(learner.data),
+             s.forces, s.ignored_collaborative)
+
+
+def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPolicy,
+                   streams: EpisodeStreams, episodes: int, updates: int, scale: float) -> int:
+    """Initialise W on R^R only (the paper's prior, in place of Pinto et al.'s weights):
+    random grasps on the object, -1 failed / +1 lifted, then ``updates`` gradient steps.
+    Leaves the learner at iteration 0; returns how many grasps lifted."""
+    lifted = 0
+    agent = RandomAgent()  # never called: no force in this phase
+    for k in range(episodes):
+        result = safe_episode(cell, obj, policy, agent, streams, k, previous_failed=True,
+                              scale=scale, apply_force=False, images=False)
+        if result is not None:
+            lifted += result.transition.pre_success
+            learner.observe(result.transition)
+    learner.update(updates)
+    learner.iteration = 0
+    return lifted
 
 
 def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig, scale: float,
@@ -185,15 +210,8 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
                                          updates_per_iteration=config.updates_per_iteration))
     policy = GraspPolicy(net, policy_config)
     agent = make_agent(config.agent, ForceRange(), config.p_help)
-    lifted = 0
-    for k in range(config.pretrain_episodes):  # random grasps, R^R only
-        result = safe_episode(cell, obj, policy, agent, streams, k, previous_failed=True,
-                              scale=scale, apply_force=False, images=False)
-        if result is not None:
-            lifted += result.transition.pre_success
-            learner.observe(result.transition)
-    learner.update(config.pretrain_updates)
-    learner.iteration = 0
+    lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
+                            config.pretrain_updates, scale)
     seconds["pretrain"] = time.perf_counter() - start
     log.info("%s: initialised on %d random grasps (%.0f %% lifted) in %.0f s", obj,
              config.pretrain_episodes, 100 * lifted / config.pretrain_episodes,
@@ -227,9 +245,43 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
         t0 = time.perf_counter()
         tests += evaluate(branch.net, cell, obj, config, scale, kind, config.seed + 1000)
         seconds[f"test_{kind}"] = time.perf_counter() - t0
+        if kind == "mixed" and config.map_trials > 0:
+            t0 = time.perf_counter()
+            write_reward_maps(branch.net, obj, config, out_dir)
+            seconds["reward_maps"] = time.perf_counter() - t0
     cell.close()
     seconds["total"] = time.perf_counter() - start
     return ObjectRun(obj, tests, forces_log, seconds, training)
+
+
+def predicted_reward_map(net: GraspNet, image: np.ndarray) -> np.ndarray:
+    """The CNN's grasp-success prediction at every pixel, averaged over the Na angles
+    (comparable to the ground-truth map, which averages random orientations)."""
+    from mixadv_ros.cell.robustness import interpolate_grid
+
+    scores = net.dense_scores(image).mean(axis=0)
+    us, vs = net.dense_centres(*image.shape[:2])
+    return interpolate_grid(us.astype(float), vs.astype(float), scores, image.shape[0])
+
+
+def write_reward_maps(net: GraspNet, obj: str, config: ExperimentConfig, out_dir: Path) -> Path:
+    """Fig. 4: ground-truth robustness map beside the learned reward map, object at the
+    centre of the table."""
+    from mixadv_ros.cell.cell import ObjectPose
+    from mixadv_ros.cell.robustness import MapConfig, compute_map
+    from mixadv_ros.experiment.report import plot_reward_maps
+
+    pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
+    truth = compute_map(obj, pose, MapConfig(config.map_grid_step, config.map_trials,
+                                             seed=config.seed), workers=1, progress=False)
+    cell = RobotCell(render=True)
+    image = cell.reset(obj, pose=pose)
+    cell.close()
+    predicted = predicted_reward_map(net, image)
+    np.savez_compressed(out_dir / f"{obj}_reward_maps.npz", truth=truth.dense,
+                        predicted=predicted, image=image)
+    return plot_reward_maps(out_dir / f"fig4_{obj}.png", image, np.clip(truth.dense, 0, 1),
+                            np.clip(predicted, 0, 1), title=obj)
 
 
 def _run_object_job(args: tuple[str, ExperimentConfig, Path]) -> ObjectRun:
