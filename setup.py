@@ -32,6 +32,7 @@ setup(
             "robustness_map = mixadv_ros.cell.robustness:main",
             "cell_benchmark = mixadv_ros.cell.benchmark:main",
             "experiment = mixadv_ros.experiment.protocol:main",
+            "pretrain = mixadv_ros.experiment.pretrain:main",
             "sim_bridge = mixadv_ros.nodes.sim_bridge:main",
             "grasp_planner = mixadv_ros.nodes.grasp_planner:main",
             "perturber = mixadv_ros.nodes.perturber:main",
