@@ -12,7 +12,7 @@ export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 5 )))
 export MUJOCO_GL ?= egl
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv run test lint bench map clean
+.PHONY: venv run test lint bench map experiment pretrain clean
 
 venv: $(STAMP)
 
@@ -33,6 +33,13 @@ lint: $(STAMP)
 
 bench: $(STAMP)  ## speed benchmarks (numbers go into the README)
 	$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
+	$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
+
+experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick)
+	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick)
+
+pretrain: $(STAMP)  ## the R^R prior of one object: make pretrain OBJECT=bar
+	$(PY) -m mixadv_ros.experiment.pretrain --object $(or $(OBJECT),bar) --out $(OUT)/prior_$(or $(OBJECT),bar).safetensors
 
 map: $(STAMP)  ## one full paper-size ground-truth map: make map OBJECT=bottle
 	$(PY) -m mixadv_ros.cell.robustness --object $(or $(OBJECT),bottle) --out $(OUT)/maps
