@@ -32,8 +32,10 @@ def episodes_per_second(render: bool, episodes: int, seed: int = 0) -> dict[str,
     rng = np.random.default_rng(seed)
     forces = ForceRange()
     lifted = 0
+    per_outcome: dict[bool, list[float]] = {True: [], False: []}
     start = time.perf_counter()
     for k in range(episodes):
+        t0 = time.perf_counter()
         obj = PAPER_OBJECTS[k % len(PAPER_OBJECTS)]
         cell.reset(obj, seed=rng)
         pose = cell.initial_pose
@@ -43,10 +45,14 @@ def episodes_per_second(render: bool, episodes: int, seed: int = 0) -> dict[str,
         if outcome.pre_success:
             lifted += 1
             cell.perturb(*forces.sample(rng, resolve_object(obj).force_scale))
+        per_outcome[outcome.pre_success].append(time.perf_counter() - t0)
     seconds = time.perf_counter() - start
     cell.close()
+    lifted_s = float(np.mean(per_outcome[True])) if per_outcome[True] else float("nan")
+    failed_s = float(np.mean(per_outcome[False])) if per_outcome[False] else float("nan")
     return {"episodes": episodes, "seconds": seconds, "episodes_per_s": episodes / seconds,
-            "lift_fraction": lifted / episodes}
+            "lift_fraction": lifted / episodes, "lifted_episodes_per_s": 1.0 / lifted_s,
+            "failed_episodes_per_s": 1.0 / failed_s}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,9 +66,11 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     results = {"cpu_cores": os.cpu_count()}
     results["cell.no_render"] = episodes_per_second(False, args.episodes)
-    log.info("cell.no_render: %.1f episodes/s on one core (%d episodes, %.0f %% lifted)",
-             results["cell.no_render"]["episodes_per_s"], args.episodes,
-             100 * results["cell.no_render"]["lift_fraction"])
+    r = results["cell.no_render"]
+    log.info("cell.no_render: %.1f episodes/s on one core (%d episodes, %.0f %% lifted); "
+             "%.1f/s for episodes that lift and take a force, %.1f/s for failed grasps",
+             r["episodes_per_s"], args.episodes, 100 * r["lift_fraction"],
+             r["lifted_episodes_per_s"], r["failed_episodes_per_s"])
     results["cell.render"] = episodes_per_second(True, args.rendered_episodes)
     log.info("cell.render: %.1f episodes/s on one core (3 images of %d px per episode)",
              results["cell.render"]["episodes_per_s"], RobotCell().config.image_size)
