@@ -27,6 +27,7 @@ from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
 from mixadv_ros.experiment.episodes import EpisodeStreams, safe_episode
+from mixadv_ros.experiment.stats import ForceRecord, TestResult
 from mixadv_ros.learning.agents import AGENT_KINDS, RandomAgent, make_agent
 from mixadv_ros.learning.algorithm import LEARNER_KINDS, Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
@@ -87,16 +88,6 @@ PROFILES: dict[str, ExperimentConfig] = {
 
 
 @dataclass
-class TestOutcome:
-    object: str
-    learner: str
-    test: int
-    episodes: int
-    pre_success: int
-    post_success: int
-
-
-@dataclass
 class ForceOutcome:
     object: str
     learner: str
@@ -110,7 +101,7 @@ class ForceOutcome:
 @dataclass
 class ObjectRun:
     object: str
-    tests: list[TestOutcome]
+    tests: list[TestResult]
     forces: list[ForceOutcome]
     seconds: dict[str, float]
     training: dict[str, dict]
@@ -167,7 +158,7 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
 
 
 def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig, scale: float,
-             learner: str, seed: int) -> list[TestOutcome]:
+             learner: str, seed: int) -> list[TestResult]:
     """The paper's tests: greedy policy, no updates, random forces."""
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches,
                                                 exploration=ExplorationRule.OFF))
@@ -185,7 +176,7 @@ def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig,
             t = result.transition
             pre += t.pre_success
             post += bool(t.pre_success and not t.snatched)
-        outcomes.append(TestOutcome(obj, learner, test, config.test_episodes, pre, post))
+        outcomes.append(TestResult(obj, learner, test, config.test_episodes, pre, post))
         log.info("%s %s test %d: pre %d post %d of %d", obj, learner, test, pre, post,
                  config.test_episodes)
     return outcomes
@@ -227,7 +218,7 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
                          forces_log, state)
     seconds["shared_iterations"] = time.perf_counter() - t0
 
-    tests: list[TestOutcome] = []
+    tests: list[TestResult] = []
     training: dict[str, dict] = {}
     for kind in config.learners:
         t0 = time.perf_counter()
@@ -312,11 +303,10 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
 
 def _write_report(config: ExperimentConfig, runs: list[ObjectRun], out_dir: Path,
                   wall: float) -> None:
-    from mixadv_ros.experiment import report, stats
+    from mixadv_ros.experiment import report
 
-    results = [stats.TestResult(t.object, t.learner, t.test, t.episodes, t.pre_success,
-                                t.post_success) for r in runs for t in r.tests]
-    records = [stats.ForceRecord(f.object, f.true_label, f.predicted_label)
+    results = [t for r in runs for t in r.tests]
+    records = [ForceRecord(f.object, f.true_label, f.predicted_label)
                for r in runs for f in r.forces if f.learner == "mixed"]
     extra = [f"wall time {wall:.0f} s on {os.cpu_count()} cores"]
     extra += [f"{r.object}: " + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items())
