@@ -1,0 +1,19 @@
+# The second agent (mixadv_ros.nodes.perturber); load with
+#   ros2 run mixadv_ros perturber --ros-args --params-file config/perturber.yaml
+# In a namespaced cell (e.g. -r __ns:=/cell0) use the key /cell0/perturber or /**/perturber.
+/perturber:
+  ros__parameters:
+    mode: random           # random | adversarial | collaborative | mixed | teleop
+    p_help: 0.5            # mixed: probability of helping
+    seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)
+    # F ~ force_base * scale * U(force_low, force_high). Unset, the three come from the
+    # forces section of config/cell.yaml (3.5 N, 1.0, 2.9), so set them here only to
+    # depart from the cell's calibration:
+    # force_base: 3.5
+    # force_low: 1.0
+    # force_high: 2.9
+    force_scale: 0.0       # per-object scale; 0 = the object's force_scale
+    object: bar            # whose force_scale applies when force_scale is 0
+    teleop_window: 5.0     # teleop: s after episode/held to wait for the operator
+    teleop_gain: 20.0      # teleop: N per m/s of cmd_vel linear.x / linear.y
+    lever_arm_timeout: 1.0 # s to wait for ground_truth/lever_arm (adversarial/collaborative/mixed)

@@ -1,0 +1,13 @@
+# The simulated cell (mixadv_ros.nodes.sim_bridge); load with
+#   ros2 run mixadv_ros sim_bridge --ros-args --params-file config/sim_bridge.yaml
+# In a namespaced cell (e.g. -r __ns:=/cell0) use the key /cell0/sim_bridge or /**/sim_bridge.
+/sim_bridge:
+  ros__parameters:
+    object: bar            # built-in name (bottle, t_shape, bar, half_nut, round_nut) or MJCF path
+    seed: 0                # run seed: object poses = EpisodeStreams.from_seed(seed).cell (read-only)
+    cell_config: ""        # YAML with the cell's constants; "" = the installed config/cell.yaml
+    grasp_timeout: 10.0    # s to wait for grasp_command, then episode/aborted
+    force_timeout: 10.0    # s to wait for wrench_command, then episode/aborted
+    autostart: true        # run episodes back to back (false: only the reset service starts one)
+    max_episodes: 0        # episodes started automatically; 0 = unlimited
+    episode_period: 0.0    # s between the end of an episode and the next automatic start
