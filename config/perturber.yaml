@@ -1,7 +1,7 @@
 # The second agent (mixadv_ros.nodes.perturber); load with
 #   ros2 run mixadv_ros perturber --ros-args --params-file config/perturber.yaml
-# In a namespaced cell (e.g. -r __ns:=/cell0) use the key /cell0/perturber or /**/perturber.
-/perturber:
+# The key /**/perturber matches the node in any namespace (e.g. -r __ns:=/cell0).
+/**/perturber:
   ros__parameters:
     mode: random           # random | adversarial | collaborative | mixed | teleop
     p_help: 0.5            # mixed: probability of helping

@@ -1,7 +1,7 @@
 # The simulated cell (mixadv_ros.nodes.sim_bridge); load with
 #   ros2 run mixadv_ros sim_bridge --ros-args --params-file config/sim_bridge.yaml
-# In a namespaced cell (e.g. -r __ns:=/cell0) use the key /cell0/sim_bridge or /**/sim_bridge.
-/sim_bridge:
+# The key /**/sim_bridge matches the node in any namespace (e.g. -r __ns:=/cell0).
+/**/sim_bridge:
   ros__parameters:
     object: bar            # built-in name (bottle, t_shape, bar, half_nut, round_nut) or MJCF path
     seed: 0                # run seed: object poses = EpisodeStreams.from_seed(seed).cell (read-only)

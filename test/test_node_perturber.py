@@ -23,9 +23,13 @@ from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.learning.agents import make_agent
 from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key, stamp_from_key
-from mixadv_ros.nodes.perturber import CMD_VEL_STAMPED
-from mixadv_ros.nodes.sim_bridge import GROUND_TRUTH_LEVER_ARM, format_stamp
+from mixadv_ros.nodes.contract import (
+    CMD_VEL_STAMPED,
+    GROUND_TRUTH_LEVER_ARM,
+    episode_key,
+    format_stamp,
+    stamp_from_key,
+)
 
 NS = "/cell8"
 SEED = 5

@@ -22,8 +22,13 @@ from std_srvs.srv import Trigger
 from mixadv_ros.cell import Direction, RobotCell
 from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key, stamp_from_key
-from mixadv_ros.nodes.sim_bridge import GROUND_TRUTH_LEVER_ARM, direction_of_force, format_stamp
+from mixadv_ros.nodes.contract import (
+    GROUND_TRUTH_LEVER_ARM,
+    episode_key,
+    format_stamp,
+    stamp_from_key,
+)
+from mixadv_ros.nodes.sim_bridge import direction_of_force
 
 NS = "/cell7"
 SEED = 3

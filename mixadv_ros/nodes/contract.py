@@ -40,10 +40,13 @@ EPISODE_ABORTED = "episode/aborted"  # terminal: invalid episode, never learned 
 GRASP_COMMAND = "grasp_command"
 WRENCH_COMMAND = "wrench_command"
 CMD_VEL = "cmd_vel"
+CMD_VEL_STAMPED = "cmd_vel_stamped"  # TwistStamped beside the Twist of CMD_VEL
+GROUND_TRUTH_LEVER_ARM = "ground_truth/lever_arm"  # sim only: for the scripted roles
 TELEOP_WRENCH = "teleop/wrench"
 RESET_SERVICE = "reset"
 # --- global topics -----------------------------------------------------------------------
 WEIGHTS = "/weights"
+DIAGNOSTICS = "/diagnostics"
 
 TERMINAL_TOPICS = (EPISODE_GRASP_FAILED, EPISODE_WITHSTOOD, EPISODE_SNATCHED, EPISODE_ABORTED)
 
@@ -66,6 +69,11 @@ MAX_WRENCH_FORCE = 100.0  # N: larger commands are refused, not clipped
 def episode_key(stamp: Time) -> int:
     """The episode a message belongs to: its header stamp in nanoseconds."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def format_stamp(stamp: Time) -> str:
+    """A header stamp as ``sec.nanosec`` (how logs name an episode)."""
+    return f"{int(stamp.sec)}.{int(stamp.nanosec):09d}"
 
 
 def stamp_from_key(key: int) -> Time:

@@ -41,10 +41,15 @@ from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.learning.agents import AGENT_KINDS, make_agent
 from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key, stamp_from_key
-from mixadv_ros.nodes.sim_bridge import DIAGNOSTICS, GROUND_TRUTH_LEVER_ARM, format_stamp
+from mixadv_ros.nodes.contract import (
+    CMD_VEL_STAMPED,
+    DIAGNOSTICS,
+    GROUND_TRUTH_LEVER_ARM,
+    episode_key,
+    format_stamp,
+    stamp_from_key,
+)
 
-CMD_VEL_STAMPED = "cmd_vel_stamped"  # TwistStamped beside the Twist of contract.CMD_VEL
 MODES = (*AGENT_KINDS, "teleop")
 NEEDS_LEVER_ARM = ("adversarial", "collaborative", "mixed")
 KEEP_EPISODES = 100  # lever arms and answered stamps remembered

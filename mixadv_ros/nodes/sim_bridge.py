@@ -50,13 +50,17 @@ from mixadv_ros.cell.objects import load_object_spec, resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key, stamp_from_key
+from mixadv_ros.nodes.contract import (
+    DIAGNOSTICS,
+    GROUND_TRUTH_LEVER_ARM,
+    episode_key,
+    format_stamp,
+    stamp_from_key,
+)
 
-# Sim-only ground truth for the scripted perturber roles (msg_docs/topics.md): the
-# object's centre of mass minus the grasp centre, world x/y in metres, stamped with the
-# episode, published right before episode/held. A real cell does not publish it.
-GROUND_TRUTH_LEVER_ARM = "ground_truth/lever_arm"
-DIAGNOSTICS = "/diagnostics"
+# contract.GROUND_TRUTH_LEVER_ARM is sim-only ground truth for the scripted perturber
+# roles (msg_docs/topics.md): the object's centre of mass minus the grasp centre, world
+# x/y in metres, stamped with the episode, published right before episode/held.
 AXIS_TOLERANCE = 1e-6  # rad: a wrench this close to a direction counts as axis-aligned
 RETRY_PERIOD = 0.1  # s between checks for an episode/state subscriber
 FAILED_START_RETRY = 1.0  # s before retrying an episode whose reset failed
@@ -69,11 +73,6 @@ class Phase(enum.Enum):
     IDLE = "idle"  # no episode in progress
     WAIT_GRASP = "wait_grasp"  # s published, waiting for grasp_command
     WAIT_FORCE = "wait_force"  # s+ and held published, waiting for wrench_command
-
-
-def format_stamp(stamp) -> str:
-    """A header stamp as ``sec.nanosec`` (how logs name an episode)."""
-    return f"{int(stamp.sec)}.{int(stamp.nanosec):09d}"
 
 
 def direction_of_force(force: np.ndarray) -> tuple[Direction, float, float]:
