@@ -43,17 +43,17 @@ class ExperimentConfig:
 
     objects: tuple[str, ...] = PAPER_OBJECTS
     learners: tuple[str, ...] = LEARNER_KINDS
-    pretrain_episodes: int = 1200  # random grasps for the R^R initialisation
-    pretrain_updates: int = 1200
+    pretrain_episodes: int = 800  # random grasps for the R^R initialisation
+    pretrain_updates: int = 600
     iterations: int = 100  # batches of Algorithm 1
     episodes_per_iteration: int = 10  # M
     unclassified_iterations: int = 25  # first iterations: every force adversarial
-    updates_per_iteration: int = 25
+    updates_per_iteration: int = 12
     tests: int = 5
     test_episodes: int = 98
     agent: str = "mixed"  # the second agent during training
     p_help: float = 0.5  # mixed agent: probability of helping
-    label_trials: int = 8  # ground-truth robustness trials per configuration (Table II)
+    label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
     map_trials: int = 20  # grasps per point of the ground-truth map of Fig. 4 (0: no map)
     map_grid_step: int = 10  # px between its grid points

@@ -96,7 +96,7 @@ class LearnerConfig:
     learning_rate: float = 1e-3
     weight_decay: float = 1e-4
     batch_size: int = 64
-    updates_per_iteration: int = 25  # gradient steps after each batch of episodes
+    updates_per_iteration: int = 12  # gradient steps after each batch of episodes
     vote_samples: int = 17  # grasp samples of the classification vote
     vote_sigma_px: float = 9.0  # sigma of N(0, Sigma) around the held configuration
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
