@@ -1,0 +1,13 @@
+# The grasp planner node (mixadv_ros.nodes.grasp_planner), one per cell namespace.
+/**/grasp_planner:
+  ros__parameters:
+    seed: 0                       # run seed; the policy stream is role_seeds(seed)[1]
+    num_patches: 128              # Ng candidate patches per grasp (paper: 128)
+    exploration: after_failure    # after_failure (paper) | "off" (greedy) | epsilon
+                                  # (quote "off": YAML reads a bare off as false)
+    epsilon: 0.1                  # random-grasp probability under exploration=epsilon
+    initial_weights: ""           # checkpoint served until /weights arrive; "" = fresh net
+    sync_weights: false           # plan episode e only with weights of iteration >= e // M
+    episodes_per_iteration: 10    # M of the learner (for sync_weights)
+    terminal_wait: 1.0            # s a state waits for the previous episode's terminal
+    debug_image: false            # publish ~/debug_image (state + chosen grasp)

@@ -1,0 +1,348 @@
+"""ROS 2 node ``grasp_planner``: serves the grasp CNN W of one cell.
+
+For every ``episode/state`` (s, stamp T) it answers ``grasp_command`` (stamp T) with
+``GraspPolicy.act(s, rng, previous_failed)``: the chosen pixel is mapped onto the plane
+z = 0.02 m with the camera of ``camera/camera_info`` + ``camera/pose`` and sent as the
+grasp point with the finger axis's yaw. ``rng`` is the policy's own random stream
+``role_seeds(seed)[1]`` (``experiment.episodes.EpisodeStreams``), so a planner seeded
+like the in-process runner draws the same candidates.
+
+``previous_failed`` (the exploration rule) is whether the previous episode of the cell
+ended in ``episode/grasp_failed``; ``episode/withstood``/``episode/snatched`` reset it and
+``episode/aborted`` leaves it as it was, as in ``experiment.protocol.train_iteration``.
+States are answered in order, one at a time: a state waits until the terminal message of
+the episode planned before it has arrived (at most ``terminal_wait`` s, then it is
+planned with what is known and a warning is logged).
+
+With ``sync_weights`` the planner plans the e-th learnable episode (counted from its
+start) only with the learner's weights of iteration >= floor(e / episodes_per_iteration),
+queueing the state until they arrive: the graph then replays the in-process runner.
+A state whose episode ends (e.g. aborted by the bridge's timeout) while it waits is
+dropped from the queue.
+
+``/weights`` (latched) hot-swaps W; a blob that is truncated, foreign (another format,
+or another architecture than this planner's net) or non-finite is refused with the
+reason logged, and the planner keeps planning with the weights it has.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import OrderedDict, deque
+
+import numpy as np
+import rclpy
+import torch
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header, UInt8MultiArray
+
+from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.experiment.episodes import role_seeds
+from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
+from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
+from mixadv_ros.nodes import contract
+from mixadv_ros.nodes.contract import episode_key
+from mixadv_ros.nodes.learner import initial_net, weights_iteration
+
+GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to
+DEBUG_IMAGE = "~/debug_image"
+DIAGNOSTICS = "/diagnostics"
+DRAIN_PERIOD = 0.02  # s between checks of the queue while a state waits
+_REMEMBERED = 256  # planned episodes kept to match late terminals
+
+_PARAMETERS: dict[str, tuple[object, str, bool]] = {  # name: default, description, read-only
+    "seed": (0, "run seed; the policy's stream is role_seeds(seed)[1]", True),
+    "num_patches": (128, "Ng: candidate patches scored per grasp", False),
+    "exploration": ("after_failure", "after_failure (paper) | off (greedy) | epsilon", False),
+    "epsilon": (0.1, "probability of a random grasp under exploration=epsilon", False),
+    "initial_weights": ("", "checkpoint to serve until /weights arrive; '' = fresh net "
+                        "from seed", True),
+    "sync_weights": (False, "plan episode e only with weights of iteration >= "
+                     "floor(e / episodes_per_iteration) from /weights", True),
+    "episodes_per_iteration": (10, "M of the learner (for sync_weights)", True),
+    "terminal_wait": (1.0, "s a state waits for the previous episode's terminal message",
+                      False),
+    "debug_image": (False, "publish ~/debug_image: the state with the chosen grasp", False),
+}
+
+
+def check_parameter(name: str, value: object) -> str | None:
+    """Why ``value`` is not a valid ``name``, or None."""
+    if name == "seed" and not (isinstance(value, int) and value >= 0):
+        return f"seed must be an int >= 0, got {value!r}"
+    if name == "episodes_per_iteration" and not (isinstance(value, int) and value >= 0):
+        return f"episodes_per_iteration must be an int >= 0, got {value!r}"
+    if name == "terminal_wait" and not (isinstance(value, float) and 0.0 <= value < math.inf):
+        return f"terminal_wait must be a finite number of s >= 0, got {value!r}"
+    if name in ("num_patches", "exploration", "epsilon"):
+        try:
+            GraspPolicyConfig(**{name: value})
+        except ValueError as error:
+            return str(error)
+    return None
+
+
+def draw_grasp(image: np.ndarray, grasp: Grasp) -> np.ndarray:
+    """The state image with the grasp drawn: the finger-closing axis (red) and the
+    centre (green)."""
+    import cv2
+
+    out = np.ascontiguousarray(image.copy())
+    half = 18.0
+    du, dv = half * math.cos(grasp.theta), -half * math.sin(grasp.theta)  # CCW, v down
+    a = (int(round(grasp.u - du)), int(round(grasp.v - dv)))
+    b = (int(round(grasp.u + du)), int(round(grasp.v + dv)))
+    cv2.line(out, a, b, (255, 0, 0), 2, cv2.LINE_AA)
+    for end in (a, b):
+        cv2.circle(out, end, 3, (255, 0, 0), -1, cv2.LINE_AA)
+    cv2.circle(out, (int(round(grasp.u)), int(round(grasp.v))), 3, (0, 255, 0), -1, cv2.LINE_AA)
+    return out
+
+
+class GraspPlannerNode(Node):
+    """The ``grasp_planner`` node; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("grasp_planner")
+        self._ready = False
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        for name, (default, description, read_only) in _PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=description, read_only=read_only))
+        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        self.net = initial_net(p["initial_weights"], p["seed"])
+        self.net.eval()
+        self.policy = GraspPolicy(self.net, GraspPolicyConfig(
+            num_patches=p["num_patches"], exploration=p["exploration"], epsilon=p["epsilon"]))
+        self.rng = np.random.default_rng(role_seeds(p["seed"])[1])
+        self.sync = bool(p["sync_weights"]) and p["episodes_per_iteration"] > 0
+        self.episodes_per_iteration = p["episodes_per_iteration"]
+        self.terminal_wait = p["terminal_wait"]
+        self.debug = p["debug_image"]
+        self.weights_iteration: int | None = None  # of the last /weights taken
+        self._queue: deque[tuple[int, Image, float]] = deque()  # key, state, arrival
+        self._planned: OrderedDict[int, bool] = OrderedDict()  # key -> terminal arrived
+        self._waiting_for: int | None = None  # the last planned episode, until it ends
+        self._previous_failed = False
+        self._learnable_done = 0  # e: learnable terminals of planned episodes
+        self._last_key = -1
+        self._camera: TopCamera | None = None
+        self._info: CameraInfo | None = None
+        self._pose: PoseStamped | None = None
+        self.counters = {"planned": 0, "states_dropped": 0, "weights_taken": 0,
+                         "weights_refused": 0}
+        self.last_refusal = ""
+        self._grasp_pub = self.create_publisher(PoseStamped, contract.GRASP_COMMAND,
+                                                contract.EPISODE_QOS)
+        self._debug_pub = self.create_publisher(Image, DEBUG_IMAGE, contract.CAMERA_QOS)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
+        self.create_subscription(CameraInfo, contract.CAMERA_INFO, self._on_camera_info,
+                                 contract.LATCHED_QOS)
+        self.create_subscription(PoseStamped, contract.CAMERA_POSE, self._on_camera_pose,
+                                 contract.LATCHED_QOS)
+        self.create_subscription(Image, contract.EPISODE_STATE, self._on_state,
+                                 contract.EPISODE_QOS)
+        for topic in contract.TERMINAL_TOPICS:
+            self.create_subscription(Header, topic, lambda msg, t=topic: self._on_terminal(t, msg),
+                                     contract.EPISODE_QOS)
+        self.create_subscription(UInt8MultiArray, contract.WEIGHTS, self._on_weights,
+                                 contract.LATCHED_QOS)
+        self.create_timer(DRAIN_PERIOD, self._drain)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self._ready = True
+        source = p["initial_weights"] or f"a fresh net (seed {p['seed']})"
+        self.get_logger().info(
+            f"serving {source}; exploration {self.policy.config.exploration.value}, "
+            f"{self.policy.config.num_patches} patches"
+            + (f", sync with the learner every {self.episodes_per_iteration} episodes"
+               if self.sync else ""))
+
+    # ------------------------------------------------------------------ parameters
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name in _PARAMETERS:
+                reason = check_parameter(parameter.name, parameter.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+        if self._ready:
+            values = {p.name: p.value for p in parameters}
+            config = self.policy.config
+            changes = {k: values[k] for k in ("num_patches", "exploration", "epsilon")
+                       if k in values}
+            if changes:
+                fields = {"num_patches": config.num_patches, "epsilon": config.epsilon,
+                          "exploration": config.exploration, **changes}
+                try:
+                    self.policy.config = GraspPolicyConfig(**fields)
+                except ValueError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
+            self.terminal_wait = values.get("terminal_wait", self.terminal_wait)
+            self.debug = values.get("debug_image", self.debug)
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ inputs
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        self._info = msg
+        self._update_camera()
+
+    def _on_camera_pose(self, msg: PoseStamped) -> None:
+        self._pose = msg
+        self._update_camera()
+
+    def _update_camera(self) -> None:
+        if self._info is None or self._pose is None:
+            return
+        try:
+            self._camera = contract.camera_from_msgs(self._info, self._pose)
+        except ValueError as error:
+            self.get_logger().error(f"camera refused: {error}")
+
+    def _on_state(self, msg: Image) -> None:
+        key = episode_key(msg.header.stamp)
+        name = _name(key)
+        if key <= self._last_key or any(k == key for k, _, _ in self._queue):
+            self._drop_state(f"state {name}: stale or duplicate stamp")
+            return
+        size = None if self._info is None else (self._info.height, self._info.width)
+        try:
+            contract.image_from_msg(msg, size)
+        except ValueError as error:
+            self._drop_state(f"state {name}: {error}")
+            return
+        self._queue.append((key, msg, time.monotonic()))
+        self._drain()
+
+    def _on_terminal(self, topic: str, msg: Header) -> None:
+        key = episode_key(msg.stamp)
+        queued = [entry for entry in self._queue if entry[0] == key]
+        if queued:
+            self._queue.remove(queued[0])
+            self._drop_state(f"state {_name(key)}: its episode ended ({topic}) before it "
+                             "was planned")
+        elif self._planned.get(key) is False:
+            self._planned[key] = True
+            if topic != contract.EPISODE_ABORTED:
+                self._learnable_done += 1
+                if key == self._last_key:  # a late terminal of an older one changes nothing
+                    self._previous_failed = topic == contract.EPISODE_GRASP_FAILED
+            if key == self._waiting_for:
+                self._waiting_for = None
+        self._drain()
+
+    def _on_weights(self, msg: UInt8MultiArray) -> None:
+        try:
+            blob = contract.weights_from_msg(msg)
+            state = weights_from_bytes(blob, expected_config=self.net.config)
+        except (ValueError, CheckpointError) as error:
+            self.counters["weights_refused"] += 1
+            self.last_refusal = str(error)
+            self.get_logger().warning(f"refused weights: {error}; keeping the current weights")
+        else:
+            self.net.load_state_dict(state)
+            self.net.eval()
+            self.weights_iteration = weights_iteration(blob)
+            self.counters["weights_taken"] += 1
+            self.last_refusal = ""
+            self.get_logger().info(f"took the weights of iteration {self.weights_iteration} "
+                                   f"({len(blob)} bytes)")
+        self._publish_diagnostics()
+        self._drain()
+
+    # ------------------------------------------------------------------ planning
+    def _drain(self) -> None:
+        while self._queue:
+            key, msg, arrived = self._queue[0]
+            if self._camera is None:
+                return
+            if self._waiting_for is not None:
+                if time.monotonic() - arrived < self.terminal_wait:
+                    return
+                self.get_logger().warning(
+                    f"no terminal message for episode {_name(self._waiting_for)} after "
+                    f"{self.terminal_wait:g} s: planning {_name(key)} with previous_failed="
+                    f"{self._previous_failed}")
+                self._waiting_for = None
+            if self.sync:
+                needed = self._learnable_done // self.episodes_per_iteration
+                if self.weights_iteration is None or self.weights_iteration < needed:
+                    return
+            self._queue.popleft()
+            self._plan(key, msg)
+
+    def _plan(self, key: int, msg: Image) -> None:
+        camera = self._camera
+        try:
+            image = contract.image_from_msg(msg, (camera.height_px, camera.width))
+        except ValueError as error:
+            self._drop_state(f"state {_name(key)}: {error}")
+            return
+        grasp = self.policy.act(image, self.rng, previous_failed=self._previous_failed)
+        x, y = camera.pixel_to_world(grasp.u, grasp.v, GRASP_PLANE)
+        self._grasp_pub.publish(contract.pose_to_msg(x, y, GRASP_PLANE, grasp.theta,
+                                                     msg.header.stamp))
+        self._last_key = key
+        self._waiting_for = key
+        self._planned[key] = False
+        while len(self._planned) > _REMEMBERED:
+            self._planned.popitem(last=False)
+        self.counters["planned"] += 1
+        self.get_logger().info(
+            f"episode {_name(key)}: grasp (u {grasp.u:.0f}, v {grasp.v:.0f}, "
+            f"theta {math.degrees(grasp.theta):.0f} deg) p={grasp.probability:.3f}"
+            + (" explored" if grasp.explored else ""))
+        if self.debug:
+            self._debug_pub.publish(contract.image_to_msg(draw_grasp(image, grasp),
+                                                          msg.header.stamp))
+
+    def _drop_state(self, reason: str) -> None:
+        self.counters["states_dropped"] += 1
+        self.get_logger().warning(f"dropped {reason}")
+
+    def _publish_diagnostics(self) -> None:
+        level = DiagnosticStatus.WARN if self.last_refusal else DiagnosticStatus.OK
+        status = DiagnosticStatus(
+            level=level, name=self.get_fully_qualified_name(),
+            message=(f"refused weights: {self.last_refusal}" if self.last_refusal
+                     else f"{self.counters['planned']} grasps planned"))
+        values = {**self.counters, "weights_iteration": self.weights_iteration,
+                  "queued": len(self._queue), "previous_failed": self._previous_failed,
+                  "learnable_episodes": self._learnable_done}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_pub.publish(array)
+
+
+def _name(key: int) -> str:
+    return f"{key // 1_000_000_000}.{key % 1_000_000_000:09d}"
+
+
+def main(args: list[str] | None = None) -> int:
+    torch.set_num_threads(1)  # several nodes share a few cores
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GraspPlannerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParameterException, NameValidationException, CheckpointError,
+            ValueError) as error:
+        rclpy.logging.get_logger("grasp_planner").fatal(f"cannot run: {error}")
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

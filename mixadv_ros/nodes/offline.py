@@ -1,0 +1,137 @@
+"""Train the learner offline from a rosbag2 (e.g. written by the ``recorder`` node).
+
+The bag's messages are read in their recorded order, deserialised into the rclpy
+message classes, and fed to the same ``TransitionAssembler`` and the same
+``LearningRun`` schedule (``Learner.observe`` per transition, ``Learner.update`` after
+every M) as the live ``learner`` node, with the bag's receive times as the assembly
+clock. With the same settings and initial weights the result equals the live
+learner's weights on the same episodes.
+
+    python -m mixadv_ros.nodes.offline BAG --out CKPT [--params-file config/learner.yaml]
+        [--kind mixed] [--episodes-per-iteration 10] [--seed 0] ...
+
+(``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT ...`` is the same.)
+The checkpoint is written with its data-set and pending files beside it, so a learner
+node started with ``checkpoint:=CKPT`` continues from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+import torch
+import yaml
+from rclpy.serialization import deserialize_message
+from rosbags.rosbag2 import Reader
+
+from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, LearningRun
+from mixadv_ros.nodes.recorder import type_name
+from mixadv_ros.nodes.transitions import ASSEMBLER_TOPICS, TransitionAssembler, split_topic
+
+_LOG = logging.getLogger(__name__)
+
+
+def train_from_bag(bag: str | Path, config: LearnerNodeConfig,
+                   cells: list[str] | None = None, out: str | Path | None = None,
+                   log: logging.Logger | None = None) -> LearningRun:
+    """Learn from every complete episode in ``bag``.
+
+    Parameters
+    ----------
+    bag
+        The rosbag2 directory.
+    config
+        The learner's settings (``config.checkpoint`` is not read: training starts from
+        ``config.initial_weights``).
+    cells
+        Cell namespaces to learn from; None = every cell in the bag.
+    out
+        Checkpoint to write at the end (with its data-set and pending files); None = none.
+
+    Returns
+    -------
+    LearningRun
+        The trained run (``run.learner``, ``run.iteration``).
+    """
+    log = log or _LOG
+    run = LearningRun(config, store=None, log=log)
+    assembler = TransitionAssembler(config.assembly_timeout, logger=log)
+    with Reader(Path(bag)) as reader:
+        wanted = []
+        for connection in reader.connections:
+            split = split_topic(connection.topic, cells)
+            if split is None:
+                continue
+            expected = type_name(ASSEMBLER_TOPICS[split[1]])
+            if connection.msgtype != expected:
+                log.warning(f"{connection.topic}: skipped, recorded as {connection.msgtype}, "
+                            f"the contract has {expected}")
+                continue
+            wanted.append(connection)
+        for connection, timestamp, raw in reader.messages(connections=wanted):
+            cell, relative = split_topic(connection.topic, cells)
+            msg = deserialize_message(bytes(raw), ASSEMBLER_TOPICS[relative])
+            for assembled in assembler.add(relative, msg, cell, now=timestamp * 1e-9):
+                run.observe(assembled.transition)
+    stats = assembler.stats
+    log.info(f"{bag}: {stats.emitted} transitions ({stats.aborted} aborted, "
+             f"{stats.dropped_incomplete} incomplete, {stats.dropped_malformed} malformed "
+             f"dropped) -> iteration {run.iteration}, {run.pending} pending")
+    if out is not None:
+        run.save(LearnerStore(out))
+        log.info(f"wrote {out}")
+    return run
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m mixadv_ros.nodes.offline",
+        description="Train the learner from a rosbag2 of the episode topics.")
+    parser.add_argument("bag", type=Path, help="rosbag2 directory")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint to write")
+    parser.add_argument("--params-file", type=Path,
+                        help="the learner node's YAML (/learner: ros__parameters:)")
+    parser.add_argument("--cells", nargs="+", help="cells to learn from (default: all)")
+    for field in dataclasses.fields(LearnerNodeConfig):
+        if field.name in ("cells", "checkpoint"):
+            continue
+        kind = {int: int, float: float}.get(type(field.default), str)
+        parser.add_argument("--" + field.name.replace("_", "-"), type=kind, default=None)
+    return parser
+
+
+def _file_parameters(path: Path) -> dict:
+    document = yaml.safe_load(path.read_text()) or {}
+    section = document.get("/learner", document.get("learner", {})) or {}
+    return dict(section.get("ros__parameters", {}) or {})
+
+
+def config_from_args(args: argparse.Namespace) -> LearnerNodeConfig:
+    """Defaults, then the params file, then the command line."""
+    values = _file_parameters(args.params_file) if args.params_file else {}
+    for field in dataclasses.fields(LearnerNodeConfig):
+        value = getattr(args, field.name, None)
+        if value is not None and field.name != "cells":
+            values[field.name] = value
+    values.pop("checkpoint", None)
+    if "cells" in values:
+        values["cells"] = tuple(values["cells"])
+    return LearnerNodeConfig(**values)
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    torch.set_num_threads(1)
+    args = _parser().parse_args(argv)
+    config = config_from_args(args)
+    from_file = bool(args.params_file) and "cells" in _file_parameters(args.params_file)
+    cells = args.cells or (list(config.cells) if from_file else None)
+    train_from_bag(args.bag, config, cells, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,171 @@
+"""The learner: its schedule and files (no DDS), and the node as a process fed synthetic
+episodes by a stand-in driver — new latched weights after every M episodes, equal to
+an in-test Learner's, and an exact resume after SIGKILL."""
+
+import dataclasses
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from ros_harness import launch, spin_until, stop
+from ros_harness import test_node as driver_node
+from std_msgs.msg import UInt8MultiArray
+from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
+
+import mixadv_ros.nodes.learner as learner_module
+from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint, weights_from_bytes
+from mixadv_ros.nodes import contract
+from mixadv_ros.nodes.learner import (
+    LearnerNodeConfig,
+    LearnerStore,
+    LearningRun,
+    weights_iteration,
+)
+
+M = 3
+
+
+def config_for(tmp_path, **changes) -> LearnerNodeConfig:
+    return LearnerNodeConfig(kind="mixed", episodes_per_iteration=M, unclassified_iterations=1,
+                             updates_per_iteration=2, seed=4,
+                             checkpoint=str(tmp_path / "learner.safetensors"), **changes)
+
+
+def test_a_resumed_run_continues_exactly_and_a_half_written_update_is_redone(tmp_path,
+                                                                               monkeypatch):
+    config = config_for(tmp_path)
+    transitions = [e.transition(i) for i, e in enumerate(make_episodes(8, seed=1))]
+    reference = reference_learner(config, transitions)
+
+    run = LearningRun(config, LearnerStore(config.checkpoint))
+    for t in transitions[:5]:
+        run.observe(t)
+    resumed = LearningRun(config, LearnerStore(config.checkpoint))
+    assert resumed.resumed and resumed.iteration == 1 and resumed.pending == 2
+    assert len(resumed.learner.data) == len(run.learner.data)
+    # Stopped after the data file of the next update was written, before its checkpoint.
+    real = learner_module.save_checkpoint
+    monkeypatch.setattr(learner_module, "save_checkpoint",
+                        lambda *a, **k: (_ for _ in ()).throw(OSError("disk gone")))
+    with pytest.raises(OSError):
+        resumed.observe(transitions[5])
+    monkeypatch.setattr(learner_module, "save_checkpoint", real)
+    assert load_checkpoint(config.checkpoint).iteration == 1
+    final = LearningRun(config, LearnerStore(config.checkpoint))
+    assert final.iteration == 2 and final.pending == 0  # the update was redone at start
+    for t in transitions[6:]:
+        final.observe(t)
+    assert same_weights(final.learner.net.state_dict(), reference.net.state_dict())
+    assert final.learner.stats == reference.stats
+    assert final.learner.rng.random() == reference.rng.random()
+    assert load_checkpoint(config.checkpoint).iteration == 2
+
+
+def test_files_that_do_not_belong_together_are_refused(tmp_path):
+    config = config_for(tmp_path)
+    store = LearnerStore(config.checkpoint)
+    run = LearningRun(config, store)
+    for e in make_episodes(M, seed=2):
+        run.observe(e.transition(0))
+    old_data = store.data.read_bytes()
+    for e in make_episodes(M, seed=3):
+        run.observe(e.transition(0))
+    store.data.write_bytes(old_data)  # the data set of iteration 1 beside checkpoint 2
+    with pytest.raises(CheckpointError, match="does not belong"):
+        LearningRun(config, store)
+    store.data.write_bytes(old_data[: len(old_data) // 2])
+    with pytest.raises(CheckpointError, match="cannot read learner data"):
+        LearningRun(config, store)
+    for bad in ({"kind": "greedy"}, {"episodes_per_iteration": 0}, {"cells": ()},
+                {"cells": ("/a", "a")}, {"learning_rate": -1.0}, {"checkpoint": " "}):
+        with pytest.raises(ValueError):
+            dataclasses.replace(config, **bad)
+
+
+def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigkill(tmp_path):
+    config = config_for(tmp_path)
+    params = {"cells": ["/cell0"], "kind": config.kind, "seed": config.seed,
+              "episodes_per_iteration": M, "unclassified_iterations": 1,
+              "updates_per_iteration": 2, "checkpoint": config.checkpoint}
+    episodes = make_episodes(2 * M, seed=5)
+    transitions = [e.transition(i) for i, e in enumerate(episodes)]
+    log1, log2 = tmp_path / "learner1.log", tmp_path / "learner2.log"
+    learner = launch("learner", params=params, log_path=log1)
+    try:
+        with driver_node() as (node, executor):
+            driver = EpisodeDriver(node, "/cell0")
+            weights: list[bytes] = []
+            diagnostics: dict[str, str] = {}
+            node.create_subscription(UInt8MultiArray, contract.WEIGHTS,
+                                     lambda m: weights.append(contract.weights_from_msg(m)),
+                                     contract.LATCHED_QOS)
+
+            def on_diagnostics(msg: DiagnosticArray) -> None:
+                for status in msg.status:
+                    if status.name == "/learner":
+                        diagnostics.update({kv.key: kv.value for kv in status.values})
+
+            node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+
+            def iteration_published(iteration: int, timeout: float = 20.0) -> bytes:
+                assert spin_until(executor, lambda: any(
+                    weights_iteration(w) == iteration for w in weights), timeout), \
+                    f"no iteration {iteration}: {[weights_iteration(w) for w in weights]}"
+                return next(w for w in weights if weights_iteration(w) == iteration)
+
+            assert spin_until(executor, lambda: driver.matched(1), 30.0)
+            iteration_published(0)
+            driver.publish_camera()
+            for episode in episodes[:M]:
+                driver.publish(episode)
+            blob = iteration_published(1)
+            expected = reference_learner(config, transitions[:M])
+            assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
+
+            for episode in episodes[M:M + 2]:
+                driver.publish(episode)
+            assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 10.0)
+            readers = {t: {tuple(i.endpoint_gid) for i in node.get_subscriptions_info_by_topic(
+                p.topic_name)} for t, p in driver.publishers.items()}
+            learner.kill()  # SIGKILL: no chance to save anything
+            learner.wait()
+            weights.clear()
+            diagnostics.clear()
+
+            learner = launch("learner", params=params, log_path=log2)
+            blob = iteration_published(1)  # at once, from the checkpoint
+            assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
+            assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 10.0)
+            assert diagnostics["pending"] == "2" and diagnostics["iteration"] == "1"
+
+            def new_readers() -> bool:  # the dead learner's readers linger in DDS for a while
+                return all(any(tuple(i.endpoint_gid) not in readers[t]
+                               for i in node.get_subscriptions_info_by_topic(p.topic_name))
+                           for t, p in driver.publishers.items())
+
+            assert spin_until(executor, new_readers, 20.0)
+            time.sleep(0.2)
+            driver.publish(episodes[-1])
+            blob = iteration_published(2)
+            uninterrupted = reference_learner(config, transitions)
+            assert same_weights(weights_from_bytes(blob), uninterrupted.net.state_dict())
+            assert spin_until(executor, lambda: diagnostics.get("records")
+                              == str(len(uninterrupted.data)), 5.0)
+    finally:
+        stop(learner)
+    assert "resumed a mixed learner at iteration 1 with" in log2.read_text()
+    assert load_checkpoint(config.checkpoint).iteration == 2
+
+
+def test_config_file_sets_every_parameter_at_its_default():
+    import yaml
+    from ros_harness import ROOT
+
+    from mixadv_ros.nodes.learner import _PARAMETERS
+
+    values = yaml.safe_load((ROOT / "config" / "learner.yaml").read_text())
+    values = values["/learner"]["ros__parameters"]
+    assert set(values) == set(_PARAMETERS)
+    config = LearnerNodeConfig(**{k: tuple(v) if isinstance(v, list) else v
+                                  for k, v in values.items()})
+    assert config == LearnerNodeConfig()

@@ -1,0 +1,140 @@
+"""The recorder node writes every contract topic of a cell and /weights to a rosbag2 with
+their QoS; training offline from that bag gives the live learner's weights."""
+
+import subprocess
+import sys
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+from ros_harness import ROOT, launch, node_env, spin_until, stop
+from ros_harness import test_node as driver_node
+from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.rosbag2 import Reader
+from sensor_msgs.msg import Image
+from std_msgs.msg import UInt8MultiArray
+from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
+
+from mixadv_ros.learning.checkpoints import load_checkpoint, weights_from_bytes
+from mixadv_ros.nodes import contract
+from mixadv_ros.nodes.contract import stamp_from_key
+from mixadv_ros.nodes.learner import LearnerNodeConfig, LearningRun, weights_iteration
+from mixadv_ros.nodes.offline import train_from_bag
+from mixadv_ros.nodes.recorder import CELL_TOPICS, bag_qos
+from mixadv_ros.nodes.transitions import cell_topic
+
+M = 3
+EPISODES = 2 * M
+
+
+def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp_path):
+    bag = tmp_path / "bag"
+    config = LearnerNodeConfig(kind="mixed", episodes_per_iteration=M, unclassified_iterations=1,
+                               updates_per_iteration=2, seed=4,
+                               checkpoint=str(tmp_path / "learner.safetensors"))
+    recorder = launch("recorder", params={"cells": ["/cell0"], "output": str(bag)},
+                      log_path=tmp_path / "recorder.log")
+    learner = launch("learner", params={
+        "cells": ["/cell0"], "kind": config.kind, "seed": config.seed,
+        "episodes_per_iteration": M, "unclassified_iterations": 1, "updates_per_iteration": 2,
+        "checkpoint": config.checkpoint}, log_path=tmp_path / "learner.log")
+    episodes = make_episodes(EPISODES, seed=11)
+    live: dict[int, bytes] = {}
+    try:
+        with driver_node() as (node, executor):
+            driver = EpisodeDriver(node, "/cell0")
+            extra = {topic: node.create_publisher(t, cell_topic("/cell0", topic), qos)
+                     for topic, t, qos in (
+                         (contract.CAMERA_IMAGE, Image, contract.CAMERA_QOS),
+                         (contract.GRASP_COMMAND, PoseStamped, contract.EPISODE_QOS),
+                         (contract.WRENCH_COMMAND, WrenchStamped, contract.EPISODE_QOS),
+                         (contract.TELEOP_WRENCH, WrenchStamped, contract.EPISODE_QOS),
+                         (contract.CMD_VEL, Twist, contract.EPISODE_QOS))}
+            node.create_subscription(
+                UInt8MultiArray, contract.WEIGHTS, lambda m: live.setdefault(
+                    weights_iteration(contract.weights_from_msg(m)), contract.weights_from_msg(m)),
+                contract.LATCHED_QOS)
+            assert spin_until(executor, lambda: driver.matched(2) and 0 in live and all(
+                p.get_subscription_count() >= 1 for p in extra.values()), 30.0)
+            driver.publish_camera()
+            for episode in episodes:
+                stamp = stamp_from_key(episode.key)
+                extra[contract.CAMERA_IMAGE].publish(contract.image_to_msg(episode.state, stamp))
+                messages = episode.messages()
+                driver.publishers[messages[0][0]].publish(messages[0][1])
+                x, y = 0.01, -0.02
+                extra[contract.GRASP_COMMAND].publish(contract.pose_to_msg(x, y, 0.02, 0.5, stamp))
+                if episode.outcome != "grasp_failed":
+                    extra[contract.WRENCH_COMMAND].publish(
+                        contract.wrench_to_msg(np.array([*episode.force, 0.0]), stamp))
+                for topic, msg in messages[1:]:
+                    driver.publishers[topic].publish(msg)
+            extra[contract.CMD_VEL].publish(Twist())
+            extra[contract.TELEOP_WRENCH].publish(
+                contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
+            assert spin_until(executor, lambda: 2 in live, 20.0), sorted(live)
+            executor.spin_once(timeout_sec=0.5)
+        stop(recorder)
+        assert recorder.returncode == 0
+    finally:
+        stop(recorder, learner)
+
+    expected_topics = {cell_topic("/cell0", t) for t in CELL_TOPICS} | {
+        contract.WEIGHTS, cell_topic("/cell0", contract.CMD_VEL)}
+    with Reader(bag) as reader:
+        connections = {c.topic: c for c in reader.connections}
+        assert set(connections) == expected_topics
+        for topic, connection in connections.items():
+            (qos,) = connection.ext.offered_qos_profiles
+            latched = topic == contract.WEIGHTS or topic.endswith(("camera_info", "camera/pose"))
+            assert qos.durability is (QosDurability.TRANSIENT_LOCAL if latched
+                                      else QosDurability.VOLATILE), topic
+            best_effort = topic.endswith(contract.CAMERA_IMAGE)
+            assert qos.reliability is (QosReliability.BEST_EFFORT if best_effort
+                                       else QosReliability.RELIABLE), topic
+        assert connections["/cell0/episode/state"].ext.offered_qos_profiles[0] == bag_qos(
+            contract.EPISODE_QOS)
+        counts = {topic: c.msgcount for topic, c in connections.items()}
+    assert counts["/cell0/episode/state"] == EPISODES
+    assert counts["/cell0/grasp_command"] == EPISODES
+    assert counts["/cell0/camera/image_raw"] >= 1  # best effort: most frames
+    assert counts["/cell0/cmd_vel"] == 1 and counts["/cell0/teleop/wrench"] == 1
+    assert counts["/weights"] >= 3  # iterations 0, 1, 2
+
+    transitions = [e.transition(i) for i, e in enumerate(episodes)]
+    reference = reference_learner(config, transitions)
+    live_weights = weights_from_bytes(live[2])
+    assert same_weights(live_weights, reference.net.state_dict())
+    offline = train_from_bag(bag, config)
+    assert isinstance(offline, LearningRun) and offline.iteration == 2
+    assert same_weights(offline.learner.net.state_dict(), live_weights)
+    assert len(offline.learner.data) == len(reference.data)
+
+    out = tmp_path / "offline.safetensors"
+    result = subprocess.run(
+        [sys.executable, "-m", "mixadv_ros.nodes.recorder", "--offline", str(bag), "--out",
+         str(out), "--kind", "mixed", "--episodes-per-iteration", str(M),
+         "--unclassified-iterations", "1", "--updates-per-iteration", "2", "--seed", "4"],
+        cwd=ROOT, env=node_env(), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    checkpoint = load_checkpoint(out)
+    assert checkpoint.iteration == 2
+    assert same_weights(checkpoint.state_dict, live_weights)
+    assert (tmp_path / "offline.data.safetensors").is_file()
+
+
+def test_config_file_and_offline_options():
+    import yaml
+
+    from mixadv_ros.nodes.offline import _parser, config_from_args
+    from mixadv_ros.nodes.recorder import _PARAMETERS, check_parameter
+
+    values = yaml.safe_load((ROOT / "config" / "recorder.yaml").read_text())
+    values = values["/recorder"]["ros__parameters"]
+    assert values == {name: default for name, (default, _) in _PARAMETERS.items()}
+    assert check_parameter("storage", "zip") and check_parameter("cells", [])
+    assert check_parameter("output", str(ROOT))  # exists: never overwritten
+    args = _parser().parse_args(["bag", "--out", "x.safetensors", "--params-file",
+                                 str(ROOT / "config" / "learner.yaml"), "--seed", "3",
+                                 "--kind", "baseline"])
+    config = config_from_args(args)
+    assert config == LearnerNodeConfig(seed=3, kind="baseline")
