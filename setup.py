@@ -38,6 +38,7 @@ setup(
             "perturber = mixadv_ros.nodes.perturber:main",
             "learner = mixadv_ros.nodes.learner:main",
             "recorder = mixadv_ros.nodes.recorder:main",
+            "offline_learner = mixadv_ros.nodes.offline:main",
             "bringup = mixadv_ros.nodes.bringup:main",
         ],
     },

@@ -111,12 +111,14 @@ def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: st
                      policy: GraspPolicy, agent, streams: EpisodeStreams,
                      config: ExperimentConfig, scale: float,
                      forces_log: list[ForceOutcome], state: dict) -> None:
-    """One iteration of Algorithm 1 (lines 3-22): M episodes, then one update of W.
+    """One iteration of Algorithm 1 (lines 3-22): M observed episodes, then one update.
 
-    ``state`` carries the episode counter and whether the last grasp failed (the
-    exploration rule) across iterations.
+    Episodes in which MuJoCo went unstable do not count towards M (the learner node,
+    which never sees them, counts the same way). ``state`` carries the episode counter
+    and whether the last grasp failed (the exploration rule) across iterations.
     """
-    for _ in range(config.episodes_per_iteration):
+    observed = 0
+    while observed < config.episodes_per_iteration:
         label = learner.classifying and config.label_trials > 0
         result = safe_episode(cell, obj, policy, agent, streams, state["episode"],
                               previous_failed=state["failed"], scale=scale, judge=judge,
@@ -125,6 +127,7 @@ def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: st
         state["episode"] += 1
         if result is None:
             continue  # MuJoCo went unstable: never learn from it
+        observed += 1
         t = result.transition
         state["failed"] = not t.pre_success
         decision = learner.observe(t)
