@@ -6,7 +6,7 @@
     kind: mixed                   # mixed (force classification) | baseline (all adversarial)
     episodes_per_iteration: 10    # M: observed transitions per update of W
     unclassified_iterations: 25   # first iterations call every force adversarial
-    updates_per_iteration: 25     # gradient steps per update
+    updates_per_iteration: 12     # gradient steps per update
     learning_rate: 0.001          # Adam
     seed: 0                       # learner seed (votes, augmentation, batches, fresh net)
     initial_weights: ""           # checkpoint to start from (the R^R prior); "" = fresh net

@@ -172,7 +172,7 @@ class Learner:
         self.data = ReplayData(net.patch_size)
         self.stats = LearnerStats()
         self.rng = np.random.default_rng(self.config.seed)
-        self._torch_gen = torch.Generator().manual_seed(self.config.seed)
+        self.torch_generator = torch.Generator().manual_seed(self.config.seed)
         self.optimizer = torch.optim.Adam(net.parameters(), lr=self.config.learning_rate,
                                           weight_decay=self.config.weight_decay)
         self._voting = VotingForceClassifier(predictor or reward_predictor(net),
@@ -253,7 +253,7 @@ class Learner:
         losses = []
         for _ in range(steps):
             idx = torch.randint(len(targets), (min(self.config.batch_size, len(targets)),),
-                                generator=self._torch_gen).numpy()
+                                generator=self.torch_generator).numpy()
             batch, batch_angles = self._augment(patches[idx], angles[idx])
             x = _to_input(batch)
             logits = self.net(x)

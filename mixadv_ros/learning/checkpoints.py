@@ -122,13 +122,7 @@ def save_checkpoint(
     pathlib.Path
         The written path.
     """
-    if isinstance(iteration, bool) or not isinstance(iteration, int) or iteration < 0:
-        raise ValueError(f"iteration must be an int >= 0, got {iteration!r}")
-    if not isinstance(learner_kind, str) or not learner_kind.strip():
-        raise ValueError(f"learner_kind must be a non-empty string, got {learner_kind!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise ValueError(f"seed must be an int, got {seed!r}")
-    metadata = {"iteration": str(iteration), "learner_kind": learner_kind, "seed": str(seed)}
+    metadata = _run_metadata(iteration, learner_kind, seed)
     tensors = _net_tensors(net)
     if optimizer is not None:
         optimizer_tensors, optimizer_metadata = _encode_optimizer(optimizer)
@@ -136,7 +130,7 @@ def save_checkpoint(
         metadata.update(optimizer_metadata)
     blob = _encode(net.config, tensors, metadata)
     target = Path(path)
-    _write_atomic(target, blob)
+    write_atomic(target, blob)
     _LOG.info("wrote checkpoint %s (iteration %d, %d bytes)", target, iteration, len(blob))
     return target
 
@@ -187,9 +181,35 @@ def load_checkpoint(
     )
 
 
-def weights_to_bytes(net: GraspNet) -> bytes:
-    """The net's weights and config as a safetensors blob, e.g. for a weights message."""
-    return _encode(net.config, _net_tensors(net), {})
+def _run_metadata(iteration: int, learner_kind: str, seed: int) -> dict[str, str]:
+    if isinstance(iteration, bool) or not isinstance(iteration, int) or iteration < 0:
+        raise ValueError(f"iteration must be an int >= 0, got {iteration!r}")
+    if not isinstance(learner_kind, str) or not learner_kind.strip():
+        raise ValueError(f"learner_kind must be a non-empty string, got {learner_kind!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ValueError(f"seed must be an int, got {seed!r}")
+    return {"iteration": str(iteration), "learner_kind": learner_kind, "seed": str(seed)}
+
+
+def weights_to_bytes(net: GraspNet, *, iteration: int | None = None, learner_kind: str = "",
+                     seed: int = 0) -> bytes:
+    """The net's weights and config as a safetensors blob, e.g. for a weights message.
+
+    With ``iteration`` (and ``learner_kind``) the header also names the training
+    iteration, learner and seed (see :func:`blob_iteration`).
+    """
+    metadata = {} if iteration is None else _run_metadata(iteration, learner_kind, seed)
+    return _encode(net.config, _net_tensors(net), metadata)
+
+
+def blob_iteration(blob: bytes) -> int | None:
+    """The training iteration named in a validated blob's header, or ``None``."""
+    header = _read_header(bytes(blob), "weights blob")
+    value = (header.get("__metadata__") or {}).get("iteration")
+    try:
+        return int(value) if value is not None else None
+    except ValueError:
+        return None
 
 
 def weights_from_bytes(
@@ -395,7 +415,9 @@ def _check_net_state(state: dict[str, torch.Tensor], config: GraspNetConfig, sou
             raise CheckpointError(f"{source}: non-finite (NaN/Inf) weights in {name!r}")
 
 
-def _write_atomic(path: Path, blob: bytes) -> None:
+def write_atomic(path: Path, blob: bytes) -> None:
+    """Write ``blob`` to ``path`` through a temporary file in the same directory, fsync
+    and rename, so that a reader sees the old file or the new one, never a part."""
     directory = path.parent if str(path.parent) else Path(".")
     fd, temp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     try:

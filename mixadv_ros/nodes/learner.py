@@ -36,8 +36,6 @@ import dataclasses
 import json
 import logging
 import math
-import struct
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -65,9 +63,11 @@ from mixadv_ros.learning.algorithm import (
 )
 from mixadv_ros.learning.checkpoints import (
     CheckpointError,
-    _write_atomic,
+    blob_iteration,
     load_checkpoint,
     save_checkpoint,
+    weights_to_bytes,
+    write_atomic,
 )
 from mixadv_ros.learning.grasp_net import GraspNet
 from mixadv_ros.nodes import contract
@@ -101,11 +101,11 @@ class LearnerNodeConfig:
     # M: observed transitions per iteration (one update of W after each M).
     episodes_per_iteration: int = 10
     # First iterations that treat every force as adversarial (the reward prior).
-    unclassified_iterations: int = 25
+    unclassified_iterations: int = LearnerConfig.unclassified_iterations
     # Gradient steps of one update.
-    updates_per_iteration: int = 25
+    updates_per_iteration: int = LearnerConfig.updates_per_iteration
     # Adam's learning rate.
-    learning_rate: float = 1e-3
+    learning_rate: float = LearnerConfig.learning_rate
     # Seed of the learner (vote samples, augmentation, batches; a fresh net's weights).
     seed: int = 0
     # Checkpoint to start from (e.g. the R^R prior); '' = a fresh net from ``seed``.
@@ -169,24 +169,19 @@ def initial_net(initial_weights: str, seed: int) -> GraspNet:
 
 
 def weights_blob(net: GraspNet, iteration: int, kind: str, seed: int) -> bytes:
-    """W as the blob of a weights message: a checkpoint without optimizer state, whose
-    header holds the net config, iteration, learner kind and seed."""
-    with tempfile.TemporaryDirectory(prefix="mixadv_weights_") as directory:
-        path = Path(directory) / "weights.safetensors"
-        save_checkpoint(path, net, iteration=iteration, learner_kind=kind, seed=seed)
-        return path.read_bytes()
+    """W as the blob of a weights message; its header holds the net config, iteration,
+    learner kind and seed."""
+    return weights_to_bytes(net, iteration=iteration, learner_kind=kind, seed=seed)
 
 
 def weights_iteration(blob: bytes) -> int | None:
-    """The iteration in a weights blob's header, or None if it carries none (e.g. a plain
-    ``weights_to_bytes`` blob). Validate the blob with ``weights_from_bytes`` first."""
+    """The iteration in a weights blob's header, or None if it carries none.
+    Validate the blob with ``weights_from_bytes`` first."""
     try:
-        (length,) = struct.unpack("<Q", blob[:8])
-        header = json.loads(blob[8 : 8 + length].decode("utf-8")) if length < len(blob) else {}
-        iteration = int((header.get("__metadata__") or {})["iteration"])
-    except (struct.error, UnicodeDecodeError, ValueError, KeyError, TypeError, AttributeError):
+        iteration = blob_iteration(blob)
+    except CheckpointError:
         return None
-    return iteration if iteration >= 0 else None
+    return iteration if iteration is not None and iteration >= 0 else None
 
 
 # ------------------------------------------------------------------------- persistence
@@ -290,7 +285,7 @@ class LearnerStore:
         first_pending = len(learner.data) - (len(pending.targets) if pending is not None else 0)
         observed = state.observed_since_update
         learner.rng.bit_generator.state = state.numpy_rng
-        learner._torch_gen.set_state(state.torch_rng)  # private: no public accessor
+        learner.torch_generator.set_state(state.torch_rng)
         for name in _STATS_COUNTERS:
             setattr(learner.stats, name, state.counters[name])
         learner.stats.losses = list(state.losses)
@@ -305,7 +300,7 @@ class LearnerStore:
             "angles": torch.from_numpy(np.ascontiguousarray(angles[first:])),
             "targets": torch.from_numpy(np.ascontiguousarray(targets[first:])),
             "losses": torch.tensor(stats.losses, dtype=torch.float64),
-            "torch_rng": learner._torch_gen.get_state(),  # private: no public accessor
+            "torch_rng": learner.torch_generator.get_state(),
         }
         metadata = {
             "format": DATA_FORMAT, "format_version": DATA_FORMAT_VERSION,
@@ -315,7 +310,7 @@ class LearnerStore:
             **{name: str(getattr(stats, name)) for name in _STATS_COUNTERS},
         }
         path.parent.mkdir(parents=True, exist_ok=True)
-        _write_atomic(path, safetensors_save(tensors, metadata=metadata))
+        write_atomic(path, safetensors_save(tensors, metadata=metadata))
 
     @staticmethod
     def _read(path: Path) -> _StateFile:
@@ -352,7 +347,7 @@ def _empty_state(learner: Learner, iteration: int, seed: int) -> _StateFile:
                       np.zeros((0, size, size, 3), np.uint8), np.zeros(0, np.int64),
                       np.zeros(0, np.float32), [],
                       {name: getattr(learner.stats, name) for name in _STATS_COUNTERS},
-                      learner.rng.bit_generator.state, learner._torch_gen.get_state())
+                      learner.rng.bit_generator.state, learner.torch_generator.get_state())
 
 
 # ---------------------------------------------------------------------------- schedule
