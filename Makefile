@@ -12,7 +12,7 @@ export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 5 )))
 export MUJOCO_GL ?= egl
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv run test lint bench map experiment pretrain clean
+.PHONY: venv run cell-demo test lint bench map experiment pretrain clean
 
 venv: $(STAMP)
 
@@ -22,7 +22,10 @@ $(STAMP): requirements/base.txt requirements/standalone.txt requirements/test.tx
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $@
 
-run: $(STAMP)  ## the main job on its built-in default
+run: $(STAMP)  ## the main job on its built-in default: the node graph trains, then tests
+	$(PY) -m mixadv_ros.nodes.bringup --out $(OUT)/run
+
+cell-demo: $(STAMP)  ## the five objects from the top camera and one ground-truth map
 	$(PY) -m mixadv_ros.cell.demo --out $(OUT)/cell
 
 test: $(STAMP)  ## unit, physics, node and lint tests

@@ -10,4 +10,5 @@
     sync_weights: false           # plan episode e only with weights of iteration >= e // M
     episodes_per_iteration: 10    # M of the learner (for sync_weights)
     terminal_wait: 1.0            # s a state waits for the previous episode's terminal
+    sync_timeout: 5.0             # s a state waits for its iteration's weights (sync_weights)
     debug_image: false            # publish ~/debug_image (state + chosen grasp)

@@ -11,3 +11,4 @@
     autostart: true        # run episodes back to back (false: only the reset service starts one)
     max_episodes: 0        # episodes started automatically; 0 = unlimited
     episode_period: 0.0    # s between the end of an episode and the next automatic start
+    min_subscribers: 1     # an automatic start waits for this many episode/state subscribers

@@ -41,7 +41,7 @@ from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import Header, UInt8MultiArray
+from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
 from mixadv_ros.cell.camera import TopCamera
 from mixadv_ros.experiment.episodes import role_seeds
@@ -53,6 +53,9 @@ from mixadv_ros.nodes.learner import initial_net, weights_iteration
 
 GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to
 DEBUG_IMAGE = "~/debug_image"
+# Latched UInt32: the iteration of the weights just swapped in (the graph benchmark times
+# /weights -> swap by it).
+WEIGHTS_ITERATION = "~/weights_iteration"
 DIAGNOSTICS = "/diagnostics"
 DRAIN_PERIOD = 0.02  # s between checks of the queue while a state waits
 _REMEMBERED = 256  # planned episodes kept to match late terminals
@@ -69,6 +72,9 @@ _PARAMETERS: dict[str, tuple[object, str, bool]] = {  # name: default, descripti
     "episodes_per_iteration": (10, "M of the learner (for sync_weights)", True),
     "terminal_wait": (1.0, "s a state waits for the previous episode's terminal message",
                       False),
+    "sync_timeout": (5.0, "sync_weights: s a state waits for its iteration's weights before "
+                     "it is planned with the weights at hand (an episode the learner lost "
+                     "must not stop the cell)", False),
     "debug_image": (False, "publish ~/debug_image: the state with the chosen grasp", False),
 }
 
@@ -79,8 +85,9 @@ def check_parameter(name: str, value: object) -> str | None:
         return f"seed must be an int >= 0, got {value!r}"
     if name == "episodes_per_iteration" and not (isinstance(value, int) and value >= 0):
         return f"episodes_per_iteration must be an int >= 0, got {value!r}"
-    if name == "terminal_wait" and not (isinstance(value, float) and 0.0 <= value < math.inf):
-        return f"terminal_wait must be a finite number of s >= 0, got {value!r}"
+    if name in ("terminal_wait", "sync_timeout") and not (
+            isinstance(value, float) and 0.0 <= value < math.inf):
+        return f"{name} must be a finite number of s >= 0, got {value!r}"
     if name in ("num_patches", "exploration", "epsilon"):
         try:
             GraspPolicyConfig(**{name: value})
@@ -125,6 +132,7 @@ class GraspPlannerNode(Node):
         self.sync = bool(p["sync_weights"]) and p["episodes_per_iteration"] > 0
         self.episodes_per_iteration = p["episodes_per_iteration"]
         self.terminal_wait = p["terminal_wait"]
+        self.sync_timeout = p["sync_timeout"]
         self.debug = p["debug_image"]
         self.weights_iteration: int | None = None  # of the last /weights taken
         self._queue: deque[tuple[int, Image, float]] = deque()  # key, state, arrival
@@ -142,6 +150,8 @@ class GraspPlannerNode(Node):
         self._grasp_pub = self.create_publisher(PoseStamped, contract.GRASP_COMMAND,
                                                 contract.EPISODE_QOS)
         self._debug_pub = self.create_publisher(Image, DEBUG_IMAGE, contract.CAMERA_QOS)
+        self._iteration_pub = self.create_publisher(UInt32, WEIGHTS_ITERATION,
+                                                    contract.LATCHED_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         self.create_subscription(CameraInfo, contract.CAMERA_INFO, self._on_camera_info,
                                  contract.LATCHED_QOS)
@@ -184,6 +194,7 @@ class GraspPlannerNode(Node):
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
             self.terminal_wait = values.get("terminal_wait", self.terminal_wait)
+            self.sync_timeout = values.get("sync_timeout", self.sync_timeout)
             self.debug = values.get("debug_image", self.debug)
         return SetParametersResult(successful=True)
 
@@ -248,6 +259,8 @@ class GraspPlannerNode(Node):
             self.net.load_state_dict(state)
             self.net.eval()
             self.weights_iteration = weights_iteration(blob)
+            if self.weights_iteration is not None:
+                self._iteration_pub.publish(UInt32(data=self.weights_iteration))
             self.counters["weights_taken"] += 1
             self.last_refusal = ""
             self.get_logger().info(f"took the weights of iteration {self.weights_iteration} "
@@ -272,7 +285,12 @@ class GraspPlannerNode(Node):
             if self.sync:
                 needed = self._learnable_done // self.episodes_per_iteration
                 if self.weights_iteration is None or self.weights_iteration < needed:
-                    return
+                    if time.monotonic() - arrived < self.sync_timeout:
+                        return
+                    self.get_logger().warning(
+                        f"no weights of iteration {needed} after {self.sync_timeout:g} s: "
+                        f"planning {_name(key)} with those of iteration "
+                        f"{self.weights_iteration} (did the learner lose an episode?)")
             self._queue.popleft()
             self._plan(key, msg)
 

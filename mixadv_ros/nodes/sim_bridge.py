@@ -140,6 +140,12 @@ def _check_max_episodes(value) -> str | None:
     return None
 
 
+def _check_min_subscribers(value) -> str | None:
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+        return f"must be an integer >= 1, got {value!r}"
+    return None
+
+
 def _check_period(value) -> str | None:
     if not (_is_number(value) and math.isfinite(value) and value >= 0):
         return f"must be a finite number of seconds >= 0, got {value!r}"
@@ -165,6 +171,9 @@ PARAMETERS: dict[str, tuple[object, str, bool, Callable[[object], str | None]]] 
                      "starts one", False, _check_max_episodes),
     "episode_period": (0.0, "s between the end of an episode and the next automatic start",
                        False, _check_period),
+    "min_subscribers": (1, "an automatic start waits until episode/state has this many "
+                        "subscribers (e.g. 2: the planner and the learner)", False,
+                        _check_min_subscribers),
 }
 FLOAT_PARAMETERS = ("grasp_timeout", "force_timeout", "episode_period")
 
@@ -301,8 +310,8 @@ class SimBridge(Node):
             self.get_logger().info(f"max_episodes ({limit}) reached; the reset service starts "
                                    "more")
             return
-        # Nobody to plan a grasp yet: wait rather than let the episode time out.
-        if self._state_pub.get_subscription_count() == 0:
+        # Nobody to plan a grasp (or to learn) yet: wait rather than lose the episode.
+        if self._state_pub.get_subscription_count() < self.get_parameter("min_subscribers").value:
             self._schedule_start(RETRY_PERIOD)
             return
         if self._start_episode() is None:
