@@ -37,6 +37,7 @@ lint: $(STAMP)
 bench: $(STAMP)  ## speed benchmarks (numbers go into the README)
 	$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
 	$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
+	$(PY) -m mixadv_ros.nodes.graph_benchmark --out $(OUT)/bench
 
 experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick)
 	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick)

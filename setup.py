@@ -40,6 +40,7 @@ setup(
             "recorder = mixadv_ros.nodes.recorder:main",
             "offline_learner = mixadv_ros.nodes.offline:main",
             "bringup = mixadv_ros.nodes.bringup:main",
+            "graph_benchmark = mixadv_ros.nodes.graph_benchmark:main",
         ],
     },
 )

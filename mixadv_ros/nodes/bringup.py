@@ -8,8 +8,9 @@
    (greedy, no updates, random forces), printed as a table and written with plots and
    the bag into the output folder.
 
-There is no ``launch`` package on PyPI, so this module is the launch file: a small
-process supervisor. ``python -m mixadv_ros.nodes.bringup --help``.
+There is no ``launch`` package on PyPI, so this module is the launch file, over the
+process helpers of ``mixadv_ros.nodes.processes``. ``python -m mixadv_ros.nodes.bringup
+--help``.
 """
 
 from __future__ import annotations
@@ -18,13 +19,11 @@ import argparse
 import dataclasses
 import logging
 import os
-import random
-import signal
-import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from mixadv_ros.nodes.processes import pick_domain_id, running_nodes
 
 log = logging.getLogger("bringup")
 
@@ -61,60 +60,6 @@ class BringupConfig:
             raise ValueError(f"unknown learner kind {self.kind!r}")
         if not (self.minutes > 0 and self.cells >= 1 and self.tests >= 1):
             raise ValueError("minutes, cells and tests must be positive")
-
-
-def node_environment() -> dict[str, str]:
-    """The environment of every node process: DDS on loopback in this run's domain."""
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(5, 95)))
-    env.setdefault("MUJOCO_GL", "egl")
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
-
-
-def ros_arg(value: object) -> str:
-    """A parameter value as ``--ros-args -p name:=value`` expects it."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(f"'{v}'" if isinstance(v, str) else str(v) for v in value) + "]"
-    return str(value)
-
-
-class NodeProcess:
-    """One node as a child process, with its output in a log file."""
-
-    def __init__(self, node: str, log_dir: Path, env: dict[str, str], namespace: str = "",
-                 params: dict | None = None) -> None:
-        args = [sys.executable, "-m", f"mixadv_ros.nodes.{node}", "--ros-args"]
-        if namespace:
-            args += ["-r", f"__ns:={namespace}"]
-        for key, value in (params or {}).items():
-            args += ["-p", f"{key}:={ros_arg(value)}"]
-        self.name = f"{namespace.strip('/')}/{node}".strip("/")
-        self.log_path = log_dir / f"{self.name.replace('/', '_')}.log"
-        self._log = open(self.log_path, "w")  # noqa: SIM115 - closed in stop()
-        self.process = subprocess.Popen(args, env=env, stdout=self._log,
-                                        stderr=subprocess.STDOUT, start_new_session=True)
-
-    def alive(self) -> bool:
-        return self.process.poll() is None
-
-    def interrupt(self) -> None:
-        if self.alive():
-            os.killpg(self.process.pid, signal.SIGINT)
-
-    def stop(self, timeout: float = 15.0) -> int:
-        self.interrupt()
-        try:
-            self.process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            log.warning("%s did not stop on SIGINT; killing it", self.name)
-            os.killpg(self.process.pid, signal.SIGKILL)
-            self.process.wait()
-        self._log.close()
-        return self.process.returncode
 
 
 class Monitor:
@@ -243,8 +188,8 @@ def run(config: BringupConfig) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log_dir = out / "logs"
     log_dir.mkdir(exist_ok=True)
-    env = node_environment()
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    domain_id = pick_domain_id()
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id))
     prior = Path(config.prior) if config.prior else out / "prior.safetensors"
     if not config.prior:
         log.info("1/3 the R^R prior: %d random grasps, %d updates", config.prior_episodes,
@@ -262,58 +207,54 @@ def run(config: BringupConfig) -> int:
         shutil.rmtree(bag)
     cells = [f"/cell{i}" for i in range(config.cells)]
     log.info("2/3 the graph (ROS_DOMAIN_ID=%s, localhost): learner, recorder, and %s; "
-             "logs in %s", env["ROS_DOMAIN_ID"], ", ".join(cells), log_dir)
-    processes = [
-        NodeProcess("learner", log_dir, env, params={
-            "cells": cells, "kind": config.kind, "initial_weights": str(prior),
-            "checkpoint": str(checkpoint), "seed": config.seed,
-            "episodes_per_iteration": config.episodes_per_iteration,
-            "unclassified_iterations": config.unclassified_iterations,
-            # an episode that lost a message must not hold up the ones after it for long
-            "assembly_timeout": 5.0}),
-        NodeProcess("recorder", log_dir, env, params={
-            "cells": cells, "output": str(bag), "camera_stream": False}),
-    ]
+             "logs in %s", domain_id, ", ".join(cells), log_dir)
     monitor = Monitor(cells)
     try:
-        # The learner subscribes before the cells start, so that it misses no episode.
-        deadline = time.monotonic() + 60.0
-        while monitor.iteration is None and time.monotonic() < deadline:
-            monitor.spin(0.5)
-        if monitor.iteration is None:
-            raise RuntimeError(f"the learner published no weights within 60 s; see {log_dir}")
-        monitor.spin(2.0)
-        for i, cell in enumerate(cells):
-            processes += [
+        with running_nodes(domain_id, log_dir) as group:
+            learning = [
+                group.start("learner", parameters={
+                    "cells": cells, "kind": config.kind, "initial_weights": str(prior),
+                    "checkpoint": str(checkpoint), "seed": config.seed,
+                    "episodes_per_iteration": config.episodes_per_iteration,
+                    "unclassified_iterations": config.unclassified_iterations,
+                    # an episode that lost a message must not hold up the next for long
+                    "assembly_timeout": 5.0}),
+                group.start("recorder", parameters={
+                    "cells": cells, "output": str(bag), "camera_stream": False}),
+            ]
+            # The learner subscribes before the cells start, so that it misses no episode.
+            deadline = time.monotonic() + 60.0
+            while monitor.iteration is None and time.monotonic() < deadline:
+                monitor.spin(0.5)
+            if monitor.iteration is None:
+                raise RuntimeError(f"the learner published no weights within 60 s; see "
+                                   f"{log_dir}")
+            monitor.spin(2.0)
+            for i, cell in enumerate(cells):
                 # the planner, the learner and the recorder must all hear episode 0
-                NodeProcess("sim_bridge", log_dir, env, cell, {
-                    "object": config.object, "seed": config.seed + i,
-                    "min_subscribers": 3}),
+                group.start("sim_bridge", cell, {
+                    "object": config.object, "seed": config.seed + i, "min_subscribers": 3})
                 # sync_weights: plan episode e with the weights of iteration e // M, as
                 # Algorithm 1 does; it also keeps the cells from outrunning the learner.
-                NodeProcess("grasp_planner", log_dir, env, cell, {
+                group.start("grasp_planner", cell, {
                     "initial_weights": str(prior), "seed": config.seed + i,
                     "sync_weights": True,
-                    "episodes_per_iteration": config.episodes_per_iteration}),
-                NodeProcess("perturber", log_dir, env, cell, {
+                    "episodes_per_iteration": config.episodes_per_iteration})
+                group.start("perturber", cell, {
                     "mode": config.agent, "p_help": config.p_help, "object": config.object,
-                    "seed": config.seed + i}),
-            ]
-        deadline = time.monotonic() + 60.0 * config.minutes
-        while time.monotonic() < deadline:
-            monitor.spin(min(15.0, max(0.0, deadline - time.monotonic())))
-            dead = [p.name for p in processes if not p.alive()]
-            if dead:
-                raise RuntimeError(f"node(s) {dead} exited; see their logs in {log_dir}")
-            log.info("training: %s", monitor.summary())
-        line = monitor.summary(len(monitor.outcomes))
+                    "seed": config.seed + i})
+            deadline = time.monotonic() + 60.0 * config.minutes
+            while time.monotonic() < deadline:
+                monitor.spin(min(15.0, max(0.0, deadline - time.monotonic())))
+                dead = [n.name for n in group.exited()]
+                if dead:
+                    raise RuntimeError(f"node(s) {dead} exited; see their logs in {log_dir}")
+                log.info("training: %s", monitor.summary())
+            line = monitor.summary(len(monitor.outcomes))
+            # The cells first (no new episodes), then the learner and the recorder.
+            group.stop([n for n in group.nodes if n not in learning])
+            monitor.spin(1.0)
     finally:
-        # The cells first (no new episodes), then the learner and the recorder.
-        for p in processes[2:]:
-            p.stop()
-        monitor.spin(1.0)
-        for p in processes[:2]:
-            p.stop()
         monitor.close()
     log.info("3/3 evaluation of the learner's weights (%d tests x %d episodes)", config.tests,
              config.test_episodes)
