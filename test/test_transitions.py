@@ -217,3 +217,14 @@ def test_topic_names_and_namespaces():
 @pytest.fixture(autouse=True)
 def _log_level(caplog):
     caplog.set_level(logging.INFO)
+
+
+def test_a_complete_episode_behind_a_stuck_one_survives_the_timeout():
+    stuck, fine = make_episodes(2, seed=12, outcomes=("withstood",))
+    assembler = TransitionAssembler(assembly_timeout=5.0)
+    feed(assembler, camera_messages(), now=0.0)
+    feed(assembler, [m for m in stuck.messages() if m[0] != contract.EPISODE_LIFTED], now=1.0)
+    assert feed(assembler, fine.messages(), now=1.5) == []  # waits behind the stuck one
+    out = assembler.expire(60.0)  # both are past the timeout, but only one is incomplete
+    assert [a.key for a in out] == [fine.key]
+    assert assembler.stats.dropped_incomplete == 1

@@ -200,6 +200,12 @@ class Perturber(Node):
             self.get_logger().warning(
                 f"episode/held {format_stamp(msg.header.stamp)} seen twice; answered once")
             return
+        try:
+            contract.pose_from_msg(msg)
+        except ValueError as error:
+            self.get_logger().warning(
+                f"dropped episode/held {format_stamp(msg.header.stamp)}: {error}")
+            return
         mode = self._value("mode")
         if mode == "teleop":
             self._open_teleop_window(key)

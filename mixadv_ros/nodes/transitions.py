@@ -306,7 +306,8 @@ class TransitionAssembler:
     def _release(self, now: float | None) -> list[AssembledTransition]:
         if now is not None and self.assembly_timeout > 0.0:
             for episode in list(self._open.values()):
-                if episode.last_seen is not None and \
+                complete = episode.terminal is not None and self._ready(episode)
+                if not complete and episode.last_seen is not None and \
                         now - episode.last_seen > self.assembly_timeout:
                     missing = self._missing(episode)
                     what = f"missing {missing}" if episode.terminal else "no terminal message"
