@@ -142,6 +142,15 @@ def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: st
              s.forces, s.ignored_collaborative)
 
 
+def _progress(iterable, desc: str, total: int | None = None):
+    """A progress bar on stderr (several worker processes share the terminal, so bars
+    refresh at most every 10 s)."""
+    from tqdm import tqdm
+
+    return tqdm(iterable, desc=desc, total=total, mininterval=10.0, leave=False,
+                dynamic_ncols=True)
+
+
 def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPolicy,
                    streams: EpisodeStreams, episodes: int, updates: int, scale: float) -> int:
     """Initialise W on R^R only (the paper's prior, in place of Pinto et al.'s weights):
@@ -149,7 +158,7 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
     Leaves the learner at iteration 0; returns how many grasps lifted."""
     lifted = 0
     agent = RandomAgent()  # never called: no force in this phase
-    for k in range(episodes):
+    for k in _progress(range(episodes), f"{obj} prior"):
         result = safe_episode(cell, obj, policy, agent, streams, k, previous_failed=True,
                               scale=scale, apply_force=False, images=False)
         if result is not None:
@@ -216,7 +225,7 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
     forces_log: list[ForceOutcome] = []
     state = {"episode": config.pretrain_episodes, "failed": False}
     t0 = time.perf_counter()
-    for _ in range(config.unclassified_iterations):
+    for _ in _progress(range(config.unclassified_iterations), f"{obj} shared iterations"):
         train_iteration(learner, cell, judge, obj, policy, agent, streams, config, scale,
                          forces_log, state)
     seconds["shared_iterations"] = time.perf_counter() - t0
@@ -229,7 +238,9 @@ def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
         branch_policy = GraspPolicy(branch.net, policy_config)
         branch_streams = EpisodeStreams.from_seed([*seed, 1 + LEARNER_KINDS.index(kind)])
         branch_state = dict(state)
+        bar = _progress(None, f"{obj} {kind}", total=config.iterations - branch.iteration)
         while branch.iteration < config.iterations:
+            bar.update(1)
             train_iteration(branch, cell, judge, obj, branch_policy, agent, branch_streams,
                              config, scale, forces_log, branch_state)
         seconds[f"train_{kind}"] = time.perf_counter() - t0
