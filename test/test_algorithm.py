@@ -116,3 +116,16 @@ def test_inconsistent_transitions_are_refused():
         Transition(0, IMAGE, GraspPose(float("nan"), 1.0, 0.0), False)
     with pytest.raises(ValueError, match="unknown learner kind"):
         LearnerConfig(kind="greedy")
+
+
+def test_a_force_that_changes_nothing_is_ineffective_adversarial_unless_ties_count():
+    unchanged = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, IMAGE, GRASP, False)
+    strict = _learner("mixed", rising)  # default: collaborative only if R rose by > 0.02
+    decision = strict.observe(unchanged)
+    assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 1
+    torch.manual_seed(0)
+    printed = Learner(GraspNet(NET), LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                                   vote_min_gain=None), rising)
+    assert printed.observe(unchanged).label is ForceLabel.COLLABORATIVE  # R(s++) >= R(s+)
+    with pytest.raises(ValueError, match="vote_min_gain"):
+        LearnerConfig(vote_min_gain=-0.1)

@@ -99,6 +99,9 @@ class LearnerConfig:
     updates_per_iteration: int = 12  # gradient steps after each batch of episodes
     vote_samples: int = 17  # grasp samples of the classification vote
     vote_sigma_px: float = 9.0  # sigma of N(0, Sigma) around the held configuration
+    # A vote is collaborative if R(s++) > R(s+) + vote_min_gain; None: R(s++) >= R(s+)
+    # (Algorithm 1 as printed; then a force that moves nothing is ignored as collaborative).
+    vote_min_gain: float | None = 0.02
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
 
@@ -110,6 +113,8 @@ class LearnerConfig:
                 raise ValueError(f"LearnerConfig.{name} must be positive")
         if self.unclassified_iterations < 0 or self.vote_sigma_px < 0:
             raise ValueError("unclassified_iterations and vote_sigma_px must be >= 0")
+        if self.vote_min_gain is not None and not self.vote_min_gain >= 0:
+            raise ValueError(f"vote_min_gain must be None or >= 0, got {self.vote_min_gain}")
 
 
 class ReplayData:
@@ -177,7 +182,8 @@ class Learner:
                                           weight_decay=self.config.weight_decay)
         self._voting = VotingForceClassifier(predictor or reward_predictor(net),
                                              self.config.vote_samples,
-                                             self.config.vote_sigma_px)
+                                             self.config.vote_sigma_px,
+                                             min_gain=self.config.vote_min_gain)
         self._always = AlwaysAdversarial()
 
     def fork(self, kind: str) -> Learner:

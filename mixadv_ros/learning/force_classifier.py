@@ -144,6 +144,7 @@ def classify_force(
     num_samples: int = DEFAULT_NUM_SAMPLES,
     sigma_px: float = DEFAULT_SIGMA_PX,
     sigma_theta: float = DEFAULT_SIGMA_THETA,
+    min_gain: float | None = None,
 ) -> ForceClassification:
     """Label the second agent's force as adversarial or collaborative (Algorithm 1, l. 9-17).
 
@@ -168,6 +169,13 @@ def classify_force(
     sigma_px, sigma_theta
         Sigma = diag(sigma_px^2, sigma_px^2, sigma_theta^2): standard deviation of the
         perturbation of the grasp centre (px, each axis) and of theta (rad).
+    min_gain
+        ``None``: a sample votes collaborative if R_{s++} >= R_{s+} (Algorithm 1 as
+        printed, so a force that changes nothing is collaborative). A number m >= 0: it
+        votes collaborative only if R_{s++} > R_{s+} + m, i.e. the force must raise the
+        predicted quality (the paper's wording, "if the reward has increased"); a grasp
+        that withstands a force without moving is then evidence of robustness, not an
+        ignored sample.
 
     Returns
     -------
@@ -192,7 +200,11 @@ def classify_force(
     noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, sigma_theta])
     rewards_before = _predict(predict, image_before, before + noise, "s+")
     rewards_after = _predict(predict, image_after, after + noise, "s++")
-    collaborative = int(np.count_nonzero(rewards_after >= rewards_before))
+    if min_gain is None:
+        raised = rewards_after >= rewards_before
+    else:
+        raised = rewards_after > rewards_before + min_gain
+    collaborative = int(np.count_nonzero(raised))
     adversarial = num_samples - collaborative
     label = ForceLabel.COLLABORATIVE if collaborative > adversarial else ForceLabel.ADVERSARIAL
     result = ForceClassification(
@@ -234,6 +246,7 @@ class VotingForceClassifier:
         num_samples: int = DEFAULT_NUM_SAMPLES,
         sigma_px: float = DEFAULT_SIGMA_PX,
         sigma_theta: float = DEFAULT_SIGMA_THETA,
+        min_gain: float | None = None,
     ) -> None:
         if not callable(predict):
             raise TypeError(f"predict must be callable, got {type(predict).__name__}")
@@ -242,6 +255,9 @@ class VotingForceClassifier:
         self.num_samples = num_samples
         self.sigma_px = sigma_px
         self.sigma_theta = sigma_theta
+        if min_gain is not None and not (np.isfinite(min_gain) and min_gain >= 0):
+            raise ValueError(f"min_gain must be None or a finite number >= 0, got {min_gain!r}")
+        self.min_gain = min_gain
 
     def __call__(
         self,
@@ -264,6 +280,7 @@ class VotingForceClassifier:
             num_samples=self.num_samples,
             sigma_px=self.sigma_px,
             sigma_theta=self.sigma_theta,
+            min_gain=self.min_gain,
         )
 
 
