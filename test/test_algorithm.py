@@ -120,12 +120,12 @@ def test_inconsistent_transitions_are_refused():
 
 def test_a_force_that_changes_nothing_is_ineffective_adversarial_unless_ties_count():
     unchanged = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, IMAGE, GRASP, False)
-    strict = _learner("mixed", rising)  # default: collaborative only if R rose by > 0.02
-    decision = strict.observe(unchanged)
-    assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 1
+    printed = _learner("mixed", rising)  # default: Algorithm 1's R(s++) >= R(s+)
+    assert printed.observe(unchanged).label is ForceLabel.COLLABORATIVE
     torch.manual_seed(0)
-    printed = Learner(GraspNet(NET), LearnerConfig(kind="mixed", unclassified_iterations=0,
-                                                   vote_min_gain=None), rising)
-    assert printed.observe(unchanged).label is ForceLabel.COLLABORATIVE  # R(s++) >= R(s+)
+    strict = Learner(GraspNet(NET), LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                                  vote_min_gain=0.02), rising)
+    decision = strict.observe(unchanged)  # the force must raise R by more than 0.02
+    assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 1
     with pytest.raises(ValueError, match="vote_min_gain"):
         LearnerConfig(vote_min_gain=-0.1)

@@ -99,9 +99,9 @@ class LearnerConfig:
     updates_per_iteration: int = 12  # gradient steps after each batch of episodes
     vote_samples: int = 17  # grasp samples of the classification vote
     vote_sigma_px: float = 9.0  # sigma of N(0, Sigma) around the held configuration
-    # A vote is collaborative if R(s++) > R(s+) + vote_min_gain; None: R(s++) >= R(s+)
-    # (Algorithm 1 as printed; then a force that moves nothing is ignored as collaborative).
-    vote_min_gain: float | None = 0.02
+    # None: a vote is collaborative if R(s++) >= R(s+) (Algorithm 1 as printed: a force
+    # that moves nothing is ignored as collaborative); a number m: only if R(s++) > R(s+) + m.
+    vote_min_gain: float | None = None
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
 
