@@ -100,8 +100,8 @@ def run_episode(cell: RobotCell, obj: str, policy: GraspPolicy, agent: SecondAge
     judge, label_trials:
         With a second (non-rendering) cell and ``label_trials > 0``, the force gets a
         ground-truth label: collaborative if the true robustness of the held
-        configuration went up, else adversarial (a snatch, a worse configuration, or an
-        ineffective force that moved nothing).
+        configuration did not go down (the paper's rule A^Col = {R(s++) - R(s+) >= 0},
+        applied to the truth), else adversarial; a snatch is adversarial.
 
     Raises
     ------
@@ -139,9 +139,10 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         if not perturbed.held:
             label = ForceLabel.ADVERSARIAL
         elif not _moved(held_on_table, held_on_table_after):
-            # The object did not move in the fingers: its true robustness is unchanged, so
-            # the force did not help (an ineffective adversarial force).
-            label = ForceLabel.ADVERSARIAL
+            # The object did not move in the fingers: the configuration, hence its true
+            # robustness, is unchanged; like the vote's R(s++) >= R(s+), that counts as
+            # collaborative.
+            label = ForceLabel.COLLABORATIVE
         else:
             seed = int(streams.judge.integers(2**31))
             forces = forces or ForceRange()
@@ -149,7 +150,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
                                               label_trials, seed)
             after = configuration_robustness(judge, obj, cell, held_on_table_after, forces,
                                              scale, label_trials, seed)
-            label = ForceLabel.COLLABORATIVE if after > before else ForceLabel.ADVERSARIAL
+            label = ForceLabel.COLLABORATIVE if after >= before else ForceLabel.ADVERSARIAL
     t = Transition(
         episode, image, pose, True, outcome.image, _pose(outcome.held), True,
         perturbed.image, _pose(perturbed.held_after), not perturbed.held, label,
