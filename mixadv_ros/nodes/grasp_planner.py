@@ -32,13 +32,10 @@ import time
 from collections import OrderedDict, deque
 
 import numpy as np
-import rclpy
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header, UInt8MultiArray, UInt32
@@ -50,6 +47,7 @@ from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.nodes import contract
 from mixadv_ros.nodes.contract import episode_key
 from mixadv_ros.nodes.learner import initial_net, weights_iteration
+from mixadv_ros.nodes.runtime import REFUSED, run_node
 
 GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to
 DEBUG_IMAGE = "~/debug_image"
@@ -343,23 +341,10 @@ def _name(key: int) -> str:
 
 
 def main(args: list[str] | None = None) -> int:
+    """``ros2 run mixadv_ros grasp_planner``."""
     torch.set_num_threads(1)  # several nodes share a few cores
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GraspPlannerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterException, NameValidationException, CheckpointError,
-            ValueError) as error:
-        rclpy.logging.get_logger("grasp_planner").fatal(f"cannot run: {error}")
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("grasp_planner", GraspPlannerNode, args,
+                    (*REFUSED, CheckpointError))
 
 
 if __name__ == "__main__":

@@ -42,12 +42,9 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-import rclpy
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from safetensors import SafetensorError, safe_open
 from safetensors.torch import save as safetensors_save
@@ -71,6 +68,7 @@ from mixadv_ros.learning.checkpoints import (
 )
 from mixadv_ros.learning.grasp_net import GraspNet
 from mixadv_ros.nodes import contract
+from mixadv_ros.nodes.runtime import REFUSED, run_node
 from mixadv_ros.nodes.transitions import (
     ASSEMBLER_TOPICS,
     CAMERA_TYPES,
@@ -565,23 +563,9 @@ class LearnerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """``ros2 run mixadv_ros learner``."""
     torch.set_num_threads(1)  # several nodes share a few cores
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = LearnerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterException, NameValidationException, CheckpointError, ValueError,
-            OSError) as error:
-        rclpy.logging.get_logger("learner").fatal(f"cannot run: {error}")
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("learner", LearnerNode, args, (*REFUSED, CheckpointError))
 
 
 if __name__ == "__main__":

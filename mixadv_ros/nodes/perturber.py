@@ -25,12 +25,9 @@ from collections import OrderedDict
 from collections.abc import Callable
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.timer import Timer
@@ -49,6 +46,7 @@ from mixadv_ros.nodes.contract import (
     format_stamp,
     stamp_from_key,
 )
+from mixadv_ros.nodes.runtime import run_node
 
 MODES = (*AGENT_KINDS, "teleop")
 NEEDS_LEVER_ARM = ("adversarial", "collaborative", "mixed")
@@ -340,25 +338,10 @@ class Perturber(Node):
         self._diag_pub.publish(array)
 
 
-def main(args: list[str] | None = None) -> None:
+def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros perturber``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = Perturber()
-        except (InvalidParameterValueException, ValueError) as exc:
-            # A refused setting (with its reason) or a config file that does not load.
-            rclpy.logging.get_logger("perturber").fatal(str(exc))
-            raise SystemExit(1) from exc
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node("perturber", Perturber, args)
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

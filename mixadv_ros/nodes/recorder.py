@@ -22,11 +22,8 @@ import sys
 import time
 from pathlib import Path
 
-import rclpy
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
@@ -49,6 +46,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
 from mixadv_ros.nodes import contract
+from mixadv_ros.nodes.runtime import run_node
 from mixadv_ros.nodes.transitions import (
     ASSEMBLER_TOPICS,
     CAMERA_TYPES,
@@ -194,27 +192,13 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """``ros2 run mixadv_ros recorder`` (or ``--offline BAG ...``: train from a bag)."""
     argv = sys.argv[1:] if args is None else list(args)
     if "--offline" in argv:
         from mixadv_ros.nodes.offline import main as offline_main
 
         return offline_main([a for a in argv if a != "--offline"])
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterException, NameValidationException, ValueError, OSError) as error:
-        rclpy.logging.get_logger("recorder").fatal(f"cannot record: {error}")
-        return 1
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("recorder", RecorderNode, args)
 
 
 if __name__ == "__main__":

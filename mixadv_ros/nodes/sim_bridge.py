@@ -32,12 +32,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.timer import Timer
@@ -57,6 +54,7 @@ from mixadv_ros.nodes.contract import (
     format_stamp,
     stamp_from_key,
 )
+from mixadv_ros.nodes.runtime import run_node
 
 # contract.GROUND_TRUTH_LEVER_ARM is sim-only ground truth for the scripted perturber
 # roles (msg_docs/topics.md): the object's centre of mass minus the grasp centre, world
@@ -487,25 +485,10 @@ class SimBridge(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
+def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros sim_bridge``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = SimBridge()
-        except (InvalidParameterValueException, ValueError) as exc:
-            # A refused setting (with its reason) or a config file that does not load.
-            rclpy.logging.get_logger("sim_bridge").fatal(str(exc))
-            raise SystemExit(1) from exc
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node("sim_bridge", SimBridge, args)
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
