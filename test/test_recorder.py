@@ -75,7 +75,9 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
             extra[contract.TELEOP_WRENCH].publish(
                 contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
             assert spin_until(executor, lambda: 2 in live, 20.0), sorted(live)
-            executor.spin_once(timeout_sec=0.5)
+            # The learner is through; give the recorder (slower: it writes sqlite) time to
+            # write its queue before SIGINT, which ends it without draining.
+            spin_until(executor, lambda: False, 3.0)
         stop(recorder)
         assert recorder.returncode == 0
     finally:
