@@ -327,6 +327,14 @@ def _terms_without_residual(frame: pd.DataFrame) -> tuple[AnovaTerm, ...]:
     return tuple(AnovaTerm(t, dfs[t], nan, nan, nan) for t in order if t in dfs)
 
 
+def _checked_frame(results: Sequence[TestResult], measure: str, alpha: float) -> pd.DataFrame:
+    """The results as a frame, after checking the measure, ``alpha`` and the results."""
+    _check_measure(measure)
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
+    return check_results(results)
+
+
 def two_way_anova(results: Sequence[TestResult], measure: str) -> AnovaTable:
     """Two-way ANOVA with object and learner as factors and their interaction.
 
@@ -526,10 +534,7 @@ def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05) 
         On an unknown measure, ``alpha`` outside (0, 1), or results that
         ``check_results`` refuses.
     """
-    _check_measure(measure)
-    if not 0.0 < alpha < 1.0:
-        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
-    frame = check_results(results)
+    frame = _checked_frame(results, measure, alpha)
     per_object = tuple(
         _tukey(frame[frame["object"] == name], measure, alpha, name)
         for name in object_order(frame["object"])
@@ -662,10 +667,7 @@ def compare_learners(
         On an unknown measure, ``alpha`` outside (0, 1), or results that
         ``check_results`` refuses.
     """
-    _check_measure(measure)
-    if not 0.0 < alpha < 1.0:
-        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
-    frame = check_results(results)
+    frame = _checked_frame(results, measure, alpha)
     comparisons = []
     for name in object_order(frame["object"]):
         rows = frame[frame["object"] == name]
