@@ -23,7 +23,7 @@ $(STAMP): requirements/base.txt requirements/standalone.txt requirements/test.tx
 	touch $@
 
 run: $(STAMP)  ## the main job on its built-in default: the node graph trains, then tests
-	$(PY) -m mixadv_ros.nodes.bringup --out $(OUT)/run
+	$(PY) -m mixadv_ros.tools.bringup --out $(OUT)/run
 
 cell-demo: $(STAMP)  ## the five objects from the top camera and one ground-truth map
 	$(PY) -m mixadv_ros.cell.demo --out $(OUT)/cell
@@ -37,7 +37,7 @@ lint: $(STAMP)
 bench: $(STAMP)  ## speed benchmarks (numbers go into the README)
 	$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
 	$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
-	$(PY) -m mixadv_ros.nodes.graph_benchmark --out $(OUT)/bench
+	$(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench
 
 experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick)
 	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick)

@@ -38,9 +38,9 @@ setup(
             "perturber = mixadv_ros.nodes.perturber:main",
             "learner = mixadv_ros.nodes.learner:main",
             "recorder = mixadv_ros.nodes.recorder:main",
-            "offline_learner = mixadv_ros.nodes.offline:main",
-            "bringup = mixadv_ros.nodes.bringup:main",
-            "graph_benchmark = mixadv_ros.nodes.graph_benchmark:main",
+            "offline_learner = mixadv_ros.tools.offline:main",
+            "bringup = mixadv_ros.tools.bringup:main",
+            "graph_benchmark = mixadv_ros.tools.graph_benchmark:main",
         ],
     },
 )

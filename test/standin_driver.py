@@ -2,7 +2,7 @@
 
 It shows that the topic contract is enough to replace ``sim_bridge`` with a real cell:
 this module imports nothing from ``mixadv_ros`` (no cell, no sim bridge, not even
-``nodes.contract``), only the standard message types, and spells every topic name, QoS
+``graph.contract``), only the standard message types, and spells every topic name, QoS
 profile, frame, unit and conversion the way the document states them.
 
 The "arm" is a toy: the state image is a table colour with one coloured disc (the

@@ -12,12 +12,12 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import stamp_from_key
+from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, cell_topic
 from mixadv_ros.learning.algorithm import Learner, Transition
 from mixadv_ros.learning.policy import GraspPose
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import stamp_from_key
 from mixadv_ros.nodes.learner import LearnerNodeConfig, initial_net
-from mixadv_ros.nodes.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, cell_topic
 
 SIZE = 285
 # 0.5 m of table across the image from 2 m up, like config/cell.yaml.

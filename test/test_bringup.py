@@ -5,7 +5,7 @@ from pathlib import Path
 from rosbags.rosbag2 import Reader
 
 from mixadv_ros.learning.checkpoints import load_checkpoint
-from mixadv_ros.nodes.bringup import BringupConfig, run
+from mixadv_ros.tools.bringup import BringupConfig, run
 
 
 def test_bringup_trains_through_the_graph_records_a_bag_and_evaluates(tmp_path: Path):

@@ -49,14 +49,14 @@ from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.experiment.protocol import ExperimentConfig, train_iteration
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, TransitionAssembler
 from mixadv_ros.learning.agents import make_agent
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import load_checkpoint, save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
-from mixadv_ros.nodes import contract
 from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, weights_iteration
-from mixadv_ros.nodes.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, TransitionAssembler
 
 SEED = 10  # its 9 episodes hold a snatch, a collaborative and an adversarial vote
 OBJECT = "bar"

@@ -1,6 +1,6 @@
 """Scale over real DDS: two namespaced cells (sim_bridge + grasp_planner + perturber each,
 seeds differing) feed ONE learner, all separate processes started by
-``mixadv_ros.nodes.processes``. Each cell plays a few episodes; the learner must take in
+``mixadv_ros.tools.processes``. Each cell plays a few episodes; the learner must take in
 every learnable one from both cells and publish weights whose iteration no single cell
 could have produced, and both planners must report swapping them in on
 ``grasp_planner/weights_iteration``."""
@@ -14,10 +14,10 @@ from ros_harness import spin_until
 from ros_harness import test_node as driver_node
 from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import episode_key
 from mixadv_ros.nodes.learner import weights_iteration
-from mixadv_ros.nodes.processes import pick_domain_id, running_nodes
+from mixadv_ros.tools.processes import pick_domain_id, running_nodes
 
 CELLS = ("/cell0", "/cell1")
 M = 3  # episodes per iteration of the learner

@@ -13,8 +13,8 @@ from std_msgs.msg import UInt8MultiArray
 from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
 
 import mixadv_ros.nodes.learner as learner_module
+from mixadv_ros.graph import contract
 from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint, weights_from_bytes
-from mixadv_ros.nodes import contract
 from mixadv_ros.nodes.learner import (
     LearnerNodeConfig,
     LearnerStore,

@@ -21,15 +21,15 @@ from ros_harness import test_node as ros_test_node
 from mixadv_ros.cell import Direction
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.experiment.episodes import EpisodeStreams
-from mixadv_ros.learning.agents import make_agent
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import (
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import (
     CMD_VEL_STAMPED,
     GROUND_TRUTH_LEVER_ARM,
     episode_key,
     format_stamp,
     stamp_from_key,
 )
+from mixadv_ros.learning.agents import make_agent
 
 NS = "/cell8"
 SEED = 5

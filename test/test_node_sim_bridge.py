@@ -21,8 +21,8 @@ from std_srvs.srv import Trigger
 
 from mixadv_ros.cell import Direction, RobotCell
 from mixadv_ros.experiment.episodes import EpisodeStreams
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import (
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import (
     GROUND_TRUTH_LEVER_ARM,
     episode_key,
     format_stamp,

@@ -14,13 +14,13 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
 
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import stamp_from_key
+from mixadv_ros.graph.transitions import cell_topic
 from mixadv_ros.learning.checkpoints import load_checkpoint, weights_from_bytes
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import stamp_from_key
 from mixadv_ros.nodes.learner import LearnerNodeConfig, LearningRun, weights_iteration
-from mixadv_ros.nodes.offline import train_from_bag
 from mixadv_ros.nodes.recorder import CELL_TOPICS, bag_qos
-from mixadv_ros.nodes.transitions import cell_topic
+from mixadv_ros.tools.offline import train_from_bag
 
 M = 3
 EPISODES = 2 * M
@@ -130,8 +130,8 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
 def test_config_file_and_offline_options():
     import yaml
 
-    from mixadv_ros.nodes.offline import _parser, config_from_args
     from mixadv_ros.nodes.recorder import _PARAMETERS, check_parameter
+    from mixadv_ros.tools.offline import _parser, config_from_args
 
     values = yaml.safe_load((ROOT / "config" / "recorder.yaml").read_text())
     values = values["/recorder"]["ros__parameters"]

@@ -9,15 +9,15 @@ from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import Header
 from synthetic_episodes import CAMERA, SIZE, camera_messages, make_episodes
 
-from mixadv_ros.learning.grasp_net import nearest_angle_index
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import stamp_from_key
-from mixadv_ros.nodes.transitions import (
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import stamp_from_key
+from mixadv_ros.graph.transitions import (
     TransitionAssembler,
     cell_topic,
     normalise_namespace,
     split_topic,
 )
+from mixadv_ros.learning.grasp_net import nearest_angle_index
 
 
 def assert_same(got, expected):

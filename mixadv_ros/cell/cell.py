@@ -13,6 +13,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -56,6 +57,44 @@ class Direction(enum.Enum):
             f"unknown force direction {value!r}: expected one of "
             f"{[m.name.lower() for m in members]} or an index 0..3"
         )
+
+
+def force_vector(force: Direction | str | int | Sequence[float],
+                 magnitude: float | None = None) -> np.ndarray:
+    """The world force (fx, fy, 0) in N of a direction and magnitude, or of a horizontal
+    force vector given as (fx, fy) or (fx, fy, 0) with ``magnitude=None``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown direction, a missing or extra magnitude, a vertical component,
+        or a value that is not finite (or a negative magnitude).
+    """
+    if isinstance(force, (Direction, str, int, np.integer)) and not isinstance(force, bool):
+        direction = Direction.parse(force)
+        if not (isinstance(magnitude, (int, float, np.number)) and not isinstance(magnitude, bool)
+                and np.isfinite(magnitude)):
+            raise ValueError(f"force magnitude must be a finite number, got {magnitude!r}")
+        if magnitude < 0:
+            raise ValueError(f"force magnitude must be >= 0, got {magnitude}")
+        return direction.vector * float(magnitude)
+    if magnitude is not None:
+        raise ValueError("a force vector carries its own magnitude: pass magnitude=None")
+    try:
+        vector = np.asarray(force, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"force must be a direction or a vector (fx, fy), got {force!r}") \
+            from error
+    if vector.shape == (2,):
+        vector = np.array([vector[0], vector[1], 0.0])
+    if vector.shape != (3,):
+        raise ValueError(f"force vector must be (fx, fy) or (fx, fy, 0), got shape "
+                         f"{vector.shape}")
+    if not np.isfinite(vector).all():
+        raise ValueError(f"force vector must be finite, got {vector.tolist()}")
+    if abs(vector[2]) > 1e-9:
+        raise ValueError(f"the force must be horizontal (fz = 0), got fz = {vector[2]}")
+    return vector
 
 
 class GraspFailure(enum.Enum):
@@ -357,43 +396,64 @@ class RobotCell:
             return GraspOutcome(False, GraspFailure.SLIPPED, self._render(), None, self._lift())
         return GraspOutcome(True, None, self._render(), self.held_configuration(), self._lift())
 
-    def perturb(self, direction: Direction | str | int, magnitude: float,
-                duration: float | None = None) -> PerturbOutcome:
+    def perturb(self, force: Direction | str | int | Sequence[float],
+                magnitude: float | None = None, duration: float | None = None,
+                point: Sequence[float] | None = None) -> PerturbOutcome:
         """The second agent's action a^A: push the held object with a constant force.
 
-        The force acts on the object's centre of mass (``xfrc_applied``) for
-        ``duration`` seconds (default ``force_duration``), then the cell waits
-        ``post_force_time`` and checks whether the object is still held.
+        ``force`` is either one of the paper's four directions (with ``magnitude`` in N)
+        or any horizontal force vector (fx, fy) or (fx, fy, 0) in world N, as a person
+        or a teleop device gives it (``magnitude`` must then be None). The force acts on
+        the object's centre of mass (``xfrc_applied``) or, with ``point`` (world x, y, z
+        in metres, a point of the object at the start of the push), at that material
+        point of the object: the point moves with the object and the force's torque about
+        the centre of mass is recomputed at every control step. It acts for ``duration``
+        seconds (default ``force_duration``); then the cell waits ``post_force_time``
+        and checks whether the object is still held.
 
         Raises
         ------
         ValueError
-            For an unknown direction or a magnitude/duration that is negative or not finite.
+            For an unknown direction, a force that is not horizontal, or a magnitude,
+            force, duration or point that is negative (magnitude, duration) or not finite.
         RuntimeError
             If no object is held.
         SimulationError
             If the physics went unstable (the episode is invalid).
         """
         cell = self._require_reset()
-        direction = Direction.parse(direction)
+        vector = force_vector(force, magnitude)
         duration = self.config.force_duration if duration is None else duration
-        for name, value in (("magnitude", magnitude), ("duration", duration)):
-            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)):
-                raise ValueError(f"force {name} must be a finite number, got {value!r}")
-            if value < 0:
-                raise ValueError(f"force {name} must be >= 0, got {value}")
+        if not (isinstance(duration, (int, float, np.number)) and np.isfinite(duration)
+                and duration >= 0):
+            raise ValueError(f"force duration must be a finite number >= 0, got {duration!r}")
+        local_point = None
+        if point is not None:
+            p = np.asarray(point, dtype=float)
+            if p.shape != (3,) or not np.isfinite(p).all():
+                raise ValueError(f"force point must be three finite world coordinates, got "
+                                 f"{point!r}")
         if not self._holding:
             raise RuntimeError("perturb() needs a held object: the last grasp did not lift it")
-        force = direction.vector * float(magnitude)
         data = self._data
-        data.xfrc_applied[cell.object_body, :3] = force
-        self._run(duration, abort_if_dropped=True)
-        data.xfrc_applied[cell.object_body, :] = 0.0
+        body = cell.object_body
+        if point is not None:
+            rot = data.xmat[body].reshape(3, 3)
+            local_point = rot.T @ (p - data.xpos[body])
+
+        def apply() -> None:
+            data.xfrc_applied[body, :3] = vector
+            if local_point is not None:
+                world = data.xpos[body] + data.xmat[body].reshape(3, 3) @ local_point
+                data.xfrc_applied[body, 3:] = np.cross(world - data.xipos[body], vector)
+
+        self._run(duration, abort_if_dropped=True, before_step=apply)
+        data.xfrc_applied[body, :] = 0.0
         self._run(self.config.post_force_time, abort_if_dropped=True)
         self._check_stable("force")
         self._holding = self._is_held()
         held_after = self.held_configuration() if self._holding else None
-        return PerturbOutcome(self._holding, self._render(), held_after, force)
+        return PerturbOutcome(self._holding, self._render(), held_after, vector)
 
     # ---------------------------------------------------------- observations
     def held_configuration(self) -> GraspConfiguration | None:
@@ -490,8 +550,10 @@ class RobotCell:
         data.ctrl[cell.finger_actuators] = 0.0
 
     def _run(self, duration: float, hand_z: tuple[float, float] | None = None,
-             fingers: tuple[float, float] | None = None, abort_if_dropped: bool = False) -> None:
-        """Step the physics for ``duration`` s, easing set-points along the way."""
+             fingers: tuple[float, float] | None = None, abort_if_dropped: bool = False,
+             before_step: Callable[[], None] | None = None) -> None:
+        """Step the physics for ``duration`` s, easing set-points along the way
+        (``before_step`` runs before every control step, e.g. to update a force)."""
         cell, model, data = self._cell, self._cell.model, self._data
         n = self.config.control_substeps
         chunks = max(1, round(duration / (model.opt.timestep * n)))
@@ -502,6 +564,8 @@ class RobotCell:
                 data.ctrl[z_act] = hand_z[0] + (hand_z[1] - hand_z[0]) * s
             if fingers is not None:
                 data.ctrl[cell.finger_actuators] = fingers[0] + (fingers[1] - fingers[0]) * s
+            if before_step is not None:
+                before_step()
             mujoco.mj_step(model, data, n)
             if abort_if_dropped and k % 10 == 0 and self._dropped():
                 return

@@ -42,12 +42,12 @@ from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
 from mixadv_ros.cell.camera import TopCamera
 from mixadv_ros.experiment.episodes import role_seeds
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import episode_key
+from mixadv_ros.graph.runtime import REFUSED, run_node
 from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key
 from mixadv_ros.nodes.learner import initial_net, weights_iteration
-from mixadv_ros.nodes.runtime import REFUSED, run_node
 
 GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to
 DEBUG_IMAGE = "~/debug_image"

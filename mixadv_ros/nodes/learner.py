@@ -1,13 +1,13 @@
 """ROS 2 node ``learner``: Algorithm 1 over the episode topics of one or more cells.
 
 The node subscribes to every episode topic of every cell in ``cells``, assembles the
-transitions (``nodes.transitions.TransitionAssembler``), and runs the schedule of
+transitions (``graph.transitions.TransitionAssembler``), and runs the schedule of
 ``experiment.protocol.train_iteration``: ``Learner.observe`` for each transition and
 ``Learner.update`` after every ``episodes_per_iteration`` (M) observed transitions,
 then it publishes ``/weights`` (latched) and writes its state atomically.
 
 The schedule and the persistence are plain classes (:class:`LearningRun`,
-:class:`LearnerStore`) that ``nodes.offline`` uses too, so training from a bag gives the
+:class:`LearnerStore`) that ``tools.offline`` uses too, so training from a bag gives the
 weights the live learner gave.
 
 Files, beside ``checkpoint`` (``~/.ros/mixadv_ros/learner.safetensors`` by default):
@@ -50,6 +50,16 @@ from safetensors import SafetensorError, safe_open
 from safetensors.torch import save as safetensors_save
 from std_msgs.msg import UInt8MultiArray
 
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.runtime import REFUSED, run_node
+from mixadv_ros.graph.transitions import (
+    ASSEMBLER_TOPICS,
+    CAMERA_TYPES,
+    AssembledTransition,
+    TransitionAssembler,
+    cell_topic,
+    normalise_namespace,
+)
 from mixadv_ros.learning.algorithm import (
     LEARNER_KINDS,
     Decision,
@@ -67,16 +77,6 @@ from mixadv_ros.learning.checkpoints import (
     write_atomic,
 )
 from mixadv_ros.learning.grasp_net import GraspNet
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.runtime import REFUSED, run_node
-from mixadv_ros.nodes.transitions import (
-    ASSEMBLER_TOPICS,
-    CAMERA_TYPES,
-    AssembledTransition,
-    TransitionAssembler,
-    cell_topic,
-    normalise_namespace,
-)
 
 _LOG = logging.getLogger(__name__)
 

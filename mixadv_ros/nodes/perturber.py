@@ -36,9 +36,8 @@ from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.experiment.episodes import role_seeds
-from mixadv_ros.learning.agents import AGENT_KINDS, make_agent
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import (
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import (
     CMD_VEL_STAMPED,
     DIAGNOSTICS,
     GROUND_TRUTH_LEVER_ARM,
@@ -46,7 +45,8 @@ from mixadv_ros.nodes.contract import (
     format_stamp,
     stamp_from_key,
 )
-from mixadv_ros.nodes.runtime import run_node
+from mixadv_ros.graph.runtime import run_node
+from mixadv_ros.learning.agents import AGENT_KINDS, make_agent
 
 MODES = (*AGENT_KINDS, "teleop")
 NEEDS_LEVER_ARM = ("adversarial", "collaborative", "mixed")

@@ -13,7 +13,7 @@ killed with SIGKILL leaves the messages but no metadata (``ros2 bag reindex`` re
 it).
 
 ``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT [options]`` trains a
-learner from a bag instead (see ``mixadv_ros.nodes.offline``).
+learner from a bag instead (see ``mixadv_ros.tools.offline``).
 """
 
 from __future__ import annotations
@@ -45,9 +45,9 @@ from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.runtime import run_node
-from mixadv_ros.nodes.transitions import (
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.runtime import run_node
+from mixadv_ros.graph.transitions import (
     ASSEMBLER_TOPICS,
     CAMERA_TYPES,
     cell_topic,
@@ -195,7 +195,7 @@ def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros recorder`` (or ``--offline BAG ...``: train from a bag)."""
     argv = sys.argv[1:] if args is None else list(args)
     if "--offline" in argv:
-        from mixadv_ros.nodes.offline import main as offline_main
+        from mixadv_ros.tools.offline import main as offline_main
 
         return offline_main([a for a in argv if a != "--offline"])
     return run_node("recorder", RecorderNode, args)

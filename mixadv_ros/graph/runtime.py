@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 import rclpy
@@ -13,19 +14,45 @@ from rclpy.exceptions import (
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from mixadv_ros.graph.params import describe_settings
+
 # What a node's constructor raises for a refused setting or a file that does not load.
 REFUSED = (InvalidParameterValueException, ParameterException, NameValidationException,
            ValueError, OSError)
 
 
+def wants_help(args: list[str] | None) -> bool:
+    """``--help`` or ``-h`` among the node's own arguments (before ``--ros-args``)."""
+    argv = sys.argv[1:] if args is None else list(args)
+    if "--ros-args" in argv:
+        argv = argv[:argv.index("--ros-args")]
+    return "--help" in argv or "-h" in argv
+
+
+def node_help(name: str, settings: type | None, summary: str = "") -> str:
+    """The ``--help`` text of a node: what it is, how to set parameters, the parameters."""
+    lines = [f"usage: {name} [--ros-args -r __ns:=/cell0 -p NAME:=VALUE "
+             f"--params-file config/{name}.yaml]", ""]
+    if summary:
+        lines += [summary.strip(), ""]
+    if settings is not None:
+        lines += ["parameters:", describe_settings(settings)]
+    return "\n".join(lines)
+
+
 def run_node(name: str, make_node: Callable[[], Node], args: list[str] | None = None,
-             refused: tuple[type[BaseException], ...] = REFUSED) -> int:
+             refused: tuple[type[BaseException], ...] = REFUSED,
+             settings: type | None = None, summary: str = "") -> int:
     """Spin the node that ``make_node`` builds until Ctrl-C or shutdown.
 
     Returns 0, or 1 (with a fatal log line giving the reason) when the constructor
-    refused its settings. Jazzy's ``rclpy.init`` is no context manager, hence the
-    ``finally``.
+    refused its settings. ``--help`` prints the node's parameters (from its ``settings``
+    dataclass, see ``graph.params``) and returns 0 without starting ROS. Jazzy's
+    ``rclpy.init`` is no context manager, hence the ``finally``.
     """
+    if wants_help(args):
+        print(node_help(name, settings, summary))
+        return 0
     rclpy.init(args=args)
     node = None
     try:

@@ -1,6 +1,6 @@
 """Benchmark of the node graph against the in-process runner, on this machine.
 
-    python -m mixadv_ros.nodes.graph_benchmark --episodes 80 --out out/bench
+    python -m mixadv_ros.tools.graph_benchmark --episodes 80 --out out/bench
 
 Four measurements, written to ``<out>/graph_benchmark.json`` (and logged), with every
 node's output under ``<out>/graph_logs/<configuration>/``:
@@ -255,7 +255,7 @@ def _make_monitor(context, cells: tuple[str, ...]):
     from sensor_msgs.msg import Image
     from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
-    from mixadv_ros.nodes import contract
+    from mixadv_ros.graph import contract
     from mixadv_ros.nodes.grasp_planner import WEIGHTS_ITERATION
     from mixadv_ros.nodes.learner import weights_iteration
 
@@ -393,8 +393,8 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
-    from mixadv_ros.nodes import contract
-    from mixadv_ros.nodes.processes import running_nodes
+    from mixadv_ros.graph import contract
+    from mixadv_ros.tools.processes import running_nodes
 
     namespaces = tuple(f"/cell{k}" for k in range(cells))
     learner = learner_settings(config, checkpoint, state, namespaces)
@@ -512,7 +512,7 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
 # ------------------------------------------------------------------------- command
 def run(config: GraphBenchmarkConfig, out: Path) -> dict:
     """All measurements; writes ``<out>/graph_benchmark.json`` and returns its content."""
-    from mixadv_ros.nodes.processes import pick_domain_id
+    from mixadv_ros.tools.processes import pick_domain_id
 
     domain_id = config.domain_id or pick_domain_id()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

@@ -9,7 +9,7 @@
    the bag into the output folder.
 
 There is no ``launch`` package on PyPI, so this module is the launch file, over the
-process helpers of ``mixadv_ros.nodes.processes``. ``python -m mixadv_ros.nodes.bringup
+process helpers of ``mixadv_ros.tools.processes``. ``python -m mixadv_ros.tools.bringup
 --help``.
 """
 
@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mixadv_ros.nodes.processes import pick_domain_id, running_nodes
+from mixadv_ros.tools.processes import pick_domain_id, running_nodes
 
 log = logging.getLogger("bringup")
 
@@ -70,7 +70,7 @@ class Monitor:
         from rclpy.context import Context
         from std_msgs.msg import Header, UInt8MultiArray
 
-        from mixadv_ros.nodes import contract
+        from mixadv_ros.graph import contract
 
         self.context = Context()
         rclpy.init(context=self.context)

@@ -4,7 +4,7 @@ No ROS node lives here: :class:`TransitionAssembler` takes messages one at a tim
 the topic relative to its cell's namespace, the message object and the namespace — and
 returns each episode's :class:`~mixadv_ros.learning.algorithm.Transition` once its
 terminal message and every part that terminal needs have arrived. The learner node
-feeds it live subscriptions; ``nodes.offline`` feeds it a bag, so both learn from the
+feeds it live subscriptions; ``tools.offline`` feeds it a bag, so both learn from the
 very same transitions.
 
 What each terminal needs (``msg_docs/topics.md``):
@@ -41,10 +41,10 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import episode_key
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.policy import GraspPose
-from mixadv_ros.nodes import contract
-from mixadv_ros.nodes.contract import episode_key
 
 _LOG = logging.getLogger(__name__)
 

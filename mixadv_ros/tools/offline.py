@@ -7,7 +7,7 @@ every M) as the live ``learner`` node, with the bag's receive times as the assem
 clock. With the same settings and initial weights the result equals the live
 learner's weights on the same episodes.
 
-    python -m mixadv_ros.nodes.offline BAG --out CKPT [--params-file config/learner.yaml]
+    python -m mixadv_ros.tools.offline BAG --out CKPT [--params-file config/learner.yaml]
         [--kind mixed] [--episodes-per-iteration 10] [--seed 0] ...
 
 (``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT ...`` is the same.)
@@ -27,9 +27,9 @@ import yaml
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader
 
+from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, TransitionAssembler, split_topic
 from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, LearningRun
 from mixadv_ros.nodes.recorder import type_name
-from mixadv_ros.nodes.transitions import ASSEMBLER_TOPICS, TransitionAssembler, split_topic
 
 _LOG = logging.getLogger(__name__)
 
@@ -88,7 +88,7 @@ def train_from_bag(bag: str | Path, config: LearnerNodeConfig,
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m mixadv_ros.nodes.offline",
+        prog="python -m mixadv_ros.tools.offline",
         description="Train the learner from a rosbag2 of the episode topics.")
     parser.add_argument("bag", type=Path, help="rosbag2 directory")
     parser.add_argument("--out", type=Path, required=True, help="checkpoint to write")
