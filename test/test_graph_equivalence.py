@@ -47,7 +47,6 @@ from std_msgs.msg import UInt8MultiArray
 from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
-from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.experiment.protocol import ExperimentConfig, train_iteration
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, TransitionAssembler
@@ -57,6 +56,7 @@ from mixadv_ros.learning.checkpoints import load_checkpoint, save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, weights_iteration
+from mixadv_ros.seeding import EpisodeStreams
 
 SEED = 10  # its 9 episodes hold a snatch, a collaborative and an adversarial vote
 OBJECT = "bar"

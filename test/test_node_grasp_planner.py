@@ -15,12 +15,12 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header, UInt8MultiArray
 from synthetic_episodes import CAMERA, camera_messages, make_episodes
 
-from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key, stamp_from_key
 from mixadv_ros.learning.grasp_net import GraspNet
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 from mixadv_ros.nodes.learner import initial_net, weights_blob
+from mixadv_ros.seeding import role_seeds
 
 SEED = 7
 PATCHES = 32

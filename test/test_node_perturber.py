@@ -20,7 +20,6 @@ from ros_harness import test_node as ros_test_node
 
 from mixadv_ros.cell import Direction
 from mixadv_ros.cell.forces import ForceRange
-from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     CMD_VEL_STAMPED,
@@ -30,6 +29,7 @@ from mixadv_ros.graph.contract import (
     stamp_from_key,
 )
 from mixadv_ros.learning.agents import make_agent
+from mixadv_ros.seeding import EpisodeStreams
 
 NS = "/cell8"
 SEED = 5

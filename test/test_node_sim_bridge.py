@@ -20,7 +20,6 @@ from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from mixadv_ros.cell import Direction, RobotCell
-from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     GROUND_TRUTH_LEVER_ARM,
@@ -29,6 +28,7 @@ from mixadv_ros.graph.contract import (
     stamp_from_key,
 )
 from mixadv_ros.nodes.sim_bridge import direction_of_force
+from mixadv_ros.seeding import EpisodeStreams
 
 NS = "/cell7"
 SEED = 3

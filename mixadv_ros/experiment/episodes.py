@@ -18,33 +18,7 @@ from mixadv_ros.learning.agents import AgentForce, SecondAgent
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.force_classifier import ForceLabel
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose
-
-
-@dataclass(frozen=True)
-class EpisodeStreams:
-    """One random stream per role, so that the ROS graph (a node per role, each seeded
-    with its own stream) replays exactly what the in-process runner does.
-
-    ``cell``: object poses (sim_bridge); ``policy``: candidate patches and exploration
-    (grasp_planner); ``agent``: the second agent's forces (perturber); ``judge``: the
-    ground-truth labels (sim only).
-    """
-
-    cell: np.random.Generator
-    policy: np.random.Generator
-    agent: np.random.Generator
-    judge: np.random.Generator
-
-    ROLES = ("cell", "policy", "agent", "judge")
-
-    @classmethod
-    def from_seed(cls, seed: int | list[int]) -> EpisodeStreams:
-        return cls(*(np.random.default_rng(s) for s in role_seeds(seed)))
-
-
-def role_seeds(seed: int | list[int]) -> list[np.random.SeedSequence]:
-    """The seed sequences of the roles (``EpisodeStreams.ROLES`` order) for a run seed."""
-    return np.random.SeedSequence(seed).spawn(len(EpisodeStreams.ROLES))
+from mixadv_ros.seeding import EpisodeStreams, role_seeds  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True)

@@ -19,12 +19,12 @@ import torch
 
 from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.experiment.episodes import EpisodeStreams
 from mixadv_ros.experiment.protocol import ExperimentConfig, pretrain_prior
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
+from mixadv_ros.seeding import EpisodeStreams
 
 log = logging.getLogger(__name__)
 

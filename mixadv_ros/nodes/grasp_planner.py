@@ -4,7 +4,7 @@ For every ``episode/state`` (s, stamp T) it answers ``grasp_command`` (stamp T) 
 ``GraspPolicy.act(s, rng, previous_failed)``: the chosen pixel is mapped onto the plane
 z = 0.02 m with the camera of ``camera/camera_info`` + ``camera/pose`` and sent as the
 grasp point with the finger axis's yaw. ``rng`` is the policy's own random stream
-``role_seeds(seed)[1]`` (``experiment.episodes.EpisodeStreams``), so a planner seeded
+``role_seeds(seed)[1]`` (``mixadv_ros.seeding.EpisodeStreams``), so a planner seeded
 like the in-process runner draws the same candidates.
 
 ``previous_failed`` (the exploration rule) is whether the previous episode of the cell
@@ -41,13 +41,13 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
 from mixadv_ros.cell.camera import TopCamera
-from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key
 from mixadv_ros.graph.runtime import REFUSED, run_node
 from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.nodes.learner import initial_net, weights_iteration
+from mixadv_ros.seeding import role_seeds
 
 GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to
 DEBUG_IMAGE = "~/debug_image"

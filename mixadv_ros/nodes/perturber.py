@@ -35,7 +35,6 @@ from rclpy.timer import Timer
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
-from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     CMD_VEL_STAMPED,
@@ -47,6 +46,7 @@ from mixadv_ros.graph.contract import (
 )
 from mixadv_ros.graph.runtime import run_node
 from mixadv_ros.learning.agents import AGENT_KINDS, make_agent
+from mixadv_ros.seeding import role_seeds
 
 MODES = (*AGENT_KINDS, "teleop")
 NEEDS_LEVER_ARM = ("adversarial", "collaborative", "mixed")

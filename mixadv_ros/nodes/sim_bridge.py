@@ -45,7 +45,6 @@ from std_srvs.srv import Trigger
 from mixadv_ros.cell.cell import Direction, GraspConfiguration, RobotCell, SimulationError
 from mixadv_ros.cell.objects import load_object_spec, resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
-from mixadv_ros.experiment.episodes import role_seeds
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     DIAGNOSTICS,
@@ -55,6 +54,7 @@ from mixadv_ros.graph.contract import (
     stamp_from_key,
 )
 from mixadv_ros.graph.runtime import run_node
+from mixadv_ros.seeding import role_seeds
 
 # contract.GROUND_TRUTH_LEVER_ARM is sim-only ground truth for the scripted perturber
 # roles (msg_docs/topics.md): the object's centre of mass minus the grasp centre, world

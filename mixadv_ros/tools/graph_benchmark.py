@@ -176,12 +176,12 @@ def run_in_process(config: GraphBenchmarkConfig, checkpoint: Path, state: Path) 
     from mixadv_ros.cell.cell import RobotCell
     from mixadv_ros.cell.objects import resolve_object
     from mixadv_ros.cell.settings import load_cell_settings
-    from mixadv_ros.experiment.episodes import EpisodeStreams
     from mixadv_ros.experiment.protocol import ExperimentConfig, train_iteration
     from mixadv_ros.learning.agents import make_agent
     from mixadv_ros.learning.algorithm import Learner
     from mixadv_ros.learning.checkpoints import load_checkpoint
     from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
+    from mixadv_ros.seeding import EpisodeStreams
 
     torch.set_num_threads(1)  # as every node does
     cell_config, forces = load_cell_settings()
