@@ -45,8 +45,9 @@ experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or q
 pretrain: $(STAMP)  ## the R^R prior of one object: make pretrain OBJECT=bar
 	$(PY) -m mixadv_ros.experiment.pretrain --object $(or $(OBJECT),bar) --out $(OUT)/prior_$(or $(OBJECT),bar).safetensors
 
-map: $(STAMP)  ## one full paper-size ground-truth map: make map OBJECT=bottle
-	$(PY) -m mixadv_ros.cell.robustness --object $(or $(OBJECT),bottle) --out $(OUT)/maps
+map: $(STAMP)  ## one ground-truth map: make map OBJECT=bottle|path.xml [GRID_STEP=20 TRIALS=10]
+	$(PY) -m mixadv_ros.cell.robustness --object $(or $(OBJECT),bottle) --out $(OUT)/maps \
+		$(if $(GRID_STEP),--grid-step $(GRID_STEP)) $(if $(TRIALS),--trials $(TRIALS))
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info

@@ -175,10 +175,8 @@ def test_unknown_and_malformed_objects(cell, tmp_path):
     with pytest.raises(ValueError, match="malformed MJCF"):
         cell.reset(str(broken))
     nobody = tmp_path / "nobody.xml"
-    nobody.write_text(
-        "<mujoco><worldbody><body name='thing'><geom size='.01'/></body></worldbody></mujoco>"
-    )
-    with pytest.raises(ValueError, match="no body named 'object'"):
+    nobody.write_text("<mujoco><worldbody><geom size='.01'/></worldbody></mujoco>")
+    with pytest.raises(ValueError, match="no body in its worldbody"):
         cell.reset(str(nobody))
 
 

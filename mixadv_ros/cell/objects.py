@@ -1,9 +1,15 @@
 """The paper's five objects and user objects given as MJCF files.
 
-An object file is a standalone MJCF document whose worldbody holds one body named
-``object`` (geoms, optional inertial); the cell adds its free joint. The body frame's
-z = 0 should be the resting plane, but the cell measures the lowest point itself, so
-any file whose body rests stably on the table works.
+An object file is a standalone MJCF document whose worldbody holds exactly one
+top-level body, the object, whatever its name (geoms, optional inertial, child bodies
+welded to it). It may carry its own ``<freejoint/>``, as mujoco_menagerie's objects do;
+the cell then uses that free joint, and otherwise adds one. The object must be one rigid
+body: any other joint is refused. The body frame's z = 0 should be the resting plane,
+but the cell measures the lowest point itself, so any file whose body rests stably on
+the table works.
+
+MuJoCo is imported only where a file is parsed, so that a node which only needs an
+object's force scale (the perturber) does not load it.
 """
 
 from __future__ import annotations
@@ -11,10 +17,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import mujoco
+if TYPE_CHECKING:
+    import mujoco
 
-OBJECT_BODY = "object"
+OBJECT_BODY = "object"  # the name the object's top-level body has once loaded
 
 
 @dataclass(frozen=True)
@@ -101,26 +109,44 @@ def resolve_object(name_or_path: str | Path, force_scale: float = 1.0) -> Object
 def load_object_spec(spec: ObjectSpec) -> mujoco.MjSpec:
     """Parse an object's MJCF and check it has exactly what the cell needs.
 
+    The single top-level body of the worldbody is renamed ``OBJECT_BODY``; a free joint
+    it carries is kept (the cell uses it instead of adding a second one).
+
     Raises
     ------
     ValueError
-        If the file is not valid MJCF, has no body named ``object``, the body has no
-        geoms, or it already carries a joint.
+        If the file is not valid MJCF, its worldbody does not hold exactly one
+        top-level body, that body has no geoms, or it carries a joint other than one
+        free joint of the top-level body.
     """
+    import mujoco  # here, not at the top: see the module docstring
+
     try:
         mj_spec = mujoco.MjSpec.from_file(str(spec.path))
     except Exception as exc:  # MuJoCo raises ValueError or its own error types
         raise ValueError(f"object {spec.name!r}: malformed MJCF in {spec.path}: {exc}") from exc
-    body = mj_spec.body(OBJECT_BODY)
-    if body is None:
+    bodies = list(mj_spec.worldbody.bodies)
+    if not bodies:
+        raise ValueError(f"object {spec.name!r}: {spec.path} has no body in its worldbody")
+    if len(bodies) > 1:
+        names = ", ".join(repr(b.name) if b.name else "(unnamed)" for b in bodies)
         raise ValueError(
-            f"object {spec.name!r}: {spec.path} has no body named {OBJECT_BODY!r} in its worldbody"
+            f"object {spec.name!r}: {spec.path} has {len(bodies)} top-level bodies ({names}); "
+            "an object file holds exactly one top-level body, the object"
         )
+    body = bodies[0]
+    shown = repr(body.name) if body.name else "(unnamed)"
     if not body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
-        raise ValueError(f"object {spec.name!r}: body {OBJECT_BODY!r} in {spec.path} has no geoms")
-    if body.find_all(mujoco.mjtObj.mjOBJ_JOINT):
+        raise ValueError(f"object {spec.name!r}: body {shown} in {spec.path} has no geoms")
+    own = list(body.joints)
+    keeps_free = len(own) == 1 and own[0].type == mujoco.mjtJoint.mjJNT_FREE
+    joints = body.find_all(mujoco.mjtObj.mjOBJ_JOINT)
+    if len(joints) > int(keeps_free):
+        names = ", ".join(f"{j.name or '(unnamed)'} ({j.type.name[6:].lower()})"
+                          for j in joints)
         raise ValueError(
-            f"object {spec.name!r}: body {OBJECT_BODY!r} in {spec.path} must not have joints; "
-            "the cell adds a free joint"
+            f"object {spec.name!r}: {spec.path} has joints the cell cannot use: {names}; "
+            "the object is one rigid body with at most one free joint, on its top-level body"
         )
+    body.name = OBJECT_BODY
     return mj_spec

@@ -87,7 +87,9 @@ def build_cell_model(obj: ObjectSpec, params: SceneParameters | None = None) -> 
     object_spec = load_object_spec(obj)
     frame = spec.worldbody.add_frame()
     body = frame.attach_body(object_spec.body(OBJECT_BODY), OBJECT_PREFIX, "")
-    body.add_freejoint(name="object_free")
+    # The file's own <freejoint/> (load_object_spec allows only that one) or a new one.
+    free_joint = body.joints[0] if body.joints else body.add_freejoint()
+    free_joint.name = "object_free"
     for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
         geom.friction = np.array([params.object_friction, *geom.friction[1:]])
     try:
