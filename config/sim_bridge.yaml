@@ -12,3 +12,7 @@
     max_episodes: 0        # episodes started automatically; 0 = unlimited
     episode_period: 0.0    # s between the end of an episode and the next automatic start
     min_subscribers: 1     # an automatic start waits for this many episode/state subscribers
+    max_clock_skew: 300.0  # s a command's stamp may be from this node's clock (read-only)
+    pace_to_learner: false # wait for the learner's episode/learned acks before new episodes
+    max_unlearned_episodes: 2  # pacing: no new episode while more are unacknowledged
+    pace_timeout: 60.0     # pacing: s to wait for acks, then one WARN and go on

@@ -19,7 +19,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from mixadv_ros.cell import Direction, RobotCell
+from mixadv_ros.cell import RobotCell
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     GROUND_TRUTH_LEVER_ARM,
@@ -27,7 +27,7 @@ from mixadv_ros.graph.contract import (
     format_stamp,
     stamp_from_key,
 )
-from mixadv_ros.nodes.sim_bridge import direction_of_force
+from mixadv_ros.nodes.sim_bridge import application_point
 from mixadv_ros.seeding import EpisodeStreams
 
 NS = "/cell7"
@@ -136,14 +136,17 @@ def grasp_on_object(image: np.ndarray, camera) -> tuple[float, float, float, flo
     return x, y, 0.02, yaw
 
 
-def test_direction_of_force_snaps_to_the_nearest_of_four():
-    direction, magnitude, off = direction_of_force(np.array([5.0, 1.0, 0.0]))
-    assert direction is Direction.RIGHT and magnitude == pytest.approx(math.hypot(5, 1))
-    assert off == pytest.approx(math.atan2(1, 5))
-    assert direction_of_force(np.array([0.2, -3.0, 0.0]))[0] is Direction.OUTWARD
-    assert direction_of_force(np.array([-2.0, 0.0, 0.0]))[:2] == (Direction.LEFT, 2.0)
-    with pytest.raises(ValueError, match="zero"):
-        direction_of_force(np.zeros(3))
+def test_application_point_of_a_push_off_the_centre_of_mass():
+    com = np.array([0.1, -0.2, 0.3])
+    force = np.array([6.0, 6.0, 0.0])
+    assert application_point(com, force, 0.0) is None  # at the centre of mass
+    offset = np.array([0.03, -0.01, 0.0])
+    torque = float(np.cross(offset, force)[2])
+    point = application_point(com, force, torque)
+    # The point lies on the push's line of action and gives back the same torque.
+    assert np.cross(point - com, force)[2] == pytest.approx(torque)
+    assert np.cross(point - (com + offset), force) == pytest.approx(np.zeros(3), abs=1e-12)
+    assert point[2] == com[2]
 
 
 def test_latched_camera_and_state_image(driver):
@@ -204,17 +207,26 @@ def test_valid_grasp_and_wrench_complete_an_episode_bad_commands_are_dropped(dri
     assert hyaw == pytest.approx(yaw, abs=0.05)
     assert not driver.terminals(key)
 
-    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([5.0, 0.0, 0.0]), stale))
-    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([math.nan, 0.0, 0.0]), stamp))
-    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([0.0, 0.0, 3.0]), stamp))
-    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([500.0, 0.0, 0.0]), stamp))
+    # Bad contents WITH the live episode's stamp, so that each content check is reached.
+    bad = [np.array([5.0, 0.0, 0.0]), np.array([math.nan, 0.0, 0.0]),
+           np.array([math.inf, 0.0, 0.0]), np.array([0.0, -math.inf, 0.0]),
+           np.array([0.0, 0.0, 3.0]), np.array([500.0, 0.0, 0.0]), np.array([1e9, 0.0, 0.0]),
+           np.array([0.0, 0.0, 0.0])]
+    driver.wrench_pub.publish(contract.wrench_to_msg(bad[0], stale))
+    for force in bad[1:]:
+        driver.wrench_pub.publish(contract.wrench_to_msg(force, stamp))
+    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([5.0, 0.0, 0.0]), stamp,
+                                                     torque_z=1e9))  # 2e8 m off the object
+    far = stamp_from_key(key + 100_000 * 1_000_000_000)  # 100,000 s ahead
+    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([5.0, 0.0, 0.0]), far))
     driver.spin_until(lambda: False, 0.3)
     assert not driver.stamped(contract.EPISODE_WRENCH, key) and not driver.terminals(key)
     driver.wrench_pub.publish(contract.wrench_to_msg(np.array([5.0, 1.0, 0.0]), stamp))
 
     applied = driver.wait_for(contract.EPISODE_WRENCH, key)
     force = applied.wrench.force
-    assert (force.x, force.y, force.z) == pytest.approx((math.hypot(5, 1), 0.0, 0.0))
+    assert (force.x, force.y, force.z) == pytest.approx((5.0, 1.0, 0.0))  # as given
+    assert applied.wrench.torque.z == 0.0
     assert driver.wait_for(contract.EPISODE_AFTER_FORCE, key).encoding == "rgb8"
     assert driver.spin_until(lambda: driver.terminals(key), 3.0)
     assert driver.terminals(key) in ([contract.EPISODE_WITHSTOOD], [contract.EPISODE_SNATCHED])
@@ -226,10 +238,20 @@ def test_valid_grasp_and_wrench_complete_an_episode_bad_commands_are_dropped(dri
         f"dropped grasp_command with stamp {format_stamp(stamp)}: grasp pose has non-finite",
         f"dropped grasp_command with stamp {format_stamp(stamp)}: grasp centre",
         f"dropped wrench_command with stamp {format_stamp(stale)}: not the episode in progress",
-        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench has non-finite",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench has non-finite "
+        "values: (nan,",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench has non-finite "
+        "values: (inf,",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench has non-finite "
+        "values: (0.0, -inf,",
         f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench must be a horizontal",
         f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench force 500.0 N exceeds",
-        "is not axis-aligned: applied 5.099 N right",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench force 1000000000.0 N "
+        "exceeds",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench force is zero",
+        f"dropped wrench_command with stamp {format_stamp(stamp)}: wrench torque.z 1e+09 N m",
+        f"dropped wrench_command with stamp {format_stamp(far)}: stamp +99",
+        "s from this node's clock (max_clock_skew 300 s)",
     ]
     assert driver.spin_until(lambda: all(line in log_text(bridge) for line in expected), 3.0), \
         [line for line in expected if line not in log_text(bridge)]
@@ -288,3 +310,25 @@ def test_bad_parameters_are_refused_with_a_reason(driver):
     assert not set_one("seed", 4).successful  # read-only: the stream is fixed at start
     assert set_one("episode_period", 0.0).successful
     assert set_one("grasp_timeout", 2).successful  # seconds may be given as an integer
+
+
+def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
+    """Contract C2: any horizontal force and its torque about the centre of mass."""
+    camera = contract.camera_from_msgs(driver.msgs[contract.CAMERA_INFO][0],
+                                       driver.msgs[contract.CAMERA_POSE][0])
+    for _ in range(3):  # a grasp across the bar's middle lifts it; retry a rare slip
+        key = driver.reset()
+        image = contract.image_from_msg(driver.stamped(contract.EPISODE_STATE, key)[0])
+        driver.grasp_pub.publish(contract.pose_to_msg(*grasp_on_object(image, camera),
+                                                      stamp_from_key(key)))
+        if driver.spin_until(lambda k=key: driver.stamped(contract.EPISODE_HELD, k)
+                             or driver.terminals(k), 5.0) and not driver.terminals(key):
+            break
+    else:
+        pytest.fail("no grasp lifted the bar")
+    driver.wrench_pub.publish(contract.wrench_to_msg(np.array([2.0, -2.0, 0.0]),
+                                                     stamp_from_key(key), torque_z=0.05))
+    applied = driver.wait_for(contract.EPISODE_WRENCH, key)
+    assert (applied.wrench.force.x, applied.wrench.force.y) == pytest.approx((2.0, -2.0))
+    assert applied.wrench.torque.z == pytest.approx(0.05, abs=1e-9)
+    assert driver.spin_until(lambda: driver.terminals(key), 3.0)

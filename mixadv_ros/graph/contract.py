@@ -157,12 +157,53 @@ def pose_from_msg(msg: PoseStamped) -> tuple[float, float, float, float]:
 
 
 # --- wrenches ------------------------------------------------------------------------------
-def wrench_to_msg(force: np.ndarray, stamp: Time, frame_id: str = WORLD_FRAME) -> WrenchStamped:
+def wrench_to_msg(force: np.ndarray, stamp: Time, frame_id: str = WORLD_FRAME,
+                  torque_z: float = 0.0) -> WrenchStamped:
+    """A push as ``WrenchStamped``: the force (fx, fy, 0) N and ``torque_z``, its torque
+    about the object's centre of mass (offset x force, N m; 0 = at the centre of mass)."""
     msg = WrenchStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(f) for f in force)
+    msg.wrench.torque.z = float(torque_z)
     return msg
+
+
+MAX_WRENCH_OFFSET = 0.5  # m: a push whose line of action passes farther from the centre
+# of mass than this (|torque.z| / |force|) misses any object of the cell: refused
+
+
+def push_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE,
+                  max_offset: float = MAX_WRENCH_OFFSET) -> tuple[np.ndarray, float]:
+    """``WrenchStamped`` -> (horizontal force (fx, fy, 0) N, torque.z N m about the centre
+    of mass), the push of ``wrench_command`` (msg_docs: any horizontal direction).
+
+    Raises
+    ------
+    ValueError
+        For a frame other than ``world``, non-finite values, a vertical force, a torque
+        about x or y, a zero force, a force above ``max_force``, or a torque whose lever
+        |torque.z| / |force| exceeds ``max_offset``.
+    """
+    if msg.header.frame_id != WORLD_FRAME:
+        raise ValueError(f"wrench frame is {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
+    f, t = msg.wrench.force, msg.wrench.torque
+    values = (f.x, f.y, f.z, t.x, t.y, t.z)
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"wrench has non-finite values: {values}")
+    if abs(f.z) > 1e-6 or abs(t.x) > 1e-6 or abs(t.y) > 1e-6:
+        raise ValueError("wrench must be a horizontal force (force.z, torque.x and torque.y "
+                         "must be 0)")
+    magnitude = math.hypot(f.x, f.y)
+    if magnitude > max_force:
+        raise ValueError(f"wrench force {magnitude:.1f} N exceeds the limit of {max_force} N")
+    if magnitude == 0.0:
+        raise ValueError("wrench force is zero: there is no push to apply")
+    if abs(t.z) > max_offset * magnitude:
+        raise ValueError(f"wrench torque.z {t.z:.3g} N m puts the push "
+                         f"{abs(t.z) / magnitude:.3g} m from the centre of mass (limit "
+                         f"{max_offset} m)")
+    return np.array([f.x, f.y, 0.0]), float(t.z)
 
 
 def force_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE) -> np.ndarray:

@@ -17,32 +17,46 @@ The object poses come from the cell's own random stream,
 episode exactly as ``experiment.episodes.run_episode`` does, so the graph replays the
 in-process runner.
 
-Force directions: the cell pushes in one of the paper's four directions, so a wrench
-command's horizontal force (fx, fy) is applied as its magnitude ``hypot(fx, fy)`` along
-the nearest of left/right/inward/outward by angle (on an exact 45 deg tie the first in
-``Direction`` order wins); a command that is not axis-aligned is logged with the
-direction it was snapped to. ``episode/wrench`` reports the force as applied.
+Forces: a ``wrench_command`` is applied as given (msg_docs, contract C2): its horizontal
+force (fx, fy) N in any direction, and its ``torque.z`` (the torque about the object's
+centre of mass of a push off the centre of mass) as the application point
+com + (F x tau) / |F|^2, through ``RobotCell.perturb(F, None, None, point)``. The paper's
+four directions are only how its random agent samples. ``episode/wrench`` records the
+force and torque actually applied.
+
+Stamps: commands and learner acknowledgements stamped more than ``max_clock_skew`` s from
+this node's clock are refused (``graph.stamps.EpisodeStampGate``); the rest must name the
+episode in progress exactly, so no single message can stop the cell. Episode keys follow
+the node's clock when it jumps back (a restarted simulation).
+
+Pacing (contract C3): with ``pace_to_learner`` the bridge starts no new episode while
+more than ``max_unlearned_episodes`` of its complete episodes (grasp_failed, withstood,
+snatched) have no acknowledgement on ``episode/learned`` from the learner; after
+``pace_timeout`` s of waiting it logs one WARN, forgets the unacknowledged episodes and
+goes on.
 """
 
 from __future__ import annotations
 
 import enum
-import math
+from collections import OrderedDict
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.timer import Timer
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from mixadv_ros.cell.cell import Direction, GraspConfiguration, RobotCell, SimulationError
+from mixadv_ros.cell.cell import GraspConfiguration, RobotCell, SimulationError
 from mixadv_ros.cell.objects import load_object_spec, resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.graph import contract
@@ -53,16 +67,24 @@ from mixadv_ros.graph.contract import (
     format_stamp,
     stamp_from_key,
 )
+from mixadv_ros.graph.params import check_finite, declare_settings, setting
 from mixadv_ros.graph.runtime import run_node
+from mixadv_ros.graph.stamps import NS, EpisodeStampGate, StampVerdict
 from mixadv_ros.seeding import role_seeds
 
 # contract.GROUND_TRUTH_LEVER_ARM is sim-only ground truth for the scripted perturber
 # roles (msg_docs/topics.md): the object's centre of mass minus the grasp centre, world
 # x/y in metres, stamped with the episode, published right before episode/held.
-AXIS_TOLERANCE = 1e-6  # rad: a wrench this close to a direction counts as axis-aligned
-RETRY_PERIOD = 0.1  # s between checks for an episode/state subscriber
+RETRY_PERIOD = 0.1  # s between checks for an episode/state subscriber (or a learner ack)
 FAILED_START_RETRY = 1.0  # s before retrying an episode whose reset failed
 RESET_REASON = "reset requested"
+JUMP_THRESHOLD = 30.0  # s: the node's clock going back by more than this is a restart
+# Contract C3: the learner's acknowledgement of each complete episode of this cell.
+EPISODE_LEARNED = "episode/learned"
+LEARNED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE,
+                         history=HistoryPolicy.KEEP_LAST, depth=100)
+LEARNABLE = ("grasp_failed", "withstood", "snatched")  # complete episodes (not aborted)
 
 
 class Phase(enum.Enum):
@@ -73,140 +95,116 @@ class Phase(enum.Enum):
     WAIT_FORCE = "wait_force"  # s+ and held published, waiting for wrench_command
 
 
-def direction_of_force(force: np.ndarray) -> tuple[Direction, float, float]:
-    """The cell's reading of a horizontal force: the nearest of the four directions by
-    angle, the magnitude, and how far (rad) the force was from that direction.
+@dataclass(frozen=True)
+class SimBridgeConfig:
+    """The sim bridge's parameters (``config/sim_bridge.yaml``); times in seconds."""
 
-    Raises
-    ------
-    ValueError
-        For a zero force, which has no direction.
-    """
+    object: str = setting("bar", "built-in object name (bottle, t_shape, bar, half_nut, "
+                          "round_nut) or the path of an MJCF file; a change applies from the "
+                          "next episode", read_only=False)
+    seed: int = setting(0, "run seed; object poses come from "
+                        "EpisodeStreams.from_seed(seed).cell")
+    cell_config: str = setting("", "YAML with the cell's constants ('' = the installed "
+                               "config/cell.yaml)")
+    grasp_timeout: float = setting(10.0, "s to wait for grasp_command before episode/aborted",
+                                   read_only=False)
+    force_timeout: float = setting(10.0, "s to wait for wrench_command before "
+                                   "episode/aborted", read_only=False)
+    autostart: bool = setting(True, "run episodes back to back (false: only the reset "
+                              "service starts one)", read_only=False)
+    max_episodes: int = setting(0, "episodes to start automatically (0 = unlimited); reset "
+                                "still starts one", read_only=False)
+    episode_period: float = setting(0.0, "s between the end of an episode and the next "
+                                    "automatic start", read_only=False)
+    min_subscribers: int = setting(1, "an automatic start waits until episode/state has this "
+                                   "many subscribers (e.g. 2: the planner and the learner)",
+                                   read_only=False)
+    max_clock_skew: float = setting(300.0, "s a command's or acknowledgement's stamp may be "
+                                    "from this node's clock; farther ones are refused")
+    pace_to_learner: bool = setting(False, "wait for the learner's episode/learned "
+                                    "acknowledgements before starting new episodes",
+                                    read_only=False)
+    max_unlearned_episodes: int = setting(2, "pacing: no automatic start while more than this "
+                                          "many complete episodes are unacknowledged",
+                                          read_only=False)
+    pace_timeout: float = setting(60.0, "pacing: s to wait for acknowledgements, then one WARN "
+                                  "and go on", read_only=False)
+
+    def __post_init__(self) -> None:
+        try:
+            load_object_spec(resolve_object(self.object))
+        except ValueError as error:
+            raise ValueError(f"object: {error}") from None
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        try:
+            load_cell_settings(Path(self.cell_config) if self.cell_config else None)
+        except (ValueError, OSError) as error:
+            raise ValueError(f"cell_config: {error}") from None
+        for name in ("grasp_timeout", "force_timeout", "pace_timeout", "max_clock_skew"):
+            check_finite(name, getattr(self, name))
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0 s, got {getattr(self, name)!r}")
+        check_finite("episode_period", self.episode_period, minimum=0.0)
+        for name, minimum in (("max_episodes", 0), ("min_subscribers", 1),
+                              ("max_unlearned_episodes", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        for name in ("autostart", "pace_to_learner"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
+
+
+def application_point(com: np.ndarray, force: np.ndarray, torque_z: float) -> np.ndarray | None:
+    """Where a push acts, from its force and torque about the centre of mass ``com``
+    (contract C2): the point com + (F x tau) / |F|^2 of the line of action closest to
+    the centre of mass, or ``None`` (the centre of mass itself) for ``torque_z = 0``."""
+    if torque_z == 0.0:
+        return None
     fx, fy = float(force[0]), float(force[1])
-    magnitude = math.hypot(fx, fy)
-    if magnitude == 0.0:
-        raise ValueError("wrench force is zero: it has no direction to push in")
-    members = list(Direction)
-    cosines = [(d.value[0] * fx + d.value[1] * fy) / magnitude for d in members]
-    best = int(np.argmax(cosines))
-    return members[best], magnitude, math.acos(min(1.0, max(-1.0, cosines[best])))
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _check_positive(value) -> str | None:
-    if not (_is_number(value) and math.isfinite(value) and value > 0):
-        return f"must be a positive finite number of seconds, got {value!r}"
-    return None
-
-
-def _check_object(value) -> str | None:
-    if not isinstance(value, str):
-        return f"must be a string, got {value!r}"
-    try:
-        load_object_spec(resolve_object(value))
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
-def _check_cell_config(value) -> str | None:
-    if not isinstance(value, str):
-        return f"must be a string path, got {value!r}"
-    try:
-        load_cell_settings(Path(value) if value else None)
-    except (ValueError, OSError) as exc:
-        return str(exc)
-    return None
-
-
-def _check_seed(value) -> str | None:
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
-        return f"must be an integer >= 0, got {value!r}"
-    return None
-
-
-def _check_bool(value) -> str | None:
-    return None if isinstance(value, bool) else f"must be true or false, got {value!r}"
-
-
-def _check_max_episodes(value) -> str | None:
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
-        return f"must be an integer >= 0 (0 = unlimited), got {value!r}"
-    return None
-
-
-def _check_min_subscribers(value) -> str | None:
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-        return f"must be an integer >= 1, got {value!r}"
-    return None
-
-
-def _check_period(value) -> str | None:
-    if not (_is_number(value) and math.isfinite(value) and value >= 0):
-        return f"must be a finite number of seconds >= 0, got {value!r}"
-    return None
-
-
-# name -> (default, description, read-only, check). Numbers in seconds take ints too.
-PARAMETERS: dict[str, tuple[object, str, bool, Callable[[object], str | None]]] = {
-    "object": ("bar", "built-in object name (bottle, t_shape, bar, half_nut, round_nut) or "
-               "the path of an MJCF file; a change applies from the next episode",
-               False, _check_object),
-    "seed": (0, "run seed; object poses come from EpisodeStreams.from_seed(seed).cell",
-             True, _check_seed),
-    "cell_config": ("", "YAML with the cell's constants ('' = the installed "
-                    "config/cell.yaml)", True, _check_cell_config),
-    "grasp_timeout": (10.0, "s to wait for grasp_command before episode/aborted",
-                      False, _check_positive),
-    "force_timeout": (10.0, "s to wait for wrench_command before episode/aborted",
-                      False, _check_positive),
-    "autostart": (True, "run episodes back to back (false: only the reset service starts "
-                  "one)", False, _check_bool),
-    "max_episodes": (0, "episodes to start automatically (0 = unlimited); reset still "
-                     "starts one", False, _check_max_episodes),
-    "episode_period": (0.0, "s between the end of an episode and the next automatic start",
-                       False, _check_period),
-    "min_subscribers": (1, "an automatic start waits until episode/state has this many "
-                        "subscribers (e.g. 2: the planner and the learner)", False,
-                        _check_min_subscribers),
-}
-FLOAT_PARAMETERS = ("grasp_timeout", "force_timeout", "episode_period")
+    squared = fx * fx + fy * fy
+    return np.array([com[0] + fy * torque_z / squared, com[1] - fx * torque_z / squared,
+                     com[2]])
 
 
 class SimBridge(Node):
     """The simulated cell as a node: camera, episodes, grasp and force execution, reset.
 
-    Parameters are those of ``PARAMETERS`` (see ``config/sim_bridge.yaml``).
+    Parameters are the fields of :class:`SimBridgeConfig` (see ``config/sim_bridge.yaml``).
     """
 
     def __init__(self, **kwargs) -> None:
         super().__init__("sim_bridge", **kwargs)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._after_set_parameters)
-        for name, (default, description, read_only, _) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=read_only,
-                                             dynamic_typing=name in FLOAT_PARAMETERS)
-            self.declare_parameter(name, default, descriptor)
-
-        path = self.get_parameter("cell_config").value
-        config, _ = load_cell_settings(Path(path) if path else None)
+        self.settings: SimBridgeConfig = declare_settings(self, SimBridgeConfig,
+                                                          on_change=self._on_settings)
+        # Runs before the scheme's check (rclpy calls the newest callback first): a new
+        # object is compiled now (cached), so that the next reset cannot fail on it.
+        self.add_on_set_parameters_callback(self._compile_new_object)
+        settings = self.settings
+        config, _ = load_cell_settings(Path(settings.cell_config) if settings.cell_config
+                                       else None)
         self.cell = RobotCell(config, render=True)
-        self.cell.load(self.get_parameter("object").value)  # fail fast on a bad model
+        self.cell.load(settings.object)  # fail fast on a model that does not compile
         # The cell's role stream, exactly EpisodeStreams.from_seed(seed).cell.
-        self._cell_rng = np.random.default_rng(role_seeds(self.get_parameter("seed").value)[0])
+        self._cell_rng = np.random.default_rng(role_seeds(settings.seed)[0])
 
         self._phase = Phase.IDLE
         self._episode: int | None = None  # key (stamp in ns) of the episode in progress
         self._last_key = 0
         self._grasp_site = -1
+        self._object_body = -1
         self._deadline: Timer | None = None
         self._next_start: Timer | None = None
         self._last_terminal = ""
+        # One gate per incoming stream: far-from-clock stamps are refused with a reason.
+        self._gates = {name: EpisodeStampGate(settings.max_clock_skew, JUMP_THRESHOLD)
+                       for name in ("grasp_command", "wrench_command", EPISODE_LEARNED)}
+        self._unlearned: OrderedDict[int, None] = OrderedDict()  # complete, not acknowledged
+        self._pace_since: int | None = None  # ns, node clock: when pacing began to hold
         self.counters = {"episodes": 0, "grasp_failed": 0, "withstood": 0, "snatched": 0,
-                         "aborted": 0, "dropped_commands": 0}
+                         "aborted": 0, "dropped_commands": 0, "learned_acks": 0,
+                         "dropped_acks": 0, "pace_timeouts": 0}
 
         episode, latched = contract.EPISODE_QOS, contract.LATCHED_QOS
         self._image_pub = self.create_publisher(Image, contract.CAMERA_IMAGE, contract.CAMERA_QOS)
@@ -235,43 +233,32 @@ class SimBridge(Node):
                                  episode)
         self.create_subscription(WrenchStamped, contract.WRENCH_COMMAND,
                                  self._on_wrench_command, episode)
+        self.create_subscription(Header, EPISODE_LEARNED, self._on_learned, LEARNED_QOS)
         self.create_service(Trigger, contract.RESET_SERVICE, self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
 
-        self._ready = True
-        if self.get_parameter("autostart").value:
+        if settings.autostart:
             self._schedule_start(0.0)
         self.get_logger().info(
-            f"cell ready: object {self.get_parameter('object').value!r}, seed "
-            f"{self.get_parameter('seed').value}, autostart "
-            f"{self.get_parameter('autostart').value}")
+            f"cell ready: object {settings.object!r}, seed {settings.seed}, autostart "
+            f"{settings.autostart}, pace_to_learner {settings.pace_to_learner}")
 
     # ------------------------------------------------------------------ parameters
-    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+    def _compile_new_object(self, parameters: list[Parameter]) -> SetParametersResult:
         for parameter in parameters:
-            if parameter.name not in PARAMETERS:
-                continue
-            reason = PARAMETERS[parameter.name][3](parameter.value)
-            if reason is None and parameter.name == "object" and getattr(self, "_ready", False):
-                try:  # compile it now (cached), so that the next reset cannot fail on it
+            if parameter.name == "object" and isinstance(parameter.value, str):
+                try:
                     self.cell.load(parameter.value)
                 except ValueError as exc:
-                    reason = str(exc)
-            if reason is not None:
-                return SetParametersResult(successful=False,
-                                           reason=f"{parameter.name}: {reason}")
+                    return SetParametersResult(successful=False, reason=f"object: {exc}")
         return SetParametersResult(successful=True)
 
-    def _after_set_parameters(self, parameters: list[Parameter]) -> None:
+    def _on_settings(self, settings: SimBridgeConfig) -> None:
+        started = settings.autostart and not self.settings.autostart
+        self.settings = settings
         # Switching autostart on while idle starts the next episode.
-        if not getattr(self, "_ready", False):
-            return  # still declaring
-        if any(p.name == "autostart" and p.value for p in parameters):
-            if self._phase is Phase.IDLE and self._next_start is None:
-                self._schedule_start(0.0)
-
-    def _seconds(self, name: str) -> float:
-        return float(self.get_parameter(name).value)
+        if started and self._phase is Phase.IDLE and self._next_start is None:
+            self._schedule_start(0.0)
 
     # ------------------------------------------------------------------ timers
     def _one_shot(self, delay: float, callback: Callable[[], None]) -> Timer:
@@ -295,38 +282,84 @@ class SimBridge(Node):
     def _arm_deadline(self, name: str) -> None:
         self._cancel(self._deadline)
         key, phase = self._episode, self._phase
-        self._deadline = self._one_shot(self._seconds(name),
+        self._deadline = self._one_shot(getattr(self.settings, name),
                                         lambda: self._on_timeout(key, phase, name))
+
+    # ------------------------------------------------------------------ pacing
+    def _held_by_learner(self) -> bool:
+        """Pacing (contract C3): whether the learner is too far behind to start now."""
+        settings = self.settings
+        if not settings.pace_to_learner or \
+                len(self._unlearned) <= settings.max_unlearned_episodes:
+            self._pace_since = None
+            return False
+        now = self.get_clock().now().nanoseconds
+        if self._pace_since is None:
+            self._pace_since = now
+        if now - self._pace_since < settings.pace_timeout * NS:
+            return True
+        self.counters["pace_timeouts"] += 1
+        self.get_logger().warning(
+            f"no episode/learned for {len(self._unlearned)} complete episodes within "
+            f"pace_timeout = {settings.pace_timeout} s: going on without them")
+        self._unlearned.clear()
+        self._pace_since = None
+        return False
+
+    def _on_learned(self, msg: Header) -> None:
+        key = episode_key(msg.stamp)
+        if not self._admit(EPISODE_LEARNED, key):
+            self.counters["dropped_acks"] += 1
+            return
+        if key in self._unlearned:
+            del self._unlearned[key]
+            self.counters["learned_acks"] += 1
+        # An acknowledgement of an episode that is not waiting (a duplicate, one before a
+        # pace_timeout, or another cell's) changes nothing.
 
     # ------------------------------------------------------------------ episodes
     def _auto_start(self) -> None:
         self._next_start = None
-        if self._phase is not Phase.IDLE or not self.get_parameter("autostart").value:
+        settings = self.settings
+        if self._phase is not Phase.IDLE or not settings.autostart:
             return
-        limit = self.get_parameter("max_episodes").value
+        limit = settings.max_episodes
         if limit and self.counters["episodes"] >= limit:
             self.get_logger().info(f"max_episodes ({limit}) reached; the reset service starts "
                                    "more")
             return
-        # Nobody to plan a grasp (or to learn) yet: wait rather than lose the episode.
-        if self._state_pub.get_subscription_count() < self.get_parameter("min_subscribers").value:
+        # Nobody to plan a grasp (or to learn) yet, or the learner is behind: wait rather
+        # than lose the episode.
+        if self._state_pub.get_subscription_count() < settings.min_subscribers \
+                or self._held_by_learner():
             self._schedule_start(RETRY_PERIOD)
             return
         if self._start_episode() is None:
             self._schedule_start(FAILED_START_RETRY)
 
+    def _new_key(self) -> int:
+        """A key for a new episode: the node's clock, unique per episode, and following the
+        clock when it jumps back (a restarted simulation) instead of running ahead of it."""
+        now = self.get_clock().now().nanoseconds
+        if now > self._last_key or self._last_key - now > JUMP_THRESHOLD * NS:
+            key = now
+        else:
+            key = self._last_key + 1
+        self._last_key = key
+        return key
+
     def _start_episode(self) -> int | None:
         """Reset the cell (one draw from the cell stream) and publish s; returns the
         episode key, or ``None`` if the reset failed."""
-        obj = self.get_parameter("object").value
+        obj = self.settings.object
         try:
             image = self.cell.reset(obj, seed=self._cell_rng)
-            self._grasp_site = self.cell.load(obj).grasp_site
+            cell_model = self.cell.load(obj)
         except (ValueError, RuntimeError) as exc:
             self.get_logger().error(f"could not reset the cell with object {obj!r}: {exc}")
             return None
-        key = max(self.get_clock().now().nanoseconds, self._last_key + 1)  # unique per episode
-        self._last_key = key
+        self._grasp_site, self._object_body = cell_model.grasp_site, cell_model.object_body
+        key = self._new_key()
         self._episode, self._phase = key, Phase.WAIT_GRASP
         self.counters["episodes"] += 1
         stamp = stamp_from_key(key)
@@ -343,6 +376,8 @@ class SimBridge(Node):
         outcome = topic.rsplit("/", 1)[-1]
         self.counters[outcome] += 1
         self._last_terminal = outcome
+        if outcome in LEARNABLE and self.settings.pace_to_learner:
+            self._unlearned[self._episode] = None
         if topic == contract.EPISODE_ABORTED:
             if reason == RESET_REASON:
                 self.get_logger().info(f"episode {format_stamp(stamp)} aborted: {reason}")
@@ -351,8 +386,8 @@ class SimBridge(Node):
         self._cancel(self._deadline)
         self._deadline = None
         self._episode, self._phase = None, Phase.IDLE
-        if start_next and self.get_parameter("autostart").value:
-            self._schedule_start(self._seconds("episode_period"))
+        if start_next and self.settings.autostart:
+            self._schedule_start(self.settings.episode_period)
 
     def _on_timeout(self, key: int | None, phase: Phase, name: str) -> None:
         self._deadline = None
@@ -360,7 +395,7 @@ class SimBridge(Node):
             return  # the episode moved on meanwhile
         waited = "grasp_command" if phase is Phase.WAIT_GRASP else "wrench_command"
         self._finish(contract.EPISODE_ABORTED,
-                     f"no valid {waited} within {name} = {self._seconds(name)} s")
+                     f"no valid {waited} within {name} = {getattr(self.settings, name)} s")
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
         if self._phase is not Phase.IDLE:
@@ -370,7 +405,7 @@ class SimBridge(Node):
         key = self._start_episode()
         if key is None:
             response.success, response.message = False, "the cell could not be reset"
-            if self.get_parameter("autostart").value:
+            if self.settings.autostart:
                 self._schedule_start(FAILED_START_RETRY)
         else:
             response.success = True
@@ -381,8 +416,23 @@ class SimBridge(Node):
         self.counters["dropped_commands"] += 1
         self.get_logger().warning(f"dropped {command} with stamp {format_stamp(stamp)}: {reason}")
 
+    def _admit(self, stream: str, key: int) -> bool:
+        """The stamp gate of ``stream``: refuses (with a log line) a stamp far from this
+        node's clock. Stale and duplicate stamps are left to the exact episode match."""
+        gate, now = self._gates[stream], self.get_clock().now().nanoseconds
+        verdict = gate.check(key, now)
+        if verdict is StampVerdict.FAR_FROM_CLOCK:
+            self.get_logger().warning(f"dropped {stream} with stamp "
+                                      f"{format_stamp(stamp_from_key(key))}: "
+                                      f"{gate.describe(verdict, key, now)}")
+            return False
+        return True
+
     def _check_episode(self, command: str, stamp, phase: Phase) -> bool:
         key = episode_key(stamp)
+        if not self._admit(command, key):
+            self.counters["dropped_commands"] += 1
+            return False
         if key == self._episode and self._phase is phase:
             return True
         if self._episode is None:
@@ -438,21 +488,21 @@ class SimBridge(Node):
         if not self._check_episode("wrench_command", stamp, Phase.WAIT_FORCE):
             return
         try:
-            force = contract.force_from_msg(msg)
-            direction, magnitude, off_axis = direction_of_force(force)
-            outcome = self.cell.perturb(direction, magnitude)
+            force, torque_z = contract.push_from_msg(msg)
+            com = self.cell.data.xipos[self._object_body].copy()
+            point = application_point(com, force, torque_z)
+            outcome = self.cell.perturb(force, None, None, point)
         except ValueError as exc:
             self._drop("wrench_command", stamp, str(exc))
             return  # keep waiting for a valid command until force_timeout
         except SimulationError as exc:
             self._finish(contract.EPISODE_ABORTED, str(exc))
             return
-        if off_axis > AXIS_TOLERANCE:
-            self.get_logger().info(
-                f"wrench ({force[0]:.3f}, {force[1]:.3f}) N of episode {format_stamp(stamp)} "
-                f"is not axis-aligned: applied {magnitude:.3f} N {direction.name.lower()} "
-                f"({math.degrees(off_axis):.1f} deg off)")
-        self._wrench_pub.publish(contract.wrench_to_msg(outcome.force, stamp))
+        # The torque of the push about the centre of mass at its start, from the point.
+        applied_torque = 0.0 if point is None else float(
+            np.cross(point - com, outcome.force)[2])
+        self._wrench_pub.publish(contract.wrench_to_msg(outcome.force, stamp,
+                                                        torque_z=applied_torque))
         self._image_pub.publish(contract.image_to_msg(outcome.image,
                                                       self.get_clock().now().to_msg()))
         self._after_pub.publish(contract.image_to_msg(outcome.image, stamp))
@@ -470,8 +520,8 @@ class SimBridge(Node):
         status.level = DiagnosticStatus.WARN if self._last_terminal == "aborted" \
             else DiagnosticStatus.OK
         status.message = self._phase.value
-        values = {**self.counters, "phase": self._phase.value,
-                  "object": self.get_parameter("object").value}
+        values = {**self.counters, "phase": self._phase.value, "object": self.settings.object,
+                  "unlearned": len(self._unlearned)}
         if self._episode is not None:
             values["episode"] = format_stamp(stamp_from_key(self._episode))
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -487,7 +537,8 @@ class SimBridge(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros sim_bridge``."""
-    return run_node("sim_bridge", SimBridge, args)
+    return run_node("sim_bridge", SimBridge, args, settings=SimBridgeConfig,
+                    summary=__doc__.split("\n\n")[0])
 
 
 if __name__ == "__main__":
