@@ -34,8 +34,8 @@ def _grid_centres(net: GraspNet, image: np.ndarray) -> np.ndarray:
 
 def test_default_config_geometry() -> None:
     config = GraspNetConfig()
-    assert (config.patch_size, config.num_angles, config.stride) == (48, 18, 8)
-    assert config.feature_size == 4
+    assert (config.patch_size, config.num_angles, config.stride) == (64, 18, 8)
+    assert config.feature_size == 6
     assert GraspNetConfig.from_dict(config.to_dict()) == config
 
 
@@ -62,7 +62,8 @@ def test_config_from_dict_refuses_unknown_keys() -> None:
 
 
 def test_patch_forward_gives_na_logits(net: GraspNet) -> None:
-    patches = _random_image(48 * 3, 48)[: 48 * 3].reshape(3, 48, 48, 3)
+    size = net.patch_size
+    patches = _random_image(size * 3, size).reshape(3, size, size, 3)
     probabilities = net.predict(patches)
     assert probabilities.shape == (3, 18)
     assert np.all((probabilities > 0) & (probabilities < 1))
@@ -128,7 +129,7 @@ def test_dense_agrees_at_border_centres(net: GraspNet) -> None:
     border = np.array([[us[0], vs[0]], [us[-1], vs[0]], [us[0], vs[-1]], [us[-1], vs[-1]]])
     assert border.max() == 280
     dense = net.dense_scores(image)
-    patch = net.predict(extract_patches(image, border, 48))
+    patch = net.predict(extract_patches(image, border, net.patch_size))
     for row, (u, v) in enumerate(border):
         np.testing.assert_allclose(dense[:, v // 8, u // 8], patch[row], atol=1e-5)
 
@@ -147,3 +148,67 @@ def test_nearest_angle_index_wraps_modulo_pi() -> None:
     assert nearest_angle_index(math.pi - 0.01, 18) == 0
     assert nearest_angle_index(-step, 18) == 17
     np.testing.assert_array_equal(nearest_angle_index(grasp_angles(18), 18), np.arange(18))
+
+
+def test_one_default_patch_size_for_every_constructor() -> None:
+    # Issue 8 item 4: a node started without weights built a 48 px net, the experiment 64.
+    from mixadv_ros.experiment.protocol import ExperimentConfig
+    from mixadv_ros.learning.grasp_net import DEFAULT_PATCH_SIZE
+    from mixadv_ros.nodes.learner import initial_net
+
+    assert DEFAULT_PATCH_SIZE == 64
+    assert GraspNet().patch_size == GraspNetConfig().patch_size == DEFAULT_PATCH_SIZE
+    assert initial_net("", 0).config == GraspNetConfig()
+    assert ExperimentConfig().net == GraspNetConfig()
+
+
+def test_extract_patches_matches_a_plain_reference() -> None:
+    image = _random_image(40, 33, seed=5)
+    centres = np.array([[0, 0], [32, 39], [17, 3], [5, 30]])
+    size, before = 10, 5
+    padded = np.pad(image, ((before, size - 1 - before),) * 2 + ((0, 0),), mode="edge")
+    expected = np.stack([padded[v:v + size, u:u + size] for u, v in centres])
+    got = extract_patches(image, centres, size)
+    assert got.flags.c_contiguous
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_pool_before_relu_is_conv_relu_pool(net: GraspNet) -> None:
+    # The net computes conv -> pool -> ReLU; the AlexNet order conv -> ReLU -> pool must
+    # give the same outputs and the same gradients.
+    x = preprocess(_random_image(net.patch_size * 2, net.patch_size, seed=9).reshape(
+        2, net.patch_size, net.patch_size, 3))
+
+    def alexnet_order(inp: torch.Tensor) -> torch.Tensor:
+        for stage in range(1, 4):
+            inp = getattr(net.features, f"conv{stage}")(inp)
+            inp = torch.nn.functional.max_pool2d(torch.relu(inp), 2)
+        return net.classifier(inp).flatten(1)
+
+    net.zero_grad()
+    net(x).sum().backward()
+    ours = [p.grad.clone() for p in net.parameters()]
+    net.zero_grad()
+    alexnet_order(x).sum().backward()
+    with torch.no_grad():
+        np.testing.assert_allclose(net(x).numpy(), alexnet_order(x).numpy(), atol=1e-6)
+    for mine, reference in zip(ours, (p.grad for p in net.parameters()), strict=True):
+        torch.testing.assert_close(mine, reference, atol=1e-5, rtol=1e-4)
+    net.zero_grad()
+
+
+def test_dense_scores_at_equal_patch_scores(net: GraspNet) -> None:
+    image = _random_image(285, 285, seed=3)
+    rng = np.random.default_rng(1)
+    centres = net.snap_to_grid(rng.integers(0, 285, (40, 2)), 285, 285)
+    centres = np.concatenate([centres, [[0, 0], [280, 280], [0, 280]]])  # corners: padding
+    assert np.all(centres % 8 == 0) and centres.max() == 280
+    expected = net.predict(extract_patches(image, centres, net.patch_size))
+    np.testing.assert_allclose(net.dense_scores_at(image, centres), expected, atol=1e-5)
+    with pytest.raises(ValueError, match="dense-grid points"):
+        net.dense_scores_at(image, np.array([[3, 8]]))
+
+
+def test_snap_to_grid_moves_to_the_nearest_grid_point(net: GraspNet) -> None:
+    snapped = net.snap_to_grid(np.array([[3, 4], [12, 11], [284, 284], [0, 283]]), 285, 285)
+    np.testing.assert_array_equal(snapped, [[0, 8], [16, 8], [280, 280], [0, 280]])

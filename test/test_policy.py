@@ -136,9 +136,34 @@ def test_dense_candidates_pick_best_grid_point_on_object(net: GraspNet, scene: n
     assert grasp.probability == pytest.approx(scores[angle, row, col])
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_sampled_dense_chooses_what_patch_mode_chooses_on_grid_centres(
+    net: GraspNet, seed: int
+) -> None:
+    # A textured object on a textured table: many distinct scores to choose among.
+    rng = np.random.default_rng(100 + seed)
+    image = rng.integers(90, 130, (285, 285, 3), dtype=np.uint8)
+    image[0, :], image[-1, :], image[:, 0], image[:, -1] = TABLE, TABLE, TABLE, TABLE
+    image[60 + seed * 10: 200, 40: 250 - seed * 15] = rng.integers(
+        150, 256, (140 - seed * 10, 210 - seed * 15, 3), dtype=np.uint8)
+    patch = GraspPolicy(net, GraspPolicyConfig(exploration="off"))
+    dense = GraspPolicy(net, GraspPolicyConfig(exploration="off", candidates="sampled_dense"))
+    patch_rng, dense_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    grasp = dense.act(image, dense_rng)
+    centres = net.snap_to_grid(patch._sample(image, 128, patch_rng), 285, 285)
+    expected = patch.select(centres, patch.score(image, centres))
+    assert (grasp.u, grasp.v, grasp.angle_index) == (expected.u, expected.v,
+                                                     expected.angle_index)
+    assert grasp.probability == pytest.approx(expected.probability, abs=1e-5)
+    assert grasp.u % 8 == 0 and grasp.v % 8 == 0
+    # The same random numbers were drawn: the episode streams stay in step.
+    assert dense_rng.random() == patch_rng.random()
+
+
 def test_predict_reward_uses_nearest_angle_bin(net: GraspNet, scene: np.ndarray) -> None:
     policy = GraspPolicy(net)
-    probabilities = net.predict(extract_patches(scene, np.array([[150, 120]]), 48))[0]
+    probabilities = net.predict(
+        extract_patches(scene, np.array([[150, 120]]), net.patch_size))[0]
     step = math.pi / 18
     for theta, k in [(5 * step + 0.02, 5), (math.pi - 0.01, 0), (-2 * step, 16)]:
         expected = 2.0 * probabilities[k] - 1.0

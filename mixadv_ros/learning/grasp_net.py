@@ -1,7 +1,8 @@
 """The grasp CNN W (paper Sec. V, "Grasping Prediction").
 
 The network follows the AlexNet family used by Pinto & Gupta and by the paper: stacks of
-convolution -> ReLU -> 2x2 max-pool, then "fc" layers, and one output per grasp angle,
+convolution -> ReLU -> 2x2 max-pool (computed as conv -> pool -> ReLU, the same function),
+then "fc" layers, and one output per grasp angle,
 squashed to (0, 1) by a sigmoid. It is much smaller than AlexNet so that it trains on two
 CPU cores.
 
@@ -12,7 +13,8 @@ same numbers:
 * patch mode: a batch of ``patch_size`` x ``patch_size`` RGB patches -> (N, Na) scores;
 * dense mode: one fully convolutional pass over the (edge-padded) whole image -> an
   (Na, Hc, Wc) map that scores a grasp centred at every point of a grid with the net's
-  total stride.
+  total stride; or over the bounding box of chosen grid points only
+  (:meth:`GraspNet.dense_scores_at`).
 
 Geometry conventions (shared with the cell):
 
@@ -52,6 +54,10 @@ _PIXEL_OFFSET = 127.5
 _PIXEL_SCALE = 1.0 / 127.5
 _POOL = 2
 
+#: The one default patch side P, px, of every GraspNet a constructor builds without a
+#: config (nodes, experiment, tools): 64 px, the size the reported runs used.
+DEFAULT_PATCH_SIZE = 64
+
 
 @dataclass(frozen=True)
 class GraspNetConfig:
@@ -63,7 +69,7 @@ class GraspNetConfig:
     """
 
     # Side of the square RGB input patch, px. The grasp centre is the patch's pixel P//2.
-    patch_size: int = 48
+    patch_size: int = DEFAULT_PATCH_SIZE
     # Na, the number of discrete grasp angles theta_k = k * pi / Na (paper: 18, 10 deg).
     num_angles: int = 18
     # Output channels of each conv -> ReLU -> 2x2 max-pool stage.
@@ -187,7 +193,9 @@ def preprocess(images: np.ndarray) -> torch.Tensor:
     Returns
     -------
     torch.Tensor
-        float32 (N, 3, H, W), contiguous, values ``(x - 127.5) / 127.5`` in [-1, 1].
+        float32 (N, 3, H, W) in channels-last memory layout (the layout oneDNN's
+        convolutions run fastest on, and the one the HWC pixels already have, so no
+        transpose is copied), values ``(x - 127.5) / 127.5`` in [-1, 1].
     """
     if not isinstance(images, np.ndarray) or images.dtype != np.uint8:
         raise ValueError(
@@ -198,7 +206,8 @@ def preprocess(images: np.ndarray) -> torch.Tensor:
     if images.ndim != 4 or images.shape[3] != 3:
         raise ValueError(f"images must be (H, W, 3) or (N, H, W, 3) RGB, got {images.shape}")
     tensor = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2)
-    return ((tensor.to(torch.float32) - _PIXEL_OFFSET) * _PIXEL_SCALE).contiguous()
+    scaled = (tensor.to(torch.float32) - _PIXEL_OFFSET) * _PIXEL_SCALE
+    return scaled.contiguous(memory_format=torch.channels_last)
 
 
 def round_centres(centres: np.ndarray) -> np.ndarray:
@@ -246,11 +255,12 @@ def extract_patches(image: np.ndarray, centres: np.ndarray, patch_size: int) -> 
     before = patch_size // 2
     after = patch_size - 1 - before
     padded = np.pad(image, ((before, after), (before, after), (0, 0)), mode="edge")
-    # Patch of centre (u, v) starts at padded (row v, column u): build all with one gather.
-    offsets = np.arange(patch_size)
-    rows = pixels[:, 1, None, None] + offsets[None, :, None]
-    cols = pixels[:, 0, None, None] + offsets[None, None, :]
-    return padded[rows, cols]
+    # Patch of centre (u, v) starts at padded (row v, column u). A strided view of every
+    # window costs nothing; indexing it copies only the N patches (an index gather of
+    # N x P x P pixels was 20x slower).
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (patch_size, patch_size),
+                                                       axis=(0, 1))
+    return np.ascontiguousarray(windows[pixels[:, 1], pixels[:, 0]].transpose(0, 2, 3, 1))
 
 
 class GraspNet(nn.Module):
@@ -259,7 +269,8 @@ class GraspNet(nn.Module):
     Parameters
     ----------
     config
-        Architecture; the default is a small net with a 48 px patch and Na = 18.
+        Architecture; the default (``GraspNetConfig()``) is a small net with a
+        :data:`DEFAULT_PATCH_SIZE` (64) px patch and Na = 18.
 
     Notes
     -----
@@ -281,8 +292,11 @@ class GraspNet(nn.Module):
             zip(cfg.conv_channels, cfg.conv_kernel_sizes, strict=True), start=1
         ):
             features[f"conv{stage}"] = nn.Conv2d(in_channels, width, kernel)
-            features[f"relu{stage}"] = nn.ReLU(inplace=True)
+            # conv -> pool -> ReLU computes exactly conv -> ReLU -> pool (max and ReLU
+            # commute, gradients included) on a quarter of the elements: the ReLU and its
+            # backward pass on the full-size conv map took a fifth of a training step.
             features[f"pool{stage}"] = nn.MaxPool2d(_POOL, _POOL)
+            features[f"relu{stage}"] = nn.ReLU(inplace=True)
             in_channels = width
         classifier: OrderedDict[str, nn.Module] = OrderedDict()
         kernel = cfg.feature_size
@@ -332,6 +346,9 @@ class GraspNet(nn.Module):
                 f"images of {tuple(images.shape[2:])} px are smaller than the "
                 f"{self.patch_size} px patch"
             )
+        # Channels-last is what oneDNN's convolutions run fastest on (3x on these CPUs);
+        # a no-op for the output of preprocess().
+        images = images.contiguous(memory_format=torch.channels_last)
         return self.classifier(self.features(images))
 
     def predict(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
@@ -403,6 +420,58 @@ class GraspNet(nn.Module):
         """
         logits = torch.from_numpy(self.dense_logits(image))
         return torch.sigmoid(logits).numpy()
+
+    def dense_scores_at(self, image: np.ndarray, centres: np.ndarray) -> np.ndarray:
+        """Grasp probabilities of grid centres, from one dense pass over their bounding box.
+
+        Parameters
+        ----------
+        image
+            uint8 H x W x 3 state image s.
+        centres
+            (N, 2) integer (u, v) centres on the dense grid (multiples of :attr:`stride`)
+            inside the image, e.g. snapped by :meth:`snap_to_grid`.
+
+        Returns
+        -------
+        numpy.ndarray
+            float32 (N, Na), equal (to float32 rounding) to :meth:`predict` on the
+            patches at ``centres``: the pass covers only the box of pixels the N
+            patches see, cut from the image edge-padded as :func:`extract_patches` pads it.
+        """
+        check_image(image)
+        pixels = round_centres(centres)
+        if len(pixels) == 0:
+            return np.zeros((0, self.num_angles), np.float32)
+        step, size = self.stride, self.patch_size
+        height, width = image.shape[:2]
+        if np.any(pixels % step) or np.any(pixels < 0) or np.any(pixels[:, 0] >= width) \
+                or np.any(pixels[:, 1] >= height):
+            raise ValueError(f"centres must be dense-grid points (multiples of {step} px) "
+                             f"inside the {width}x{height} image")
+        (u0, v0), (u1, v1) = pixels.min(axis=0), pixels.max(axis=0)
+        before = size // 2
+        # The patch of grid centre (u, v) is padded[v : v + P, u : u + P] (see
+        # extract_patches): pad just enough around the box, then cut it out.
+        top, left = max(before - v0, 0), max(before - u0, 0)
+        bottom = max(v1 - before + size - height, 0)
+        right = max(u1 - before + size - width, 0)
+        region = image[max(v0 - before, 0): v1 - before + size,
+                       max(u0 - before, 0): u1 - before + size]
+        region = np.pad(region, ((top, bottom), (left, right), (0, 0)), mode="edge")
+        with self._inference():
+            logits = self.score_map(preprocess(region))[0]
+        rows, cols = (pixels[:, 1] - v0) // step, (pixels[:, 0] - u0) // step
+        return torch.sigmoid(logits[:, rows, cols].T).numpy()
+
+    def snap_to_grid(self, centres: np.ndarray, height: int, width: int) -> np.ndarray:
+        """Each (u, v) centre moved to the nearest dense-grid point of an image of
+        ``height`` x ``width`` (int64 (N, 2); at most stride/2 px per axis)."""
+        pixels = round_centres(centres)
+        step = self.stride
+        last = np.array([(width - 1) // step * step, (height - 1) // step * step])
+        snapped = np.floor(pixels / step + 0.5).astype(np.int64) * step
+        return np.clip(snapped, 0, last)
 
     def _pad_for_grid(self, image: np.ndarray, rows: int, cols: int) -> np.ndarray:
         # The grid's first centre (0, 0) needs P//2 pixels before it; the last one,

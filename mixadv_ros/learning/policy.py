@@ -40,9 +40,17 @@ class SamplingMode(Enum):
 
 
 class CandidateMode(Enum):
-    """Which grasp centres the greedy policy scores."""
+    """Which grasp centres the greedy policy scores, and how.
+
+    SAMPLED is the paper's policy and reproduces the reported runs. SAMPLED_DENSE draws
+    the same Ng centres (the same random numbers) and moves each to the nearest point of
+    the net's dense grid (at most stride/2 = 4 px per axis), then scores them all with
+    one fully convolutional pass over their bounding box; it chooses exactly what
+    SAMPLED would choose among those grid centres, at a fraction of the cost.
+    """
 
     SAMPLED = "sampled"  # Ng sampled patches, scored in patch mode (the paper)
+    SAMPLED_DENSE = "sampled_dense"  # Ng sampled centres on the dense grid, one dense pass
     DENSE = "dense"  # every point of the net's dense grid (on the object when OBJECT)
 
 
@@ -93,7 +101,7 @@ class GraspPolicyConfig:
     num_patches: int = 128
     # Where candidate centres (and exploratory grasps) are drawn.
     sampling: SamplingMode = SamplingMode.OBJECT
-    # Sampled patches (the paper) or the dense grid.
+    # Sampled patches (the paper), sampled grid centres in one dense pass, or the grid.
     candidates: CandidateMode = CandidateMode.SAMPLED
     # When to replace the best grasp by a random one.
     exploration: ExplorationRule = ExplorationRule.AFTER_FAILURE
@@ -305,6 +313,9 @@ class GraspPolicy:
         if self.config.candidates is CandidateMode.DENSE:
             return self._best_dense(image)
         centres = self._sample(image, self.config.num_patches, rng)
+        if self.config.candidates is CandidateMode.SAMPLED_DENSE:
+            centres = self.net.snap_to_grid(centres, *image.shape[:2])
+            return self.select(centres, self.net.dense_scores_at(image, centres))
         return self.select(centres, self.score(image, centres))
 
     def score(self, image: np.ndarray, centres: np.ndarray) -> np.ndarray:
