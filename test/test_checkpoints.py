@@ -26,7 +26,7 @@ def _trained_net_and_optimizer() -> tuple[GraspNet, torch.optim.Optimizer]:
     torch.manual_seed(0)
     net = GraspNet(SMALL)
     optimizer = torch.optim.Adam(net.parameters(), lr=1e-3)
-    loss = net(torch.randn(4, 3, 48, 48)).sum()
+    loss = net(torch.randn(4, 3, net.patch_size, net.patch_size)).sum()
     loss.backward()
     optimizer.step()
     return net, optimizer
