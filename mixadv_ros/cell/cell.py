@@ -20,43 +20,11 @@ import mujoco
 import numpy as np
 
 from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.cell.forces import Direction  # defined without MuJoCo; re-exported
 from mixadv_ros.cell.objects import ObjectSpec, resolve_object
 from mixadv_ros.cell.scene import GRIPPER_GEOM_GROUP, CellModel, SceneParameters, build_cell_model
 
 log = logging.getLogger(__name__)
-
-
-class Direction(enum.Enum):
-    """The four force directions of the paper, as seen from the top camera.
-
-    ``LEFT``/``RIGHT`` are image left/right (world -x/+x); ``INWARD`` points to the
-    image top (world +y, away from the robot's base), ``OUTWARD`` to the image bottom.
-    """
-
-    LEFT = (-1.0, 0.0)
-    RIGHT = (1.0, 0.0)
-    INWARD = (0.0, 1.0)
-    OUTWARD = (0.0, -1.0)
-
-    @property
-    def vector(self) -> np.ndarray:
-        return np.array([*self.value, 0.0])
-
-    @classmethod
-    def parse(cls, value: Direction | str | int) -> Direction:
-        """Accept a Direction, its name (case-insensitive) or its index 0..3."""
-        if isinstance(value, Direction):
-            return value
-        members = list(cls)
-        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-            if 0 <= int(value) < len(members):
-                return members[int(value)]
-        elif isinstance(value, str) and value.upper() in cls.__members__:
-            return cls[value.upper()]
-        raise ValueError(
-            f"unknown force direction {value!r}: expected one of "
-            f"{[m.name.lower() for m in members]} or an index 0..3"
-        )
 
 
 def force_vector(force: Direction | str | int | Sequence[float],
@@ -493,6 +461,11 @@ class RobotCell:
             return None
         cell, data = self._cell, self._data
         return np.array(data.xipos[cell.object_body][:2] - data.site_xpos[cell.grasp_site][:2])
+
+    def centre_of_mass(self) -> np.ndarray:
+        """Ground truth: the object's centre of mass now, world (x, y, z) in metres."""
+        cell = self._require_reset()
+        return np.array(self._data.xipos[cell.object_body])
 
     def object_pose(self) -> ObjectPose:
         """Ground truth: the object's body-frame pose now."""

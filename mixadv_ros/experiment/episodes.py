@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mixadv_ros.cell.cell import GraspConfiguration, RobotCell, SimulationError
+from mixadv_ros.cell.cell import GraspConfiguration, PerturbOutcome, RobotCell, SimulationError
 from mixadv_ros.cell.forces import ForceRange
-from mixadv_ros.learning.agents import AgentForce, SecondAgent
+from mixadv_ros.learning.agents import AgentForce, Intent, SecondAgent
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.force_classifier import ForceLabel
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose
@@ -30,6 +30,19 @@ class EpisodeResult:
     force: AgentForce | None
     robustness_before: float | None  # ground-truth robustness of the held configuration
     robustness_after: float | None
+    # In-hand motion of the force (s+ -> s++): the held configuration expressed on the
+    # object at its reset pose (RobotCell.held_grasp_on_table), before and after; the
+    # displacement of its centre in state-image pixels and its rotation in rad (signed,
+    # wrapped to (-pi/2, pi/2]). None when no force was applied or the object was snatched.
+    held_on_table_before: GraspConfiguration | None = None
+    held_on_table_after: GraspConfiguration | None = None
+    displacement_px: float | None = None
+    rotation_rad: float | None = None
+
+    @property
+    def intent(self) -> Intent | None:
+        """The second agent's own label of its force (None without a force)."""
+        return None if self.force is None else self.force.intent
 
 
 def _pose(config: GraspConfiguration | None) -> GraspPose | None:
@@ -53,11 +66,28 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     return total / trials
 
 
+def in_hand_motion(before: GraspConfiguration, after: GraspConfiguration
+                   ) -> tuple[float, float]:
+    """(displacement px, signed rotation rad in [-pi/2, pi/2)) between two grasps."""
+    turn = (after.theta - before.theta + math.pi / 2) % math.pi - math.pi / 2
+    return math.hypot(after.u - before.u, after.v - before.v), turn
+
+
 def _moved(before: GraspConfiguration, after: GraspConfiguration,
            position_px: float = 0.5, angle_rad: float = math.radians(0.5)) -> bool:
     """Whether the held configuration changed by more than half a pixel or half a degree."""
-    turn = abs((after.theta - before.theta + math.pi / 2) % math.pi - math.pi / 2)
-    return math.hypot(after.u - before.u, after.v - before.v) > position_px or turn > angle_rad
+    shift, turn = in_hand_motion(before, after)
+    return shift > position_px or abs(turn) > angle_rad
+
+
+def apply_force(cell: RobotCell, force: AgentForce) -> PerturbOutcome:
+    """Push the held object with the agent's force: at the centre of mass, or at the
+    material point com + offset (contract C1)."""
+    point = None
+    if force.offset is not None:
+        com = cell.centre_of_mass()
+        point = com + np.array([force.offset[0], force.offset[1], 0.0])
+    return cell.perturb(force.force[:2], None, point=point)
 
 
 def run_episode(cell: RobotCell, obj: str, policy: GraspPolicy, agent: SecondAgent,
@@ -105,8 +135,11 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         return EpisodeResult(t, grasp, None, None, None)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
-    perturbed = cell.perturb(force.direction, force.magnitude)
+    perturbed = apply_force(cell, force)
     held_on_table_after = cell.held_grasp_on_table()
+    shift = turn = None
+    if held_on_table_after is not None:
+        shift, turn = in_hand_motion(held_on_table, held_on_table_after)
     before = after = None
     label = None
     if judge is not None and label_trials > 0:
@@ -128,8 +161,10 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     t = Transition(
         episode, image, pose, True, outcome.image, _pose(outcome.held), True,
         perturbed.image, _pose(perturbed.held_after), not perturbed.held, label,
+        force.intent,
     )
-    return EpisodeResult(t, grasp, force, before, after)
+    return EpisodeResult(t, grasp, force, before, after, held_on_table,
+                         held_on_table_after, shift, turn)
 
 
 def safe_episode(*args, **kwargs) -> EpisodeResult | None:

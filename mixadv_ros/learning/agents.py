@@ -1,24 +1,39 @@
 """Second agents: the stand-ins for the person who pushes on the grasped object.
 
 ``RandomAgent`` is the paper's (direction uniform over the four, magnitude uniform in
-[F_min, F_max]). The others play a role: ``AdversarialAgent`` tries to snatch (the
-direction that twists the object hardest in the fingers, the upper half of the force
-range), ``CollaborativeAgent`` helps (it pushes the centre of mass towards the grasp,
-gently, which moves the object towards a more robust configuration), and
-``MixedAgent`` helps with probability ``p_help`` and is adversarial otherwise. The
-scripted roles see the simulator's ground truth (the lever arm from the grasp to the
-centre of mass); the robot never does.
+[F_min, F_max], at the centre of mass). The others play a role, with forces that do what
+their names say in the cell's physics (measured with ``python -m
+mixadv_ros.experiment.probe agents``):
+
+* ``AdversarialAgent`` tries to snatch: it pushes the centre of mass perpendicular to the
+  lever arm (the largest torque about the grasp), in the upper half of the force range.
+  A held object is twisted in the fingers, away from the grasp: a less robust grasp.
+* ``CollaborativeAgent`` helps: it pushes the centre of mass straight towards the grasp
+  (no torque about it), so that the object slides in the fingers and the grasp ends up
+  nearer the centre of mass, the more robust configuration. Finger friction holds the
+  object until the push nearly breaks it loose (a push at the centre of mass in the lower
+  half of the range, as before, moved the object in 4 % of the helps), so the helper
+  pushes in a band around that threshold (``help_band``, multiples of the object's base
+  force); a push that overshoots it can still snatch the object.
+* ``MixedAgent`` helps with probability ``p_help`` and is adversarial otherwise.
+* ``PersonAgent`` is the person of the paper's user study ("sometimes they challenge
+  each other, other times they give a helping hand"): it helps a fragile grasp and
+  challenges a robust one, helping with probability min(1, |lever arm| / help_lever).
+
+The scripted roles see the simulator's lever arm (centre of mass minus grasp centre), which
+the sim bridge publishes on its sim-only lever-arm topic; the robot never sees it.
 """
 
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
-from mixadv_ros.cell.cell import Direction
+from mixadv_ros.cell.forces import Direction
 from mixadv_ros.cell.forces import ForceRange
 
 
@@ -30,13 +45,61 @@ class Intent(enum.Enum):
     COLLABORATIVE = "collaborative"
 
 
+def nearest_direction(force: np.ndarray) -> Direction:
+    """The paper's direction closest to a horizontal force (for logs and old readers)."""
+    members = list(Direction)
+    vectors = np.array([d.value for d in members])
+    return members[int(np.argmax(vectors @ np.asarray(force, float)[:2]))]
+
+
 @dataclass(frozen=True)
 class AgentForce:
-    """The second agent's action a^A."""
+    """The second agent's action a^A.
+
+    ``force`` (world fx, fy, 0 in N) is what is applied; ``offset`` ((dx, dy) m, world
+    axes) is the application point relative to the object's centre of mass, ``None`` for
+    a push at the centre of mass. ``direction`` is the paper's direction nearest to the
+    force (exact for the random agent) and ``magnitude`` its norm. ``intent`` is the
+    agent's own label, what the paper's experimenter wrote down.
+    """
 
     direction: Direction
     magnitude: float  # N
     intent: Intent
+    force: np.ndarray = field(default=None)  # type: ignore[assignment]
+    offset: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.force is None:
+            object.__setattr__(self, "force", self.direction.vector * float(self.magnitude))
+        force = np.asarray(self.force, dtype=float)
+        if force.shape == (2,):
+            force = np.array([force[0], force[1], 0.0])
+        if force.shape != (3,) or not np.isfinite(force).all() or abs(force[2]) > 1e-9:
+            raise ValueError(f"AgentForce.force must be a finite horizontal (fx, fy, 0), got "
+                             f"{self.force!r}")
+        object.__setattr__(self, "force", force)
+        if self.offset is not None:
+            offset = np.asarray(self.offset, dtype=float)
+            if offset.shape != (2,) or not np.isfinite(offset).all():
+                raise ValueError(f"AgentForce.offset must be a finite (dx, dy), got "
+                                 f"{self.offset!r}")
+            object.__setattr__(self, "offset", offset)
+
+    @classmethod
+    def push(cls, force: np.ndarray, intent: Intent,
+             offset: np.ndarray | None = None) -> AgentForce:
+        """A push of any horizontal force vector (fx, fy) in N."""
+        vector = np.array([force[0], force[1], 0.0], dtype=float)
+        return cls(nearest_direction(vector), float(np.linalg.norm(vector)), intent, vector,
+                   offset)
+
+    @property
+    def torque(self) -> float:
+        """Torque z about the centre of mass (offset x force), N m; 0 at the centre."""
+        if self.offset is None:
+            return 0.0
+        return float(self.offset[0] * self.force[1] - self.offset[1] * self.force[0])
 
 
 class SecondAgent(Protocol):
@@ -47,14 +110,20 @@ class SecondAgent(Protocol):
             scale: float) -> AgentForce: ...
 
 
-def _directions() -> tuple[list[Direction], np.ndarray]:
-    members = list(Direction)
-    return members, np.array([d.value for d in members])
+def _arm(lever_arm: np.ndarray | None) -> tuple[np.ndarray, float] | None:
+    """Unit lever arm and its length, or None if it is unknown or (near) zero."""
+    if lever_arm is None:
+        return None
+    arm = np.asarray(lever_arm, dtype=float)[:2]
+    length = float(np.hypot(*arm))
+    if not np.isfinite(length) or length < 1e-4:
+        return None
+    return arm / length, length
 
 
 @dataclass(frozen=True)
 class RandomAgent:
-    """The paper's agent: Dir ~ DU{1..4}, F ~ U(F_min, F_max)."""
+    """The paper's agent: Dir ~ DU{1..4}, F ~ U(F_min, F_max), at the centre of mass."""
 
     forces: ForceRange = ForceRange()
 
@@ -66,39 +135,55 @@ class RandomAgent:
 
 @dataclass(frozen=True)
 class AdversarialAgent:
-    """Tries to snatch: the direction most perpendicular to the lever arm (largest
-    torque), a magnitude in the upper half of the range."""
+    """Tries to snatch: pushes the centre of mass perpendicular to the lever arm (largest
+    torque about the grasp; either sense), magnitude in the upper half of the range."""
 
     forces: ForceRange = ForceRange()
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
-        members, vectors = _directions()
         f_min, f_max = self.forces.bounds(scale)
         magnitude = float(rng.uniform(0.5 * (f_min + f_max), f_max))
-        if lever_arm is None or not np.any(lever_arm):
-            return AgentForce(members[int(rng.integers(4))], magnitude, Intent.ADVERSARIAL)
-        torque = np.abs(vectors[:, 0] * lever_arm[1] - vectors[:, 1] * lever_arm[0])
-        best = np.flatnonzero(torque >= torque.max() - 1e-12)
-        return AgentForce(members[int(rng.choice(best))], magnitude, Intent.ADVERSARIAL)
+        arm = _arm(lever_arm)
+        if arm is None:  # the grasp is at the centre of mass: no lever to twist
+            direction = list(Direction)[int(rng.integers(4))]
+            return AgentForce(direction, magnitude, Intent.ADVERSARIAL)
+        unit = arm[0]
+        sense = 1.0 if rng.random() < 0.5 else -1.0
+        perpendicular = sense * np.array([-unit[1], unit[0]])
+        return AgentForce.push(magnitude * perpendicular, Intent.ADVERSARIAL)
+
+
+#: Helper's push, in multiples of the base force x the object's force scale: the band
+#: around the force at which the bar's grasp starts to slide in the fingers (measured:
+#: 1.5 base at a 8 cm lever arm, 2.3 base at 6 cm, no slide below 2.6 base at 3 cm).
+DEFAULT_HELP_BAND = (1.3, 2.3)
 
 
 @dataclass(frozen=True)
 class CollaborativeAgent:
-    """Helps: pushes the centre of mass towards the grasp (no torque), gently (the lower
-    half of the range)."""
+    """Helps: pushes the centre of mass straight towards the grasp (no torque about it),
+    hard enough to slide the object in the fingers (``help_band``, multiples of the base
+    force x scale), so the grasp ends nearer the centre of mass."""
 
     forces: ForceRange = ForceRange()
+    help_band: tuple[float, float] = DEFAULT_HELP_BAND
+
+    def __post_init__(self) -> None:
+        low, high = self.help_band
+        if not (np.isfinite(low) and np.isfinite(high) and 0 <= low <= high):
+            raise ValueError(f"help_band must be 0 <= low <= high, got {self.help_band}")
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
-        members, vectors = _directions()
-        f_min, f_max = self.forces.bounds(scale)
-        magnitude = float(rng.uniform(f_min, 0.5 * (f_min + f_max)))
-        if lever_arm is None or not np.any(lever_arm):
-            return AgentForce(members[int(rng.integers(4))], magnitude, Intent.COLLABORATIVE)
-        towards_grasp = -(vectors @ lever_arm)
-        return AgentForce(members[int(np.argmax(towards_grasp))], magnitude, Intent.COLLABORATIVE)
+        low, high = self.help_band
+        magnitude = float(rng.uniform(low, high)) * self.forces.base * scale
+        arm = _arm(lever_arm)
+        if arm is None:  # nothing to improve: a gentle push in a random direction
+            f_min, _ = self.forces.bounds(scale)
+            direction = list(Direction)[int(rng.integers(4))]
+            return AgentForce(direction, f_min, Intent.COLLABORATIVE)
+        return AgentForce.push(-magnitude * arm[0], Intent.COLLABORATIVE)
 
 
 @dataclass(frozen=True)
@@ -107,6 +192,7 @@ class MixedAgent:
 
     p_help: float = 0.5
     forces: ForceRange = ForceRange()
+    help_band: tuple[float, float] = DEFAULT_HELP_BAND
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.p_help <= 1.0:
@@ -114,20 +200,54 @@ class MixedAgent:
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
-        role = CollaborativeAgent if rng.random() < self.p_help else AdversarialAgent
-        return role(self.forces).act(rng, lever_arm, scale)
+        if rng.random() < self.p_help:
+            return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
+        return AdversarialAgent(self.forces).act(rng, lever_arm, scale)
 
 
-AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed")
+#: Person: lever arm (m) from which it always helps (issue 7's person-like helper).
+DEFAULT_HELP_LEVER = 0.04
 
 
-def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5) -> SecondAgent:
-    """Build a second agent by name: random, adversarial, collaborative or mixed.
+@dataclass(frozen=True)
+class PersonAgent:
+    """The person of the paper's user study: helps a fragile grasp, challenges a robust
+    one. It helps with probability min(1, |lever arm| / ``help_lever``) (a grasp far from
+    the centre of mass is fragile), else attacks like ``AdversarialAgent``."""
+
+    help_lever: float = DEFAULT_HELP_LEVER
+    forces: ForceRange = ForceRange()
+    help_band: tuple[float, float] = DEFAULT_HELP_BAND
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.help_lever) and self.help_lever > 0):
+            raise ValueError(f"help_lever must be a positive length (m), got {self.help_lever}")
+
+    def help_probability(self, lever_arm: np.ndarray | None) -> float:
+        """min(1, |lever arm| / help_lever); 0 when the lever arm is unknown."""
+        if lever_arm is None:
+            return 0.0
+        return min(1.0, float(np.hypot(*np.asarray(lever_arm, float)[:2])) / self.help_lever)
+
+    def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
+            scale: float) -> AgentForce:
+        if rng.random() < self.help_probability(lever_arm):
+            return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
+        return AdversarialAgent(self.forces).act(rng, lever_arm, scale)
+
+
+AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed", "person")
+
+
+def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
+               help_lever: float = DEFAULT_HELP_LEVER,
+               help_band: tuple[float, float] = DEFAULT_HELP_BAND) -> SecondAgent:
+    """Build a second agent by name: random, adversarial, collaborative, mixed or person.
 
     Raises
     ------
     ValueError
-        For an unknown kind.
+        For an unknown kind or a bad setting.
     """
     forces = forces or ForceRange()
     if kind == "random":
@@ -135,7 +255,9 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5)
     if kind == "adversarial":
         return AdversarialAgent(forces)
     if kind == "collaborative":
-        return CollaborativeAgent(forces)
+        return CollaborativeAgent(forces, help_band)
     if kind == "mixed":
-        return MixedAgent(p_help, forces)
+        return MixedAgent(p_help, forces, help_band)
+    if kind == "person":
+        return PersonAgent(help_lever, forces, help_band)
     raise ValueError(f"unknown second agent {kind!r}: expected one of {AGENT_KINDS}")

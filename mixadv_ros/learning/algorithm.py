@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from mixadv_ros.learning.agents import Intent
 from mixadv_ros.learning.force_classifier import (
     AlwaysAdversarial,
     ForceClassification,
@@ -38,6 +39,7 @@ from mixadv_ros.learning.rewards import Reward, reward_to_target, robot_reward
 log = logging.getLogger(__name__)
 
 LEARNER_KINDS = ("mixed", "baseline")
+FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle")
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,9 @@ class Transition:
     held_after: GraspPose | None = None  # a^{R+} in s++ (None if snatched)
     snatched: bool | None = None  # s++ terminal
     true_label: ForceLabel | None = None
+    # The second agent's own label (what the paper's experimenter wrote down); like
+    # true_label, only the oracle rules of the ablation read it, never the vote.
+    intent: Intent | None = None
 
     def __post_init__(self) -> None:
         if self.snatched and not self.pre_success:
@@ -81,9 +86,13 @@ class Decision:
     """What ``Learner.observe`` made of a transition."""
 
     label: ForceLabel | None  # None when no force was applied
+    # The vote's evidence (votes, mean R(s+), R(s++)). Under an oracle force_rule the
+    # vote is still taken (and reported) but the label comes from the oracle.
     classification: ForceClassification | None
     reward: Reward | None  # None when ignored
     recorded: bool
+    rule: str | None = None  # which rule gave the label: "snatched", "baseline",
+    # "unclassified" (prior phase), "vote", "intent_oracle", "true_change_oracle"
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,17 @@ class LearnerConfig:
     # None: a vote is collaborative if R(s++) >= R(s+) (Algorithm 1 as printed: a force
     # that moves nothing is ignored as collaborative); a number m: only if R(s++) > R(s+) + m.
     vote_min_gain: float | None = None
+    # Magnification of the lifted views s+, s++ against the table's state image s (the
+    # cell's camera_height and lift: (H - grasp_plane) / (H - grasp_plane - lift)). With a
+    # value m the vote first shrinks s+ and s++ by 1/m about the principal point, so the
+    # CNN sees the held object at the scale it learnt on; None or 1 = the paper's
+    # unscaled lifted views. See force_classifier.rescale_lifted.
+    vote_rescale: float | None = None
+    # Which rule labels a force the object survived (snatched forces are adversarial by
+    # rule in every variant): "vote" (Algorithm 1's vote with the vote_* options),
+    # "intent_oracle" (collaborative iff the agent meant to help), "true_change_oracle"
+    # (collaborative iff the true robustness did not go down, Transition.true_label).
+    force_rule: str = "vote"
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
 
@@ -115,6 +135,11 @@ class LearnerConfig:
             raise ValueError("unclassified_iterations and vote_sigma_px must be >= 0")
         if self.vote_min_gain is not None and not self.vote_min_gain >= 0:
             raise ValueError(f"vote_min_gain must be None or >= 0, got {self.vote_min_gain}")
+        if self.force_rule not in FORCE_RULES:
+            raise ValueError(f"unknown force_rule {self.force_rule!r}: expected {FORCE_RULES}")
+        if self.vote_rescale is not None and not (np.isfinite(self.vote_rescale)
+                                                  and self.vote_rescale > 0):
+            raise ValueError(f"vote_rescale must be None or > 0, got {self.vote_rescale}")
 
 
 class ReplayData:
@@ -183,7 +208,8 @@ class Learner:
         self._voting = VotingForceClassifier(predictor or reward_predictor(net),
                                              self.config.vote_samples,
                                              self.config.vote_sigma_px,
-                                             min_gain=self.config.vote_min_gain)
+                                             min_gain=self.config.vote_min_gain,
+                                             rescale=self.config.vote_rescale)
         self._always = AlwaysAdversarial()
 
     def fork(self, kind: str) -> Learner:
@@ -209,7 +235,8 @@ class Learner:
                 and self.iteration >= self.config.unclassified_iterations)
 
     def classify(self, t: Transition) -> ForceClassification:
-        """Label the force of ``t`` (Algorithm 1, lines 9-17)."""
+        """The evidence on the force of ``t``: the vote (Algorithm 1, lines 9-17) while
+        classifying, else the baseline's "adversarial"."""
         classifier = self._voting if self.classifying else self._always
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
@@ -218,6 +245,29 @@ class Learner:
         held_after = t.held_after if t.held_after is not None else t.held_before
         return classifier(t.image_lifted, t.image_after, t.held_before, held_after,
                           bool(t.snatched), self.rng)
+
+    def label(self, t: Transition, classification: ForceClassification
+              ) -> tuple[ForceLabel, str]:
+        """The label of the force of ``t`` under ``config.force_rule``, and the rule that
+        gave it. Snatched forces are adversarial by rule (Algorithm 1, lines 16-17)."""
+        if t.snatched:
+            return ForceLabel.ADVERSARIAL, "snatched"
+        if not self.classifying:
+            kind = "baseline" if self.config.kind == "baseline" else "unclassified"
+            return ForceLabel.ADVERSARIAL, kind
+        rule = self.config.force_rule
+        if rule == "intent_oracle":
+            if t.intent is None:
+                raise ValueError(f"episode {t.episode}: force_rule 'intent_oracle' needs "
+                                 "Transition.intent")
+            helped = t.intent is Intent.COLLABORATIVE
+            return (ForceLabel.COLLABORATIVE if helped else ForceLabel.ADVERSARIAL), rule
+        if rule == "true_change_oracle":
+            if t.true_label is None:
+                raise ValueError(f"episode {t.episode}: force_rule 'true_change_oracle' "
+                                 "needs Transition.true_label (label_trials > 0)")
+            return t.true_label, rule
+        return classification.label, rule
 
     def observe(self, t: Transition) -> Decision:
         """Decide what to learn from one episode and record it (lines 6-21)."""
@@ -233,13 +283,14 @@ class Learner:
             return Decision(None, None, reward, True)
         self.stats.forces += 1
         classification = self.classify(t)
-        if classification.label is ForceLabel.COLLABORATIVE:
+        label, rule = self.label(t, classification)
+        if label is ForceLabel.COLLABORATIVE:
             self.stats.ignored_collaborative += 1
-            return Decision(classification.label, classification, None, False)
+            return Decision(label, classification, None, False, rule)
         self.stats.labelled_adversarial += 1
         reward = robot_reward(True, bool(t.snatched), self.config.alpha)
         self.record(t.image, t.grasp, reward)
-        return Decision(classification.label, classification, reward, True)
+        return Decision(label, classification, reward, True, rule)
 
     def record(self, image: np.ndarray, grasp: GraspPose, reward: Reward) -> None:
         """Record (s, a^R, r) (line 21)."""

@@ -133,6 +133,33 @@ def _predict(
     return rewards
 
 
+def rescale_lifted(image: np.ndarray, held: np.ndarray, magnification: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Undo the lifted view's magnification: shrink ``image`` by 1 / ``magnification``
+    about the principal point (the image centre of the top camera) and map the held
+    configuration (u, v, theta) with it.
+
+    A lifted object is nearer the camera and looks ``magnification`` times larger than
+    on the table, where the CNN learnt; the robot knows how high it lifted (its own hand
+    height) and so the factor. The uncovered border is filled with the nearest edge
+    pixels (the table).
+    """
+    import cv2
+
+    if not magnification > 0:
+        raise ValueError(f"magnification must be > 0, got {magnification}")
+    height, width = image.shape[:2]
+    cu, cv_ = (width - 1) / 2.0, (height - 1) / 2.0
+    k = 1.0 / magnification
+    matrix = np.array([[k, 0.0, cu * (1 - k)], [0.0, k, cv_ * (1 - k)]])
+    warped = cv2.warpAffine(image, matrix, (width, height), flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_REPLICATE)
+    held = np.asarray(held, dtype=np.float64).copy()
+    held[0] = cu + (held[0] - cu) * k
+    held[1] = cv_ + (held[1] - cv_) * k
+    return warped, held
+
+
 def classify_force(
     image_before: np.ndarray,
     image_after: np.ndarray,
@@ -145,6 +172,7 @@ def classify_force(
     sigma_px: float = DEFAULT_SIGMA_PX,
     sigma_theta: float = DEFAULT_SIGMA_THETA,
     min_gain: float | None = None,
+    rescale: float | None = None,
 ) -> ForceClassification:
     """Label the second agent's force as adversarial or collaborative (Algorithm 1, l. 9-17).
 
@@ -176,6 +204,11 @@ def classify_force(
         predicted quality (the paper's wording, "if the reward has increased"); a grasp
         that withstands a force without moving is then evidence of robustness, not an
         ignored sample.
+    rescale
+        ``None`` (the paper): the CNN sees s+ and s++ as the camera took them. A
+        magnification m > 0: both are first shrunk by 1/m about the principal point
+        (:func:`rescale_lifted`), so the held object appears at the scale of the table
+        views the CNN learnt on; sigma_px is then in those table-scale pixels.
 
     Returns
     -------
@@ -197,6 +230,9 @@ def classify_force(
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     before = np.asarray(_as_pose("held_before", held_before))
     after = np.asarray(_as_pose("held_after", held_after))
+    if rescale is not None and rescale != 1.0:
+        image_before, before = rescale_lifted(image_before, before, rescale)
+        image_after, after = rescale_lifted(image_after, after, rescale)
     noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, sigma_theta])
     rewards_before = _predict(predict, image_before, before + noise, "s+")
     rewards_after = _predict(predict, image_after, after + noise, "s++")
@@ -236,7 +272,7 @@ class VotingForceClassifier:
     ----------
     predict
         Predicted reward R_s(a), e.g. ``reward_predictor(policy)``.
-    num_samples, sigma_px, sigma_theta
+    num_samples, sigma_px, sigma_theta, min_gain, rescale
         See :func:`classify_force`.
     """
 
@@ -247,6 +283,7 @@ class VotingForceClassifier:
         sigma_px: float = DEFAULT_SIGMA_PX,
         sigma_theta: float = DEFAULT_SIGMA_THETA,
         min_gain: float | None = None,
+        rescale: float | None = None,
     ) -> None:
         if not callable(predict):
             raise TypeError(f"predict must be callable, got {type(predict).__name__}")
@@ -258,6 +295,9 @@ class VotingForceClassifier:
         if min_gain is not None and not (np.isfinite(min_gain) and min_gain >= 0):
             raise ValueError(f"min_gain must be None or a finite number >= 0, got {min_gain!r}")
         self.min_gain = min_gain
+        if rescale is not None and not (np.isfinite(rescale) and rescale > 0):
+            raise ValueError(f"rescale must be None or a finite number > 0, got {rescale!r}")
+        self.rescale = rescale
 
     def __call__(
         self,
@@ -281,6 +321,7 @@ class VotingForceClassifier:
             sigma_px=self.sigma_px,
             sigma_theta=self.sigma_theta,
             min_gain=self.min_gain,
+            rescale=self.rescale,
         )
 
 
