@@ -1,13 +1,49 @@
 """The second agent's force distribution (paper Sec. V): direction uniform over the four
-directions, magnitude uniform in [F_min, F_max]."""
+directions, magnitude uniform in [F_min, F_max].
+
+Plain numpy (no MuJoCo), so that a node that only picks forces (the perturber) does not
+load the physics engine.
+"""
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 
-from mixadv_ros.cell.cell import Direction
+
+class Direction(enum.Enum):
+    """The four force directions of the paper, as seen from the top camera.
+
+    ``LEFT``/``RIGHT`` are image left/right (world -x/+x); ``INWARD`` points to the
+    image top (world +y, away from the robot's base), ``OUTWARD`` to the image bottom.
+    """
+
+    LEFT = (-1.0, 0.0)
+    RIGHT = (1.0, 0.0)
+    INWARD = (0.0, 1.0)
+    OUTWARD = (0.0, -1.0)
+
+    @property
+    def vector(self) -> np.ndarray:
+        return np.array([*self.value, 0.0])
+
+    @classmethod
+    def parse(cls, value: Direction | str | int) -> Direction:
+        """Accept a Direction, its name (case-insensitive) or its index 0..3."""
+        if isinstance(value, Direction):
+            return value
+        members = list(cls)
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            if 0 <= int(value) < len(members):
+                return members[int(value)]
+        elif isinstance(value, str) and value.upper() in cls.__members__:
+            return cls[value.upper()]
+        raise ValueError(
+            f"unknown force direction {value!r}: expected one of "
+            f"{[m.name.lower() for m in members]} or an index 0..3"
+        )
 
 
 @dataclass(frozen=True)
