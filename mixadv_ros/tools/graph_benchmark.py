@@ -33,8 +33,17 @@ c. **Weights publish-to-swap latency** (``weights_to_swap``): the monitor's rece
    from the ``/weights`` source timestamp (the learner's publish call) instead.
 d. **Scale**: two cells (``/cell0``, ``/cell1``: a sim_bridge + grasp_planner + perturber
    each, seeds ``seed`` and ``seed + 1``) feeding one learner; total episodes/s, the gain
-   over one cell, and the transitions the learner took from each cell (its log names
-   the cell of every transition).
+   over one cell, and each cell's counts from its bridge's ``/diagnostics`` and the
+   learner's ``<cell>/episode/learned`` acknowledgements (contract C3).
+e. **Free run** (``--free-seconds``): one cell at its full rate (no ``sync_weights``, no
+   pacing) — the episodes the learner learned from per complete episode the cell ran
+   (from the acknowledgements, or the learner's diagnostics ``observed`` while a learner
+   sends none), and the peak RSS (``VmHWM`` in ``/proc/<pid>/status``) of each of the 4
+   node processes and of all of them (target <= 1.2 GB).
+
+All counts come from the one monitor, ``mixadv_ros.tools.monitor`` (``/diagnostics`` and
+the acknowledgements), never from log lines. At the end the headline figures are printed,
+each with the command line that reproduces them.
 
 Timings depend on the machine and on what else runs on it: quote them from a quiet one.
 Every process runs with DDS on loopback in a domain of its own (``--domain-id``, default
@@ -48,23 +57,20 @@ import dataclasses
 import json
 import logging
 import os
-import re
 import signal
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
+from mixadv_ros.tools.monitor import LEARNER_NAME, GraphMonitor, MonitorError
+
 log = logging.getLogger(__name__)
 
-LEARNER_NAME = "/learner"
 TARGET_RATIO = 0.9  # graph episodes/s over in-process episodes/s
-_TRANSITION_LINE = re.compile(r"\]: (/\S+) episode \d+\.\d+ \(transition \d+\)")
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,10 @@ class GraphBenchmarkConfig:
         "help": "checkpoint of W for every run, e.g. a prior from make pretrain (its lift "
                 "rate sets the episode mix); '' = a fresh net of the experiment's "
                 "architecture"})
+    free_seconds: float = field(default=60.0, metadata={
+        "help": "s of the free run: one cell at full rate (no sync_weights, no pacing), "
+                "for episodes learned per episode run and the peak RSS of the nodes; "
+                "0 = skip"})
     scale: bool = field(default=True, metadata={"help": "also run two cells (measurement d)"})
     sync_weights: bool = field(default=True, metadata={
         "help": "planners wait for the learner's weights of each iteration (the graph then "
@@ -120,15 +130,14 @@ class GraphBenchmarkConfig:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         if not (self.startup_timeout > 0 and self.stall_timeout > 0):
             raise ValueError("startup_timeout and stall_timeout must be > 0 s")
+        if not self.free_seconds >= 0:
+            raise ValueError(f"free_seconds must be >= 0, got {self.free_seconds}")
         if self.domain_id > 232:
             raise ValueError(f"domain_id must be in 1..232, got {self.domain_id}")
         resolve_object(self.object)
-        if self.initial_weights and not Path(self.initial_weights).expanduser().is_file():
-            raise ValueError(f"initial_weights {self.initial_weights!r} is not a file")
 
 
-class BenchmarkError(RuntimeError):
-    """A configuration did not come up or stopped making progress."""
+BenchmarkError = MonitorError  # a configuration did not come up or stopped making progress
 
 
 def quantiles_ms(values_ns: list[int]) -> dict[str, float | int | None]:
@@ -234,120 +243,6 @@ def run_in_process(config: GraphBenchmarkConfig, checkpoint: Path, state: Path) 
 
 
 # ------------------------------------------------------------------------- the graph
-class Terminal(NamedTuple):
-    received_ns: int
-    cell: str
-    topic: str
-    key: int
-
-
-def _received_ns(info) -> int:
-    """The DDS reception time of a message (system clock, ns), or now."""
-    stamp = info.get("received_timestamp") if isinstance(info, dict) else None
-    return int(stamp) if stamp else time.time_ns()
-
-
-def _make_monitor(context, cells: tuple[str, ...]):
-    """The monitor node (built here so that rclpy is imported only when a graph runs)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PoseStamped
-    from rclpy.node import Node
-    from sensor_msgs.msg import Image
-    from std_msgs.msg import Header, UInt8MultiArray, UInt32
-
-    from mixadv_ros.graph import contract
-    from mixadv_ros.nodes.grasp_planner import WEIGHTS_ITERATION
-    from mixadv_ros.nodes.learner import weights_iteration
-
-    iteration_topic = "grasp_planner/" + WEIGHTS_ITERATION.removeprefix("~/")
-
-    class GraphMonitor(Node):
-        """Receive times of the episode topics, weights and swaps of every cell."""
-
-        def __init__(self) -> None:
-            super().__init__("graph_benchmark_monitor", context=context)
-            self.cells = cells
-            self.state_rx: dict[tuple[str, int], int] = {}
-            self.grasp_rx: dict[tuple[str, int], int] = {}
-            self.terminals: list[Terminal] = []
-            self.weights_rx: dict[int, tuple[int, int]] = {}  # iteration: received, source
-            self.swap_rx: dict[tuple[str, int], int] = {}  # (cell, iteration): received
-            self.learner_progress: list[tuple[int, int]] = []  # received, episodes taken in
-            self.diagnostics: dict[str, dict[str, str]] = {}
-            episode = contract.EPISODE_QOS
-            for cell in cells:
-                self.create_subscription(Image, f"{cell}/{contract.EPISODE_STATE}",
-                                         self._stamped(self.state_rx, cell), episode)
-                self.create_subscription(PoseStamped, f"{cell}/{contract.GRASP_COMMAND}",
-                                         self._stamped(self.grasp_rx, cell), episode)
-                for topic in contract.TERMINAL_TOPICS:
-                    self.create_subscription(Header, f"{cell}/{topic}",
-                                             self._terminal(cell, topic), episode)
-                self.create_subscription(UInt32, f"{cell}/{iteration_topic}",
-                                         self._swapped(cell), contract.LATCHED_QOS)
-            self.create_subscription(UInt8MultiArray, contract.WEIGHTS, self._on_weights,
-                                     contract.LATCHED_QOS)
-            self.create_subscription(DiagnosticArray, contract.DIAGNOSTICS,
-                                     self._on_diagnostics, 50)
-
-        @staticmethod
-        def _stamped(table: dict, cell: str) -> Callable:
-            def on_message(msg, info) -> None:
-                table.setdefault((cell, contract.episode_key(msg.header.stamp)),
-                                 _received_ns(info))
-            return on_message
-
-        def _terminal(self, cell: str, topic: str) -> Callable:
-            def on_message(msg, info) -> None:
-                self.terminals.append(Terminal(_received_ns(info), cell, topic,
-                                               contract.episode_key(msg.stamp)))
-            return on_message
-
-        def _swapped(self, cell: str) -> Callable:
-            def on_message(msg, info) -> None:
-                self.swap_rx.setdefault((cell, int(msg.data)), _received_ns(info))
-            return on_message
-
-        def _on_weights(self, msg, info) -> None:
-            iteration = weights_iteration(bytes(msg.data))
-            if iteration is not None:
-                source = info.get("source_timestamp", 0) if isinstance(info, dict) else 0
-                self.weights_rx.setdefault(iteration, (_received_ns(info), int(source)))
-
-        def _on_diagnostics(self, msg, info) -> None:
-            for status in msg.status:
-                values = {kv.key: kv.value for kv in status.values}
-                self.diagnostics[status.name] = values
-                if status.name == LEARNER_NAME:
-                    taken = sum(int(values.get(k, "0") or 0) for k in (
-                        "observed", "assembler_dropped_incomplete",
-                        "assembler_dropped_malformed"))
-                    self.learner_progress.append((_received_ns(info), taken))
-
-        def learner_taken(self) -> int:
-            return self.learner_progress[-1][1] if self.learner_progress else 0
-
-        def enable_autostart(self, cell: str, executor, timeout: float) -> None:
-            """Set the cell's ``autostart`` to true: its bridge starts episodes."""
-            from rcl_interfaces.srv import SetParameters
-            from rclpy.parameter import Parameter
-
-            client = self.create_client(SetParameters, f"{cell}/sim_bridge/set_parameters")
-            try:
-                if not client.wait_for_service(timeout_sec=timeout):
-                    raise BenchmarkError(f"{cell}/sim_bridge offers no set_parameters service")
-                request = SetParameters.Request(parameters=[
-                    Parameter("autostart", Parameter.Type.BOOL, True).to_parameter_msg()])
-                future = client.call_async(request)
-                executor.spin_until_future_complete(future, timeout_sec=timeout)
-                if not future.done() or not future.result().results[0].successful:
-                    raise BenchmarkError(f"{cell}/sim_bridge refused autostart:=true")
-            finally:
-                self.destroy_client(client)
-
-    return GraphMonitor()
-
-
 def _node_names(cells: tuple[str, ...]) -> list[str]:
     names = [LEARNER_NAME]
     for cell in cells:
@@ -355,110 +250,81 @@ def _node_names(cells: tuple[str, ...]) -> list[str]:
     return names
 
 
-def _spin_until(executor, condition: Callable[[], bool], group, what: str, timeout: float,
-                progress: Callable[[], object] | None = None) -> None:
-    """Spin until ``condition()``; fail after ``timeout`` s (without ``progress()``
-    changing, when given), or as soon as a node has exited."""
-    last = progress() if progress else None
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if progress is not None and (now := progress()) != last:
-            last, deadline = now, time.monotonic() + timeout
-        if time.monotonic() > deadline:
-            raise BenchmarkError(f"no {what} within {timeout:g} s")
-        dead = group.exited()
-        if dead:
-            raise BenchmarkError(
-                "node(s) exited: " + ", ".join(
-                    f"{n.name} (rc {n.process.returncode}, log {n.log_path})" for n in dead))
-        executor.spin_once(timeout_sec=0.05)
+def _start_graph(group, config: GraphBenchmarkConfig, checkpoint: Path, state: Path,
+                 namespaces: tuple[str, ...], sync_weights: bool):
+    """Start the learner and every cell's nodes (bridges with autostart off)."""
+    learner = learner_settings(config, checkpoint, state, namespaces)
+    learner_node = group.start("learner", "", {
+        "cells": list(learner.cells), "kind": learner.kind,
+        "episodes_per_iteration": learner.episodes_per_iteration,
+        "unclassified_iterations": learner.unclassified_iterations,
+        "updates_per_iteration": learner.updates_per_iteration,
+        "seed": learner.seed, "initial_weights": learner.initial_weights,
+        "checkpoint": learner.checkpoint})
+    for k, cell in enumerate(namespaces):
+        seed = config.seed + k
+        group.start("grasp_planner", cell, {
+            "seed": seed, "num_patches": config.num_patches,
+            "initial_weights": str(checkpoint), "sync_weights": sync_weights,
+            # Each cell's share of M, rounded up: the cells together never wait
+            # for more than the learner's next iteration (no deadlock).
+            "episodes_per_iteration": -(-config.episodes_per_iteration // len(namespaces))})
+        group.start("perturber", cell, {
+            "mode": config.agent, "p_help": config.p_help, "seed": seed,
+            "object": config.object})
+        group.start("sim_bridge", cell, {
+            "object": config.object, "seed": seed, "autostart": False})
+    return learner_node
 
 
-def _learner_transitions_per_cell(log_path: Path | None) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    if log_path is None or not log_path.exists():
-        return counts
-    for line in log_path.read_text(errors="replace").splitlines():
-        match = _TRANSITION_LINE.search(line)
-        if match:
-            counts[match.group(1)] = counts.get(match.group(1), 0) + 1
-    return counts
+def _bring_up(monitor: GraphMonitor, group, config: GraphBenchmarkConfig,
+              namespaces: tuple[str, ...]) -> float:
+    """Wait for every node's diagnostics and the initial weights, then start the cells;
+    returns the start-up time (s)."""
+    started = time.monotonic()
+    names = _node_names(namespaces)
+    monitor.spin_until(lambda: all(n in monitor.diagnostics for n in names)
+                       and 0 in monitor.weights_rx,
+                       "diagnostics from every node and the initial /weights",
+                       config.startup_timeout, group)
+    monitor.spin(1.0)  # let the bridges match their readers
+    startup = time.monotonic() - started
+    for cell in namespaces:
+        monitor.set_parameter(f"{cell}/sim_bridge", "autostart", True)
+    return startup
+
+
+def peak_rss(group) -> dict[str, int | None]:
+    """VmHWM (bytes) of every running node process of ``group``, by node name."""
+    from mixadv_ros.tools.processes import peak_rss_bytes
+
+    return {n.name: peak_rss_bytes(n.process.pid) for n in group.nodes if n.running()}
 
 
 def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells: int,
               domain_id: int, log_dir: Path) -> dict:
     """Episodes/s, camera-to-grasp and weight-swap latencies of the graph with ``cells``
     cells feeding one learner."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
     from mixadv_ros.graph import contract
     from mixadv_ros.tools.processes import running_nodes
 
     namespaces = tuple(f"/cell{k}" for k in range(cells))
-    learner = learner_settings(config, checkpoint, state, namespaces)
-    context = Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    monitor = None
-    try:
-        monitor = _make_monitor(context, namespaces)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(monitor)
-        with running_nodes(domain_id, log_dir) as group:
-            learner_node = group.start("learner", "", {
-                "cells": list(learner.cells), "kind": learner.kind,
-                "episodes_per_iteration": learner.episodes_per_iteration,
-                "unclassified_iterations": learner.unclassified_iterations,
-                "updates_per_iteration": learner.updates_per_iteration,
-                "seed": learner.seed, "initial_weights": learner.initial_weights,
-                "checkpoint": learner.checkpoint})
-            for k, cell in enumerate(namespaces):
-                seed = config.seed + k
-                group.start("grasp_planner", cell, {
-                    "seed": seed, "num_patches": config.num_patches,
-                    "initial_weights": str(checkpoint), "sync_weights": config.sync_weights,
-                    # Each cell's share of M, rounded up: the cells together never wait
-                    # for more than the learner's next iteration (no deadlock).
-                    "episodes_per_iteration": -(-config.episodes_per_iteration // cells)})
-                group.start("perturber", cell, {
-                    "mode": config.agent, "p_help": config.p_help, "seed": seed,
-                    "object": config.object})
-                group.start("sim_bridge", cell, {
-                    "object": config.object, "seed": seed, "autostart": False})
-            started = time.monotonic()
-            names = _node_names(namespaces)
-            _spin_until(executor, lambda: all(n in monitor.diagnostics for n in names)
-                        and 0 in monitor.weights_rx, group,
-                        "diagnostics from every node and the initial /weights",
-                        config.startup_timeout)
-            settle = time.monotonic() + 1.0  # let the bridges match their readers
-            while time.monotonic() < settle:
-                executor.spin_once(timeout_sec=0.05)
-            startup = time.monotonic() - started
-            for cell in namespaces:
-                monitor.enable_autostart(cell, executor, 10.0)
-
-            total = config.warmup + config.episodes
-            _spin_until(executor, lambda: len(monitor.terminals) >= total, group,
-                        "terminal message", config.stall_timeout,
-                        progress=lambda: len(monitor.terminals))
-            arrived = sorted(monitor.terminals)  # by receive time, across the cells
-            timed = arrived[config.warmup:total]
-            learnable = sum(t.topic != contract.EPISODE_ABORTED for t in arrived[:total])
-            _spin_until(executor, lambda: monitor.learner_taken() >= learnable, group,
-                        "learner progress", config.stall_timeout,
-                        progress=monitor.learner_taken)
-            # Let the planners report their last swaps before everything stops.
-            settle = time.monotonic() + 0.5
-            while time.monotonic() < settle:
-                executor.spin_once(timeout_sec=0.05)
-            codes = group.stop()
-            learner_log = learner_node.log_path
-    finally:
-        if monitor is not None:
-            monitor.destroy_node()
-        rclpy.try_shutdown(context=context)
+    with GraphMonitor(namespaces, domain_id, timing=True,
+                      name="graph_benchmark_monitor") as monitor, \
+            running_nodes(domain_id, log_dir) as group:
+        _start_graph(group, config, checkpoint, state, namespaces, config.sync_weights)
+        startup = _bring_up(monitor, group, config, namespaces)
+        total = config.warmup + config.episodes
+        monitor.spin_until(lambda: len(monitor.terminals) >= total, "terminal message",
+                           config.stall_timeout, group, progress=lambda: len(monitor.terminals))
+        arrived = sorted(monitor.terminals)  # by receive time, across the cells
+        timed = arrived[config.warmup:total]
+        learnable = sum(t.topic != contract.EPISODE_ABORTED for t in arrived[:total])
+        monitor.spin_until(lambda: monitor.learner_taken() >= learnable, "learner progress",
+                           config.stall_timeout, group, progress=monitor.learner_taken)
+        monitor.spin(0.5)  # let the planners report their last swaps
+        rss = peak_rss(group)
+        codes = group.stop()
 
     start_ns = arrived[config.warmup - 1].received_ns
     cells_end_ns = timed[-1].received_ns
@@ -484,7 +350,9 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
     per_cell = {cell: {"terminals": sum(t.cell == cell for t in monitor.terminals),
                        "learnable": sum(t.cell == cell and t.topic != contract.EPISODE_ABORTED
                                         for t in monitor.terminals),
-                       "timed": sum(t.cell == cell for t in timed)} for cell in namespaces}
+                       "timed": sum(t.cell == cell for t in timed),
+                       "bridge_diagnostics": monitor.cell_counts(cell),
+                       "learner_acks": monitor.acks[cell]} for cell in namespaces}
     outcomes: dict[str, int] = {}
     for t in timed:
         name = t.topic.rsplit("/", 1)[-1]
@@ -503,15 +371,68 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
         "weights_publish_to_swap": quantiles_ms(from_publish),
         "weights_iterations_seen": sorted(i for i in monitor.weights_rx if i >= 1),
         "learner": {"observed": diagnostics.get("observed"),
-                    "iteration": diagnostics.get("iteration"),
-                    "transitions_per_cell": _learner_transitions_per_cell(learner_log)},
+                    "iteration": diagnostics.get("iteration")},
+        "peak_rss_bytes": rss, "peak_rss_total_bytes": sum(v or 0 for v in rss.values()),
         "startup_s": startup, "exit_codes": codes, "logs": str(log_dir),
     }
 
 
+def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain_id: int,
+             log_dir: Path) -> dict:
+    """One cell at its full rate (no ``sync_weights``, no pacing) for ``free_seconds``:
+    how many of the episodes the cell ran the learner learned from, and the peak RSS of
+    every node process."""
+    from mixadv_ros.tools.processes import running_nodes
+
+    namespaces = ("/cell0",)
+    with GraphMonitor(namespaces, domain_id, name="graph_benchmark_free") as monitor, \
+            running_nodes(domain_id, log_dir) as group:
+        _start_graph(group, config, checkpoint, state, namespaces, sync_weights=False)
+        startup = _bring_up(monitor, group, config, namespaces)
+        deadline = time.monotonic() + config.free_seconds
+        monitor.spin_until(lambda: time.monotonic() >= deadline, "end of the free run",
+                           config.free_seconds + 10.0, group)
+        bridges = [n for n in group.nodes if n.node == "sim_bridge"]
+        monitor.spin(1.5)  # the bridge's last diagnostics (published every second)
+        ran = monitor.cell_counts("/cell0")
+        group.stop(bridges)  # no new episodes; the learner works off what it has
+        last, settle = monitor.learner_taken(), time.monotonic() + config.stall_timeout
+        while time.monotonic() < settle:
+            monitor.spin(3.0)
+            if monitor.learner_taken() == last:
+                break
+            last = monitor.learner_taken()
+        rss = peak_rss(group)
+        learner = dict(monitor.diagnostics.get(LEARNER_NAME, {}))
+        acks = dict(monitor.acks["/cell0"])
+        reasons = dict(monitor.drop_reasons)
+        codes = group.stop()
+    learnable = ran["grasp_failed"] + ran["withstood"] + ran["snatched"]  # complete ones
+    learned = acks["learned"] if sum(acks.values()) else _as_int(learner.get("observed"))
+    return {
+        "seconds": config.free_seconds, "episodes_run": ran["episodes"], "bridge": ran,
+        "learnable": learnable, "learned": learned,
+        "learned_source": "episode/learned acks" if sum(acks.values())
+        else "learner diagnostics 'observed'",
+        "learned_per_episode_run": learned / max(1, learnable),
+        "cell_episodes_per_s": ran["episodes"] / config.free_seconds,
+        "learner_diagnostics": learner, "acks": acks, "drop_reasons": reasons,
+        "peak_rss_bytes": rss, "peak_rss_total_bytes": sum(v or 0 for v in rss.values()),
+        "startup_s": startup, "exit_codes": codes, "logs": str(log_dir),
+    }
+
+
+def _as_int(value: str | None) -> int:
+    try:
+        return int(value or 0)
+    except ValueError:
+        return 0
+
+
 # ------------------------------------------------------------------------- command
-def run(config: GraphBenchmarkConfig, out: Path) -> dict:
-    """All measurements; writes ``<out>/graph_benchmark.json`` and returns its content."""
+def run(config: GraphBenchmarkConfig, out: Path, command: str = "") -> dict:
+    """All measurements; writes ``<out>/graph_benchmark.json`` and returns its content.
+    ``command``: the command line that reproduces them (printed beside each figure)."""
     from mixadv_ros.tools.processes import pick_domain_id
 
     domain_id = config.domain_id or pick_domain_id()
@@ -520,7 +441,7 @@ def run(config: GraphBenchmarkConfig, out: Path) -> dict:
     os.environ.setdefault("MUJOCO_GL", "egl")  # for the node processes (and mujoco here,
     out.mkdir(parents=True, exist_ok=True)      # if not imported yet)
     results: dict = {"config": dataclasses.asdict(config), "cpu_cores": os.cpu_count(),
-                     "domain_id": domain_id,
+                     "domain_id": domain_id, "command": command,
                      "load_average_at_start": list(os.getloadavg())}
     with tempfile.TemporaryDirectory(prefix="graph_benchmark_") as tmp:
         tmp_dir = Path(tmp)
@@ -550,10 +471,18 @@ def run(config: GraphBenchmarkConfig, out: Path) -> dict:
                      r["startup_s"])
             c, w = r["camera_to_grasp"], r["weights_to_swap"]
             log.info("%s: camera-to-grasp median %.1f ms, p95 %.1f ms (n %d); /weights-to-swap "
-                     "median %s ms (n %d); learner transitions per cell %s", name,
+                     "median %s ms (n %d); learner acks per cell %s", name,
                      c["median_ms"] or float("nan"), c["p95_ms"] or float("nan"), c["n"],
                      "n/a" if w["median_ms"] is None else f"{w['median_ms']:.1f}", w["n"],
-                     r["learner"]["transitions_per_cell"])
+                     {k: v["learner_acks"] for k, v in r["per_cell"].items()})
+        if config.free_seconds > 0:
+            log.info("free run: one cell at full rate for %g s", config.free_seconds)
+            r = results["graph_free"] = run_free(config, checkpoint,
+                                                 tmp_dir / "free" / "learner.safetensors",
+                                                 domain_id, out / "graph_logs" / "graph_free")
+            log.info("free run: %d episodes run (%.2f/s), %d learned (%s): %.2f learned per "
+                     "episode run", r["episodes_run"], r["cell_episodes_per_s"], r["learned"],
+                     r["learned_source"], r["learned_per_episode_run"])
 
     ratio = results["graph_1cell"]["episodes_per_s"] / results["in_process"]["episodes_per_s"]
     results["ratio_graph_to_in_process"] = ratio
@@ -563,15 +492,67 @@ def run(config: GraphBenchmarkConfig, out: Path) -> dict:
     if config.scale:
         two = results["graph_2cells"]
         gain = two["episodes_per_s"] / results["graph_1cell"]["episodes_per_s"]
-        transitions = two["learner"]["transitions_per_cell"]
         results["scale_gain_2_vs_1"] = gain
         results["learner_fed_by_both_cells"] = all(
-            transitions.get(cell, 0) > 0 for cell in two["cells"])
-        log.info("2 cells / 1 cell: %.2f x; the learner took transitions from %s", gain,
-                 transitions)
+            int(two["learner"]["iteration"] or 0) * config.episodes_per_iteration
+            > c["learnable"] for c in two["per_cell"].values())
+        log.info("2 cells / 1 cell: %.2f x", gain)
     results["load_average_at_end"] = list(os.getloadavg())
+    results["figures"] = figures(results)
     (out / "graph_benchmark.json").write_text(json.dumps(results, indent=2))
     return results
+
+
+RSS_TARGET_BYTES = 1.2e9  # issue 8: the 4 node processes of one cell's graph
+
+
+def figures(results: dict) -> list[tuple[str, str]]:
+    """The benchmark's headline figures as (name, value) lines."""
+    lines = []
+    one = results.get("graph_1cell")
+    if one:
+        c = one["camera_to_grasp"]
+        if c["n"]:
+            lines.append(("graph camera-to-grasp, 1 cell (median / p95)",
+                          f"{c['median_ms']:.1f} ms / {c['p95_ms']:.1f} ms (n {c['n']})"))
+        lines.append(("graph episodes/s, 1 cell, sync_weights (played and learned)",
+                      f"{one['episodes_per_s']:.2f}"))
+    if "in_process" in results and one:
+        lines.append(("graph / in-process episodes/s",
+                      f"{results['ratio_graph_to_in_process']:.2f}"))
+    if "scale_gain_2_vs_1" in results:
+        lines.append(("2 cells / 1 cell episodes/s", f"{results['scale_gain_2_vs_1']:.2f}"))
+    free = results.get("graph_free")
+    if free:
+        lines.append((f"episodes learned per episode run, 1 cell at full rate "
+                      f"({free['seconds']:g} s)",
+                      f"{free['learned_per_episode_run']:.2f} ({free['learned']} of "
+                      f"{free['learnable']} complete episodes; {free['cell_episodes_per_s']:.2f}"
+                      f" episodes/s; {free['learned_source']})"))
+    rss_run = free or one
+    if rss_run:
+        for name, value in sorted(rss_run["peak_rss_bytes"].items()):
+            lines.append((f"peak RSS {name}",
+                          "n/a" if value is None else f"{value / 1e9:.2f} GB"))
+        total = rss_run["peak_rss_total_bytes"]
+        lines.append((f"peak RSS of the {len(rss_run['peak_rss_bytes'])} node processes",
+                      f"{total / 1e9:.2f} GB (target <= {RSS_TARGET_BYTES / 1e9:.1f} GB: "
+                      f"{'met' if total <= RSS_TARGET_BYTES else 'missed'})"))
+    return lines
+
+
+def check_weights(path: str) -> None:
+    """Refuse ``--initial-weights`` that are not a checkpoint before anything starts.
+
+    Raises
+    ------
+    CheckpointError
+        Missing, truncated, not safetensors (a pickle is never unpickled), foreign or
+        non-finite; the message names the file and the problem.
+    """
+    from mixadv_ros.learning.checkpoints import load_checkpoint
+
+    load_checkpoint(Path(path).expanduser())
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -597,22 +578,40 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     values = {f.name: getattr(args, f.name) for f in dataclasses.fields(GraphBenchmarkConfig)}
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # its import notes are noise
     try:
         config = GraphBenchmarkConfig(**values)
     except ValueError as error:
-        log.error("%s", error)
+        log.error("graph_benchmark: %s", error)
         return 2
+    if config.initial_weights:
+        from mixadv_ros.learning.checkpoints import CheckpointError
+
+        try:
+            check_weights(config.initial_weights)
+        except CheckpointError as error:
+            # One line, as the nodes answer bad weights; never a traceback.
+            print(f"graph_benchmark: error: --initial-weights: {error}",  # noqa: T201
+                  file=sys.stderr)
+            return 1
     out.mkdir(parents=True, exist_ok=True)
     handler = logging.FileHandler(out / "graph_benchmark.log", mode="w")
     handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
     logging.getLogger().addHandler(handler)
     # SIGTERM unwinds like Ctrl-C, so that every node process is stopped on the way out.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    command = " ".join(["python -m mixadv_ros.tools.graph_benchmark",
+                        *(sys.argv[1:] if argv is None else argv)])
     try:
-        run(config, out)
+        results = run(config, out, command)
     except BenchmarkError as error:
         log.error("benchmark failed: %s (node logs under %s)", error, out / "graph_logs")
         return 1
+    width = max(len(name) for name, _ in results["figures"])
+    print(f"\nGraph benchmark (reproduce: {command}; "  # noqa: T201 - the result
+          f"load average {results['load_average_at_start'][0]:.1f} at start):")
+    for name, value in results["figures"]:
+        print(f"  {name:<{width}}  {value}")  # noqa: T201
     return 0
 
 

@@ -46,6 +46,19 @@ def pick_domain_id() -> int:
     return int(value)
 
 
+def peak_rss_bytes(pid: int) -> int | None:
+    """Peak resident set size (``VmHWM`` of ``/proc/<pid>/status``) of a live process,
+    in bytes; None if the process is gone or the kernel does not report it."""
+    try:
+        text = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return None
+    for line in text.splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) * 1024  # the kernel writes kB
+    return None
+
+
 def node_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
     """The environment of a node process: ``base`` (default: this process's) with DDS on
     loopback in ``domain_id``, headless MuJoCo and this package importable."""
