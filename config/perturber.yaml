@@ -3,8 +3,10 @@
 # The key /**/perturber matches the node in any namespace (e.g. -r __ns:=/cell0).
 /**/perturber:
   ros__parameters:
-    mode: random           # random | adversarial | collaborative | mixed | teleop
+    mode: random           # random | adversarial | collaborative | mixed | person | teleop
     p_help: 0.5            # mixed: probability of helping
+    help_lever: 0.04       # person: helps with probability min(1, |lever arm| / help_lever)
+    help_band: [1.3, 2.3]  # collaborative/mixed/person: a help is U(low, high) x force_base x scale
     seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)
     # F ~ force_base * scale * U(force_low, force_high). Unset, the three come from the
     # forces section of config/cell.yaml (3.5 N, 1.0, 2.9), so set them here only to
@@ -16,4 +18,5 @@
     object: bar            # whose force_scale applies when force_scale is 0
     teleop_window: 5.0     # teleop: s after episode/held to wait for the operator
     teleop_gain: 20.0      # teleop: N per m/s of cmd_vel linear.x / linear.y
-    lever_arm_timeout: 1.0 # s to wait for ground_truth/lever_arm (adversarial/collaborative/mixed)
+    lever_arm_timeout: 1.0 # s to wait for ground_truth/lever_arm (all modes but random and
+                           # teleop); 0 on a real cell, which sends none: act at once

@@ -8,6 +8,8 @@ the agent stream is consumed exactly as ``run_episode`` consumes it.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -15,7 +17,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from ros_harness import launch, spin_until, stop
+from ros_harness import ROOT, launch, node_env, spin_until, stop
 from ros_harness import test_node as ros_test_node
 
 from mixadv_ros.cell import Direction
@@ -28,7 +30,7 @@ from mixadv_ros.graph.contract import (
     format_stamp,
     stamp_from_key,
 )
-from mixadv_ros.learning.agents import make_agent
+from mixadv_ros.learning.agents import DEFAULT_HELP_BAND, make_agent
 from mixadv_ros.seeding import EpisodeStreams
 
 NS = "/cell8"
@@ -139,29 +141,34 @@ def test_random_mode_answers_each_held_episode_from_the_agent_stream(driver):
 
 
 def test_scripted_roles_use_the_lever_arm_of_the_same_episode(driver):
+    arm = np.array([0.08, 0.01])
+    unit = arm / np.linalg.norm(arm)
     assert driver.set("mode", "adversarial").successful
     key = driver.new_episode()
     driver.held(key)  # before its lever arm: the node waits for it
     driver.lever_arm(driver.new_episode(), 0.0, 0.08)  # another episode's: not used
     driver.spin_until(lambda: False, 0.1)
-    driver.lever_arm(key, 0.08, 0.01)
+    driver.lever_arm(key, *arm)
     force = driver.answer(key)
-    assert direction_of(force) in (Direction.INWARD, Direction.OUTWARD)  # largest torque
-    assert 6.0 <= np.linalg.norm(force) <= 9.0  # upper half of the range
+    # Perpendicular to this episode's lever arm (largest torque), upper half of [3, 9] N.
+    assert abs(force[:2] @ unit) < 1e-9 and 6.0 <= np.linalg.norm(force) <= 9.0
 
     assert driver.set("mode", "collaborative").successful
     key = driver.new_episode()
-    driver.lever_arm(key, 0.08, 0.01)
+    driver.lever_arm(key, *arm)
     driver.held(key)
     force = driver.answer(key)
-    assert direction_of(force) is Direction.LEFT  # centre of mass towards the grasp
-    assert 3.0 <= np.linalg.norm(force) <= 6.0
+    # Straight from the centre of mass towards the grasp, in the help band x base x scale.
+    low, high = DEFAULT_HELP_BAND
+    assert force[:2] / np.linalg.norm(force) == pytest.approx(-unit)
+    assert low * FORCES.base * SCALE <= np.linalg.norm(force) <= high * FORCES.base * SCALE
 
     key = driver.new_episode()
     started = time.monotonic()
     driver.held(key)  # no lever arm at all: acts without it after lever_arm_timeout
     force = driver.answer(key)
-    assert time.monotonic() - started >= 0.4 and 3.0 <= np.linalg.norm(force) <= 6.0
+    assert time.monotonic() - started >= 0.4
+    assert np.linalg.norm(force) == pytest.approx(FORCES.base * FORCES.low * SCALE)
 
 
 def test_bad_parameters_are_refused_with_a_reason(driver):
@@ -224,3 +231,49 @@ def test_teleop_maps_cmd_vel_and_wrench_refuses_nan_and_huge(driver, perturber):
                 f"no teleop force for episode {format_stamp(stamp_from_key(key))}"]
     assert driver.spin_until(lambda: all(line in log.read_text() for line in expected), 3.0), \
         log.read_text()
+
+
+def test_lever_arm_timeout_0_acts_at_once_without_a_warning_per_lift(driver, perturber):
+    """A real cell sends no lever arm: with lever_arm_timeout 0 a role answers at once."""
+    assert driver.set("mode", "mixed").successful
+    assert driver.set("lever_arm_timeout", 0.0).successful
+    keys = [driver.new_episode() for _ in range(3)]
+    started = time.monotonic()
+    for key in keys:
+        driver.held(key)
+    for key in keys:
+        driver.answer(key)
+    assert time.monotonic() - started < 0.45  # the old node waited lever_arm_timeout each
+    log = perturber[1].read_text()
+    assert not any(f"no ground_truth/lever_arm for episode {format_stamp(stamp_from_key(k))}"
+                   in log for k in keys)
+    assert driver.set("lever_arm_timeout", 0.5).successful
+
+
+def test_person_agent_helps_a_fragile_grasp_and_challenges_a_robust_one(driver):
+    assert driver.set("mode", "person").successful
+    assert driver.set("help_lever", 0.04).successful
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.0, 0.08)  # far from the centre of mass: fragile, always helped
+    driver.held(key)
+    force = driver.answer(key)
+    assert force[:2] / np.linalg.norm(force) == pytest.approx([0.0, -1.0])
+    (msg,) = driver.answers(key)
+    assert msg.wrench.torque.z == 0.0  # the helper pushes at the centre of mass
+
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.0, 0.0)  # at the centre of mass: robust, always challenged
+    driver.held(key)
+    assert 6.0 <= np.linalg.norm(driver.answer(key)) <= 9.0  # adversarial: upper half
+    refused = driver.set("help_lever", 0.0)
+    assert not refused.successful and "help_lever" in refused.reason
+    refused = driver.set("help_band", [2.0, 1.0])
+    assert not refused.successful and "help_band" in refused.reason
+
+
+def test_the_perturber_loads_neither_torch_nor_mujoco():
+    code = ("import sys, mixadv_ros.nodes.perturber; "
+            "print(sorted(m for m in ('torch', 'mujoco') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT, env=node_env()).stdout
+    assert out.strip() == "[]"

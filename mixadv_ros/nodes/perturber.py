@@ -5,9 +5,15 @@ stamp. Scripted modes (``random``, ``adversarial``, ``collaborative``, ``mixed``
 ``learning.agents.make_agent(mode).act`` once per held episode on the agent's own random
 stream, ``EpisodeStreams.from_seed(seed).agent``, exactly as
 ``experiment.episodes.run_episode`` does, so the graph replays the in-process runner. The
-roles that play a part (all but ``random``) need the sim-only ground truth
+roles that play a part (all but ``random``) use the sim-only ground truth
 ``ground_truth/lever_arm`` of the same episode; the node waits up to
-``lever_arm_timeout`` s for it and otherwise acts without it (with a warning).
+``lever_arm_timeout`` s for it and otherwise acts without it (with a warning). A real
+cell sends no lever arm: there ``lever_arm_timeout:=0`` acts at once on ``episode/held``
+(with a lever arm only if one already arrived), without a warning per lift.
+
+Each force is published as contract C2's wrench: the agent's ``AgentForce.force``
+(any horizontal direction) and, for a push off the centre of mass, ``torque.z`` =
+offset x force about the centre of mass. The node loads neither MuJoCo nor torch.
 
 ``teleop`` mode maps an operator's input, received within ``teleop_window`` s after
 ``episode/held``, to the force: ``geometry_msgs/Twist`` on ``cmd_vel`` or
@@ -22,19 +28,17 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.timer import Timer
 
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.cell.settings import load_cell_settings
+from mixadv_ros.cell.settings import load_force_settings
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     CMD_VEL_STAMPED,
@@ -44,84 +48,85 @@ from mixadv_ros.graph.contract import (
     format_stamp,
     stamp_from_key,
 )
+from mixadv_ros.graph.params import check_finite, declare_settings, setting
 from mixadv_ros.graph.runtime import run_node
-from mixadv_ros.learning.agents import AGENT_KINDS, make_agent
+from mixadv_ros.learning.agents import (
+    AGENT_KINDS,
+    DEFAULT_HELP_BAND,
+    DEFAULT_HELP_LEVER,
+    AgentForce,
+    make_agent,
+)
 from mixadv_ros.seeding import role_seeds
 
 MODES = (*AGENT_KINDS, "teleop")
-NEEDS_LEVER_ARM = ("adversarial", "collaborative", "mixed")
+NEEDS_LEVER_ARM = tuple(kind for kind in AGENT_KINDS if kind != "random")
 KEEP_EPISODES = 100  # lever arms and answered stamps remembered
+_FORCES = load_force_settings()  # the defaults: the forces section of config/cell.yaml
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+@dataclass(frozen=True)
+class PerturberConfig:
+    """The perturber's parameters (``config/perturber.yaml``); all but ``seed`` may change
+    while it runs."""
 
+    mode: str = setting("random", f"second agent: one of {list(MODES)}", read_only=False)
+    p_help: float = setting(0.5, "mixed: probability of helping", read_only=False)
+    help_lever: float = setting(DEFAULT_HELP_LEVER, "person: lever arm (m) from which it "
+                                "always helps; it helps with probability min(1, |lever arm| / "
+                                "help_lever)", read_only=False)
+    help_band: tuple[float, float] = setting(
+        DEFAULT_HELP_BAND, "collaborative, mixed, person: a helping push is U(low, high) x "
+        "force_base x scale", read_only=False)
+    seed: int = setting(0, "run seed; forces come from EpisodeStreams.from_seed(seed).agent")
+    force_base: float = setting(_FORCES.base, "N; F ~ base * scale * U(low, high) (default: "
+                                "the forces section of config/cell.yaml)", read_only=False)
+    force_low: float = setting(_FORCES.low, "lower factor of the force range", read_only=False)
+    force_high: float = setting(_FORCES.high, "upper factor of the force range",
+                                read_only=False)
+    force_scale: float = setting(0.0, "per-object force scale (0 = the object's force_scale)",
+                                 read_only=False)
+    object: str = setting("bar", "object name or MJCF path whose force_scale applies when "
+                          "force_scale is 0", read_only=False)
+    teleop_window: float = setting(5.0, "teleop: s after episode/held to wait for operator "
+                                   "input", read_only=False)
+    teleop_gain: float = setting(20.0, "teleop: N of force per m/s of cmd_vel",
+                                 read_only=False)
+    lever_arm_timeout: float = setting(1.0, "s to wait for ground_truth/lever_arm after "
+                                       "episode/held; 0 = do not wait (a real cell, which "
+                                       "sends none)", read_only=False)
 
-def _positive(value) -> str | None:
-    if not (_is_number(value) and math.isfinite(value) and value > 0):
-        return f"must be a positive finite number, got {value!r}"
-    return None
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {list(MODES)}, got {self.mode!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        check_finite("p_help", self.p_help, 0.0, 1.0)
+        check_finite("help_lever", self.help_lever)
+        if len(self.help_band) != 2:
+            raise ValueError(f"help_band must be [low, high], got {list(self.help_band)}")
+        for name in ("force_base", "force_low", "force_high"):
+            check_finite(name, getattr(self, name))
+        ForceRange(self.force_base, self.force_low, self.force_high)  # low <= high, base > 0
+        for kind in ("collaborative", "mixed", "person"):  # each agent checks its own
+            make_agent(kind, self.forces, self.p_help, self.help_lever, self.help_band)
+        check_finite("force_scale", self.force_scale, minimum=0.0)
+        resolve_object(self.object)
+        for name in ("teleop_window", "teleop_gain"):
+            check_finite(name, getattr(self, name))
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        check_finite("lever_arm_timeout", self.lever_arm_timeout, minimum=0.0)
 
+    @property
+    def forces(self) -> ForceRange:
+        return ForceRange(self.force_base, self.force_low, self.force_high)
 
-def _non_negative(value) -> str | None:
-    if not (_is_number(value) and math.isfinite(value) and value >= 0):
-        return f"must be a finite number >= 0, got {value!r}"
-    return None
-
-
-def _check_mode(value) -> str | None:
-    return None if value in MODES else f"must be one of {list(MODES)}, got {value!r}"
-
-
-def _check_p_help(value) -> str | None:
-    if not (_is_number(value) and 0.0 <= value <= 1.0):
-        return f"must be a probability in [0, 1], got {value!r}"
-    return None
-
-
-def _check_seed(value) -> str | None:
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
-        return f"must be an integer >= 0, got {value!r}"
-    return None
-
-
-def _check_object(value) -> str | None:
-    if not isinstance(value, str):
-        return f"must be a string, got {value!r}"
-    try:
-        resolve_object(value)
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
-def _parameters() -> dict[str, tuple[object, str, bool, Callable[[object], str | None]]]:
-    """name -> (default, description, read-only, check); the force defaults come from
-    the ``forces`` section of the installed config/cell.yaml."""
-    _, forces = load_cell_settings()
-    return {
-        "mode": ("random", f"second agent: one of {list(MODES)}", False, _check_mode),
-        "p_help": (0.5, "mixed mode: probability of helping", False, _check_p_help),
-        "seed": (0, "run seed; forces come from EpisodeStreams.from_seed(seed).agent",
-                 True, _check_seed),
-        "force_base": (forces.base, "N; F ~ base * scale * U(low, high)", False, _positive),
-        "force_low": (forces.low, "lower factor of the force range", False, _non_negative),
-        "force_high": (forces.high, "upper factor of the force range", False, _non_negative),
-        "force_scale": (0.0, "per-object force scale (0 = the object's force_scale)",
-                        False, _non_negative),
-        "object": ("bar", "object name or MJCF path whose force_scale applies when "
-                   "force_scale is 0", False, _check_object),
-        "teleop_window": (5.0, "teleop: s after episode/held to wait for operator input",
-                          False, _positive),
-        "teleop_gain": (20.0, "teleop: N of force per m/s of cmd_vel", False, _positive),
-        "lever_arm_timeout": (1.0, "s to wait for ground_truth/lever_arm after episode/held",
-                              False, _positive),
-    }
-
-
-FLOAT_PARAMETERS = ("p_help", "force_base", "force_low", "force_high", "force_scale",
-                    "teleop_window", "teleop_gain", "lever_arm_timeout")
-FORCE_PARAMETERS = ("force_base", "force_low", "force_high")
+    @property
+    def scale(self) -> float:
+        """The force scale in use: ``force_scale``, or the object's when it is 0."""
+        return self.force_scale if self.force_scale > 0 else \
+            resolve_object(self.object).force_scale
 
 
 class Perturber(Node):
@@ -129,14 +134,10 @@ class Perturber(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("perturber", **kwargs)
-        self._specs = _parameters()
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description, read_only, _) in self._specs.items():
-            descriptor = ParameterDescriptor(description=description, read_only=read_only,
-                                             dynamic_typing=name in FLOAT_PARAMETERS)
-            self.declare_parameter(name, default, descriptor)
+        self.settings: PerturberConfig = declare_settings(self, PerturberConfig,
+                                                          on_change=self._on_settings)
         # The agent's role stream, exactly EpisodeStreams.from_seed(seed).agent.
-        self._agent_rng = np.random.default_rng(role_seeds(self.get_parameter("seed").value)[2])
+        self._agent_rng = np.random.default_rng(role_seeds(self.settings.seed)[2])
 
         self._lever_arms: OrderedDict[int, np.ndarray] = OrderedDict()
         self._answered: OrderedDict[int, None] = OrderedDict()
@@ -145,7 +146,7 @@ class Perturber(Node):
         self._teleop_deadline = 0  # ns, node clock
         self._teleop_timer: Timer | None = None
         self.counters = {"answered": 0, "dropped_inputs": 0, "lever_arm_timeouts": 0,
-                         "teleop_timeouts": 0}
+                         "acted_without_lever_arm": 0, "teleop_timeouts": 0}
 
         episode = contract.EPISODE_QOS
         self._wrench_pub = self.create_publisher(WrenchStamped, contract.WRENCH_COMMAND, episode)
@@ -159,37 +160,13 @@ class Perturber(Node):
         self.create_subscription(WrenchStamped, contract.TELEOP_WRENCH, self._on_teleop_wrench,
                                  episode)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.get_logger().info(f"second agent ready: mode {self.get_parameter('mode').value!r}, "
-                               f"seed {self.get_parameter('seed').value}")
+        self.get_logger().info(f"second agent ready: mode {self.settings.mode!r}, seed "
+                               f"{self.settings.seed}, lever_arm_timeout "
+                               f"{self.settings.lever_arm_timeout} s")
 
     # ------------------------------------------------------------------ parameters
-    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        values = {name: self.get_parameter(name).value for name in self._specs
-                  if self.has_parameter(name)}
-        for parameter in parameters:
-            if parameter.name not in self._specs:
-                continue
-            reason = self._specs[parameter.name][3](parameter.value)
-            if reason is not None:
-                return SetParametersResult(successful=False,
-                                           reason=f"{parameter.name}: {reason}")
-            values[parameter.name] = parameter.value
-        if all(name in values for name in FORCE_PARAMETERS):
-            try:
-                ForceRange(*(float(values[name]) for name in FORCE_PARAMETERS))
-            except ValueError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
-    def _value(self, name: str):
-        return self.get_parameter(name).value
-
-    def _forces(self) -> ForceRange:
-        return ForceRange(*(float(self._value(name)) for name in FORCE_PARAMETERS))
-
-    def _scale(self) -> float:
-        scale = float(self._value("force_scale"))
-        return scale if scale > 0 else resolve_object(self._value("object")).force_scale
+    def _on_settings(self, settings: PerturberConfig) -> None:
+        self.settings = settings
 
     # ------------------------------------------------------------------ scripted modes
     def _on_held(self, msg: PoseStamped) -> None:
@@ -204,11 +181,10 @@ class Perturber(Node):
             self.get_logger().warning(
                 f"dropped episode/held {format_stamp(msg.header.stamp)}: {error}")
             return
-        mode = self._value("mode")
+        mode, timeout = self.settings.mode, self.settings.lever_arm_timeout
         if mode == "teleop":
             self._open_teleop_window(key)
-        elif mode in NEEDS_LEVER_ARM and key not in self._lever_arms:
-            timeout = float(self._value("lever_arm_timeout"))
+        elif mode in NEEDS_LEVER_ARM and key not in self._lever_arms and timeout > 0:
             self._waiting[key] = self.create_timer(timeout, lambda: self._lever_arm_missing(key))
         else:
             self._act(key)
@@ -236,22 +212,24 @@ class Perturber(Node):
         self.counters["lever_arm_timeouts"] += 1
         self.get_logger().warning(
             f"no ground_truth/lever_arm for episode {format_stamp(stamp_from_key(key))} within "
-            f"{self._value('lever_arm_timeout')} s: acting without it")
+            f"{self.settings.lever_arm_timeout} s: acting without it")
         self._act(key)
 
     def _act(self, key: int) -> None:
         """One draw of the second agent for a held episode (one act() per episode)."""
-        mode = self._value("mode")
-        mode = mode if mode in AGENT_KINDS else "random"
-        agent = make_agent(mode, self._forces(), float(self._value("p_help")))
+        settings = self.settings
+        mode = settings.mode if settings.mode in AGENT_KINDS else "random"
+        agent = make_agent(mode, settings.forces, settings.p_help, settings.help_lever,
+                           settings.help_band)
         lever_arm = self._lever_arms.get(key) if mode in NEEDS_LEVER_ARM else None
-        force = agent.act(self._agent_rng, lever_arm, self._scale())
-        self._publish(key, force.direction.vector * force.magnitude,
-                      f"{mode}: {force.magnitude:.3f} N {force.direction.name.lower()}")
+        if mode in NEEDS_LEVER_ARM and lever_arm is None:
+            self.counters["acted_without_lever_arm"] += 1
+        force = agent.act(self._agent_rng, lever_arm, settings.scale)
+        self._publish(key, force.force, describe(mode, force), torque_z=force.torque)
 
-    def _publish(self, key: int, force: np.ndarray, what: str) -> None:
+    def _publish(self, key: int, force: np.ndarray, what: str, torque_z: float = 0.0) -> None:
         stamp = stamp_from_key(key)
-        self._wrench_pub.publish(contract.wrench_to_msg(force, stamp))
+        self._wrench_pub.publish(contract.wrench_to_msg(force, stamp, torque_z=torque_z))
         self._answered[key] = None
         while len(self._answered) > KEEP_EPISODES:
             self._answered.popitem(last=False)
@@ -261,7 +239,7 @@ class Perturber(Node):
     # ------------------------------------------------------------------ teleop
     def _open_teleop_window(self, key: int) -> None:
         self._close_teleop_window()
-        window = float(self._value("teleop_window"))
+        window = self.settings.teleop_window
         self._teleop_episode = key
         self._teleop_deadline = self.get_clock().now().nanoseconds + int(window * 1e9)
         self._teleop_timer = self.create_timer(window, self._teleop_expired)
@@ -283,7 +261,7 @@ class Perturber(Node):
         self._close_teleop_window()
 
     def _teleop_open(self) -> bool:
-        if self._value("mode") != "teleop":
+        if self.settings.mode != "teleop":
             return False
         if self._teleop_episode is not None and \
                 self.get_clock().now().nanoseconds > self._teleop_deadline:
@@ -300,7 +278,7 @@ class Perturber(Node):
         if not all(math.isfinite(v) for v in values):
             self._drop_input(source, f"non-finite values {values}")
             return
-        force = float(self._value("teleop_gain")) * np.array([twist.linear.x, twist.linear.y,
+        force = self.settings.teleop_gain * np.array([twist.linear.x, twist.linear.y,
                                                                0.0])
         self._teleop_force(force, source)
 
@@ -331,16 +309,25 @@ class Perturber(Node):
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id="",
-                                  level=DiagnosticStatus.OK, message=self._value("mode"))
+                                  level=DiagnosticStatus.OK, message=self.settings.mode)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(array)
 
 
+def describe(mode: str, force: AgentForce) -> str:
+    """A debug line's account of an agent's push."""
+    fx, fy = float(force.force[0]), float(force.force[1])
+    where = "at the centre of mass" if force.offset is None else \
+        f"at offset ({force.offset[0]:.3f}, {force.offset[1]:.3f}) m"
+    return f"{mode} ({force.intent.value}): ({fx:.3f}, {fy:.3f}) N {where}"
+
+
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros perturber``."""
-    return run_node("perturber", Perturber, args)
+    return run_node("perturber", Perturber, args, settings=PerturberConfig,
+                    summary=__doc__.split("\n\n")[0])
 
 
 if __name__ == "__main__":
