@@ -1,5 +1,6 @@
 # The learner node (mixadv_ros.nodes.learner): Algorithm 1 over the episode topics.
 # Defaults follow the paper (M = 10 episodes per iteration, 25 unclassified iterations).
+# `learner --help` describes every parameter.
 /learner:
   ros__parameters:
     cells: ["/cell0"]             # namespaces of the cells whose episodes are learned from
@@ -13,3 +14,12 @@
     checkpoint: "~/.ros/mixadv_ros/learner.safetensors"  # + .data/.pending files beside it
     max_iterations: 0             # stop learning after this many iterations; 0 = never
     assembly_timeout: 60.0        # s an incomplete episode may wait for missing parts
+    max_clock_skew: 300.0         # s a stamp may differ from the node's clock (.inf: off)
+    max_queued_transitions: 64    # transitions waiting to be learned before drops
+    alpha: 1.0                    # Eq. 2 trade-off
+    batch_size: 64                # records per gradient step
+    weight_decay: 0.0001          # Adam's weight decay
+    augment: true                 # mirror patches at random
+    vote_samples: 17              # grasp samples of the force classification vote
+    vote_sigma_px: 9.0            # px: sigma of the vote samples around the held config
+    vote_min_gain: -1.0           # collaborative only if R(s++) > R(s+) + this; < 0: >=

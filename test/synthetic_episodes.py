@@ -5,6 +5,7 @@ beyond the camera model)."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,7 @@ from mixadv_ros.graph.contract import stamp_from_key
 from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, cell_topic
 from mixadv_ros.learning.algorithm import Learner, Transition
 from mixadv_ros.learning.policy import GraspPose
-from mixadv_ros.nodes.learner import LearnerNodeConfig, initial_net
+from mixadv_ros.learning.run import RunConfig, initial_net
 
 SIZE = 285
 # 0.5 m of table across the image from 2 m up, like config/cell.yaml.
@@ -95,9 +96,17 @@ def _pose(camera: TopCamera, grasp: tuple[int, int, float], z: float, stamp):
     return contract.pose_to_msg(x, y, z, grasp[2], stamp)
 
 
-def make_episodes(count: int, seed: int = 0, first_key: int = 1_000_000_000_000,
-                  outcomes: tuple[str, ...] | None = None) -> list[SyntheticEpisode]:
-    """``count`` episodes with stamps 1 s apart (outcomes cycle unless given)."""
+def now_key() -> int:
+    """This machine's clock as an episode key (ns), on a whole second."""
+    return time.time_ns() // 1_000_000_000 * 1_000_000_000
+
+
+def make_episodes(count: int, seed: int = 0, first_key: int | None = None,
+                  outcomes: tuple[str, ...] | None = None, spacing: int = 1_000_000_000
+                  ) -> list[SyntheticEpisode]:
+    """``count`` episodes with stamps ``spacing`` ns apart from ``first_key`` (default:
+    now, so that receivers' stamp gates admit them; outcomes cycle unless given)."""
+    first_key = now_key() if first_key is None else first_key
     rng = np.random.default_rng(seed)
     episodes = []
     for i in range(count):
@@ -115,7 +124,7 @@ def make_episodes(count: int, seed: int = 0, first_key: int = 1_000_000_000_000,
         magnitude = float(rng.uniform(3.5, 10.0))
         outcome = outcomes[i % len(outcomes)] if outcomes else OUTCOMES[i % len(OUTCOMES)]
         episodes.append(SyntheticEpisode(
-            first_key + i * 1_000_000_000, outcome, state, grasp, lifted, held,
+            first_key + i * spacing, outcome, state, grasp, lifted, held,
             (direction[0] * magnitude, direction[1] * magnitude), after, held_after))
     return episodes
 
@@ -144,10 +153,12 @@ class EpisodeDriver:
             self.publishers[topic].publish(msg)
 
 
-def reference_learner(config: LearnerNodeConfig, transitions) -> Learner:
-    """What experiment.protocol.train_iteration does with the learner: observe each
-    transition, update after every M."""
-    learner = Learner(initial_net(config.initial_weights, config.seed), config.learner_config())
+def reference_learner(config, transitions) -> Learner:
+    """Algorithm 1 written out (observe each transition, update after every M), against
+    which the shared loop (``learning.run.LearningRun``) is checked; ``config`` is a
+    ``RunConfig`` or anything with ``run_config()`` (the learner node's settings)."""
+    config: RunConfig = config if isinstance(config, RunConfig) else config.run_config()
+    learner = Learner(initial_net(config.initial_weights, config.seed), config.learner)
     for count, t in enumerate(transitions, start=1):
         learner.observe(t)
         if count % config.episodes_per_iteration == 0:

@@ -55,7 +55,8 @@ from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import load_checkpoint, save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
-from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, weights_iteration
+from mixadv_ros.learning.run import LearnerStore, weights_iteration
+from mixadv_ros.nodes.learner import LearnerNodeConfig
 from mixadv_ros.seeding import EpisodeStreams
 
 SEED = 10  # its 9 episodes hold a snatch, a collaborative and an adversarial vote

@@ -16,7 +16,7 @@ from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key
-from mixadv_ros.nodes.learner import weights_iteration
+from mixadv_ros.learning.run import weights_iteration
 from mixadv_ros.tools.processes import pick_domain_id, running_nodes
 
 CELLS = ("/cell0", "/cell1")

@@ -154,7 +154,7 @@ def test_one_default_patch_size_for_every_constructor() -> None:
     # Issue 8 item 4: a node started without weights built a 48 px net, the experiment 64.
     from mixadv_ros.experiment.protocol import ExperimentConfig
     from mixadv_ros.learning.grasp_net import DEFAULT_PATCH_SIZE
-    from mixadv_ros.nodes.learner import initial_net
+    from mixadv_ros.learning.run import initial_net
 
     assert DEFAULT_PATCH_SIZE == 64
     assert GraspNet().patch_size == GraspNetConfig().patch_size == DEFAULT_PATCH_SIZE

@@ -19,7 +19,7 @@ from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key, stamp_from_key
 from mixadv_ros.learning.grasp_net import GraspNet
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
-from mixadv_ros.nodes.learner import initial_net, weights_blob
+from mixadv_ros.learning.run import initial_net, weights_blob
 from mixadv_ros.seeding import role_seeds
 
 SEED = 7

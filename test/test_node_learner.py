@@ -12,15 +12,11 @@ from ros_harness import test_node as driver_node
 from std_msgs.msg import UInt8MultiArray
 from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
 
-import mixadv_ros.nodes.learner as learner_module
+import mixadv_ros.learning.run as run_module
 from mixadv_ros.graph import contract
 from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint, weights_from_bytes
-from mixadv_ros.nodes.learner import (
-    LearnerNodeConfig,
-    LearnerStore,
-    LearningRun,
-    weights_iteration,
-)
+from mixadv_ros.learning.run import LearnerStore, LearningRun, weights_iteration
+from mixadv_ros.nodes.learner import LearnerNodeConfig
 
 M = 3
 
@@ -37,21 +33,21 @@ def test_a_resumed_run_continues_exactly_and_a_half_written_update_is_redone(tmp
     transitions = [e.transition(i) for i, e in enumerate(make_episodes(8, seed=1))]
     reference = reference_learner(config, transitions)
 
-    run = LearningRun(config, LearnerStore(config.checkpoint))
+    run = LearningRun(config.run_config(), LearnerStore(config.checkpoint))
     for t in transitions[:5]:
         run.observe(t)
-    resumed = LearningRun(config, LearnerStore(config.checkpoint))
+    resumed = LearningRun(config.run_config(), LearnerStore(config.checkpoint))
     assert resumed.resumed and resumed.iteration == 1 and resumed.pending == 2
     assert len(resumed.learner.data) == len(run.learner.data)
     # Stopped after the data file of the next update was written, before its checkpoint.
-    real = learner_module.save_checkpoint
-    monkeypatch.setattr(learner_module, "save_checkpoint",
+    real = run_module.save_checkpoint
+    monkeypatch.setattr(run_module, "save_checkpoint",
                         lambda *a, **k: (_ for _ in ()).throw(OSError("disk gone")))
     with pytest.raises(OSError):
         resumed.observe(transitions[5])
-    monkeypatch.setattr(learner_module, "save_checkpoint", real)
+    monkeypatch.setattr(run_module, "save_checkpoint", real)
     assert load_checkpoint(config.checkpoint).iteration == 1
-    final = LearningRun(config, LearnerStore(config.checkpoint))
+    final = LearningRun(config.run_config(), LearnerStore(config.checkpoint))
     assert final.iteration == 2 and final.pending == 0  # the update was redone at start
     for t in transitions[6:]:
         final.observe(t)
@@ -64,7 +60,7 @@ def test_a_resumed_run_continues_exactly_and_a_half_written_update_is_redone(tmp
 def test_files_that_do_not_belong_together_are_refused(tmp_path):
     config = config_for(tmp_path)
     store = LearnerStore(config.checkpoint)
-    run = LearningRun(config, store)
+    run = LearningRun(config.run_config(), store)
     for e in make_episodes(M, seed=2):
         run.observe(e.transition(0))
     old_data = store.data.read_bytes()
@@ -72,10 +68,10 @@ def test_files_that_do_not_belong_together_are_refused(tmp_path):
         run.observe(e.transition(0))
     store.data.write_bytes(old_data)  # the data set of iteration 1 beside checkpoint 2
     with pytest.raises(CheckpointError, match="does not belong"):
-        LearningRun(config, store)
+        LearningRun(config.run_config(), store)
     store.data.write_bytes(old_data[: len(old_data) // 2])
     with pytest.raises(CheckpointError, match="cannot read learner data"):
-        LearningRun(config, store)
+        LearningRun(config.run_config(), store)
     for bad in ({"kind": "greedy"}, {"episodes_per_iteration": 0}, {"cells": ()},
                 {"cells": ("/a", "a")}, {"learning_rate": -1.0}, {"checkpoint": " "}):
         with pytest.raises(ValueError):
@@ -161,11 +157,9 @@ def test_config_file_sets_every_parameter_at_its_default():
     import yaml
     from ros_harness import ROOT
 
-    from mixadv_ros.nodes.learner import _PARAMETERS
-
     values = yaml.safe_load((ROOT / "config" / "learner.yaml").read_text())
     values = values["/learner"]["ros__parameters"]
-    assert set(values) == set(_PARAMETERS)
+    assert set(values) == {f.name for f in dataclasses.fields(LearnerNodeConfig)}
     config = LearnerNodeConfig(**{k: tuple(v) if isinstance(v, list) else v
                                   for k, v in values.items()})
     assert config == LearnerNodeConfig()

@@ -18,7 +18,8 @@ from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import stamp_from_key
 from mixadv_ros.graph.transitions import cell_topic
 from mixadv_ros.learning.checkpoints import load_checkpoint, weights_from_bytes
-from mixadv_ros.nodes.learner import LearnerNodeConfig, LearningRun, weights_iteration
+from mixadv_ros.learning.run import LearningRun, weights_iteration
+from mixadv_ros.nodes.learner import LearnerNodeConfig
 from mixadv_ros.nodes.recorder import CELL_TOPICS, bag_qos
 from mixadv_ros.tools.offline import train_from_bag
 

@@ -18,7 +18,7 @@ from standin_driver import LATCHED_QOS, StandinArm, key
 from std_msgs.msg import UInt8MultiArray
 
 from mixadv_ros.learning.checkpoints import weights_from_bytes
-from mixadv_ros.nodes.learner import weights_iteration
+from mixadv_ros.learning.run import weights_iteration
 
 M = 3
 SEED = 3

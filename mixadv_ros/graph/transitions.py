@@ -20,18 +20,41 @@ that runs one episode at a time, the order its terminals were published, whateve
 order the subscriptions deliver them in); an episode waits while an older episode of
 its cell is still open. Across cells, transitions come out as they complete.
 
-Drops, each with a log line and a counter in :class:`AssemblerStats`: a message whose
-stamp belongs to an episode that is already finished, or is older than one (stale or
-unknown); a second copy of a part or a second terminal (duplicate); a message that fails
-the contract's checked conversions, e.g. an image of another encoding or size, a pose
-outside ``world`` (malformed: its episode is dropped when it terminates); an episode
-that stays open for ``assembly_timeout`` s after its last message or that is pushed out
-by more than ``max_open_per_cell`` newer open episodes (incomplete).
+Stamps (``graph.stamps``): each cell has an :class:`EpisodeStampGate`. A message of an
+episode not yet open whose stamp is more than ``max_clock_skew`` s from the receiver's
+clock is refused, so one message stamped far in the future or past cannot open an
+episode. A cell's stale logic is anchored on its newest *assembled* episode (a single
+message can never complete one), and a stamp more than the gate's ``jump_threshold``
+older than that is a clock that jumped back (a restarted simulation): it is followed.
+An episode waits only for older open episodes of its cell within ``jump_threshold`` of
+its stamp, and an open, unfinished episode more than ``jump_threshold`` older than a
+newly begun one is dropped (superseded), so a stray old message blocks nothing.
+
+Held configurations: ``episode/held`` and ``episode/held_after`` are the gripper's
+configuration in s+ and s++, with the object lifted; near the image border such a
+point may project just outside the image. It is clipped to the image (the patch and
+the vote samples are cut there; the count is ``held_clipped``), not dropped. Only
+``episode/grasp`` (a^R on the table) outside the image makes an episode malformed.
+
+Drops, each counted in :class:`AssemblerStats` and logged (a repeated reason is logged
+once, then summarised every ``warn_interval`` s): a message whose stamp belongs to an
+episode that is already finished, or is older than one (stale or unknown); a second
+copy of a part or a second terminal (duplicate); a stamp far from the clock; a message
+that fails the contract's checked conversions, e.g. an image of another encoding or
+size, a pose outside ``world`` (malformed: its episode is dropped when it terminates);
+an episode that stays open for ``assembly_timeout`` s after its last message, that is
+pushed out by more than ``max_open_per_cell`` newer open episodes, or superseded
+(incomplete). Every episode the assembler resolves without a transition — and every
+terminal it refuses — is also reported to ``on_drop(cell, key, reason)``, so the
+learner can count it and acknowledge it (contract C3).
 """
 
 from __future__ import annotations
 
 import logging
+import re
+import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Protocol
@@ -43,6 +66,7 @@ from std_msgs.msg import Header
 from mixadv_ros.cell.camera import TopCamera
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key
+from mixadv_ros.graph.stamps import EpisodeStampGate, StampVerdict
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.policy import GraspPose
 
@@ -108,6 +132,9 @@ class AssemblerStats:
     dropped_duplicate: int = 0
     dropped_malformed: int = 0
     dropped_incomplete: int = 0
+    dropped_far_from_clock: int = 0  # messages refused by the stamp gate
+    clock_jumps: int = 0  # a cell's stamps went back by more than jump_threshold
+    held_clipped: int = 0  # held configurations clipped to the image
 
 
 @dataclass
@@ -118,6 +145,7 @@ class _Episode:
     parts: dict[str, Any] = field(default_factory=dict)
     malformed: dict[str, str] = field(default_factory=dict)  # topic -> reason
     terminal: str | None = None
+    order: int = 0  # arrival order of its first message
 
 
 @dataclass
@@ -165,6 +193,62 @@ def cell_topic(cell: str, relative: str) -> str:
     return f"{cell}/{relative}" if cell != "/" else f"/{relative}"
 
 
+DropCallback = Callable[[str, int, str], None]
+
+# Reasons reported to on_drop (also the learner's acknowledgement text, "dropped: <reason>").
+ABORTED = "aborted"
+INCOMPLETE = "incomplete"
+MALFORMED = "malformed"
+STALE = "stale"
+FAR_FROM_CLOCK = "stamp far from the clock"
+SUPERSEDED = "superseded"
+_NUMBERS = re.compile(r"[-+]?\d[\d.]*")
+_RESOLVED_MEMORY = 4096  # keys per cell remembered as finished (late copies are stale)
+
+
+class RepeatedWarnings:
+    """Warnings that repeat (one per message at the cell's rate) logged once, then one
+    summary line per ``interval`` s per kind: no flood, and nothing silent.
+
+    Parameters
+    ----------
+    log : where the lines go
+    interval : seconds between summaries of one kind; 0 logs every warning
+    clock : seconds (monotonic by default)
+    """
+
+    def __init__(self, log: Logger, interval: float = 10.0,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.log, self.interval, self.clock = log, float(interval), clock
+        self._since: dict[str, tuple[float, int, str]] = {}  # kind -> (first, count, last)
+
+    def warn(self, message: str, kind: str | None = None) -> None:
+        """Log ``message``, or count it when one of its ``kind`` (default: the message
+        with its numbers masked, e.g. the episode stamp) was logged within ``interval``."""
+        kind = _NUMBERS.sub("#", message) if kind is None else kind
+        now = self.clock()
+        first, count, _ = self._since.get(kind, (None, 0, ""))
+        if first is None or self.interval <= 0:
+            self.log.warning(message)
+            self._since[kind] = (now, 0, "")
+        else:
+            self._since[kind] = (first, count + 1, message)
+        self.flush(now)
+
+    def flush(self, now: float | None = None) -> None:
+        """Log the summaries whose interval is over."""
+        now = self.clock() if now is None else now
+        for kind, (first, count, last) in list(self._since.items()):
+            if now - first < self.interval:
+                continue
+            if count:
+                self.log.warning(f"{count} more like this in {now - first:.0f} s ({kind}); "
+                                 f"last: {last}")
+                self._since[kind] = (now, 0, "")
+            else:
+                del self._since[kind]
+
+
 class TransitionAssembler:
     """Builds transitions from the episode messages of any number of cells.
 
@@ -174,32 +258,52 @@ class TransitionAssembler:
         Seconds (on the clock of the ``now`` values passed in) an episode may stay open
         after its last message before it is dropped; 0 disables the time limit.
     max_open_per_cell
-        More open episodes than this in one cell drop the oldest (a bound that does not
-        depend on time, so a replay drops exactly what the live run dropped).
+        More open episodes than this in one cell drop the one opened first (a bound that
+        does not depend on time, so a replay drops exactly what the live run dropped).
     logger
         Where drops are logged (an rclpy node's logger, or the module's logger).
+    max_clock_skew
+        Seconds an episode's stamp may differ from the receiver's clock (``clock_ns``
+        of :meth:`add`); ``inf`` turns the check off.
+    jump_threshold
+        Seconds; see the module docstring (stale vs clock jump, superseded episodes).
+    on_drop
+        Called with (cell, episode key, reason) for every episode resolved without a
+        transition and every refused terminal message.
+    warn_interval
+        Seconds between summaries of a repeated warning (see :class:`RepeatedWarnings`).
     """
 
     def __init__(self, assembly_timeout: float = 60.0, max_open_per_cell: int = 16,
-                 logger: Logger | None = None) -> None:
+                 logger: Logger | None = None, max_clock_skew: float = 300.0,
+                 jump_threshold: float = 30.0, on_drop: DropCallback | None = None,
+                 warn_interval: float = 10.0) -> None:
         if not assembly_timeout >= 0.0:
             raise ValueError(f"assembly_timeout must be >= 0 s, got {assembly_timeout!r}")
         if isinstance(max_open_per_cell, bool) or not isinstance(max_open_per_cell, int) \
                 or max_open_per_cell < 1:
             raise ValueError(f"max_open_per_cell must be an int >= 1, got {max_open_per_cell!r}")
+        EpisodeStampGate(max_clock_skew, jump_threshold)  # validates both
         self.assembly_timeout = float(assembly_timeout)
         self.max_open_per_cell = max_open_per_cell
+        self.max_clock_skew = float(max_clock_skew)
+        self.jump_threshold = float(jump_threshold)
         self.log: Logger = logger or _LOG
+        self.warnings = RepeatedWarnings(self.log, warn_interval)
+        self.on_drop = on_drop
         self.stats = AssemblerStats()
         self._open: dict[tuple[str, int], _Episode] = {}
         self._terminated: list[_Episode] = []  # in terminal-arrival order
-        self._finished: dict[str, int] = {}  # cell -> newest key resolved
+        self._gates: dict[str, EpisodeStampGate] = {}
+        self._newest_assembled: dict[str, int] = {}  # cell -> key of its newest transition
+        self._resolved: dict[str, deque[int]] = {}  # cell -> recently finished keys
         self._cameras: dict[str, _Camera] = {}
         self._emitted: dict[str, int] = {}  # cell -> transitions emitted (episode index)
+        self._arrivals = 0
 
     # ------------------------------------------------------------------ input
-    def add(self, topic: str, msg: Any, cell: str = "/cell0", now: float | None = None
-            ) -> list[AssembledTransition]:
+    def add(self, topic: str, msg: Any, cell: str = "/cell0", now: float | None = None,
+            clock_ns: int | None = None) -> list[AssembledTransition]:
         """Take one message; return the transitions it completes (often none).
 
         Parameters
@@ -213,6 +317,9 @@ class TransitionAssembler:
         now
             Arrival time in s (monotonic clock, or a bag's receive time); None skips
             the time limit for this call.
+        clock_ns
+            The receiver's clock in ns (the node's ROS time, or a bag's receive time),
+            against which stamps are checked; None skips the check.
         """
         cell = normalise_namespace(cell)
         expected = ASSEMBLER_TOPICS.get(topic)
@@ -225,7 +332,7 @@ class TransitionAssembler:
         stamp = _stamp_of(msg)
         if wrong_type and (stamp is None or topic not in PART_TYPES):
             self.stats.dropped_malformed += 1
-            self.log.warning(f"{cell}/{topic}: dropped {wrong_type}")
+            self.warnings.warn(f"{cell}/{topic}: dropped {wrong_type}")
             return self._release(now)
         if topic in CAMERA_TYPES:
             self._add_camera(cell, topic, msg)
@@ -233,10 +340,10 @@ class TransitionAssembler:
         key = episode_key(stamp)
         episode = self._open.get((cell, key))
         if episode is None:
-            if key <= self._finished.get(cell, -1):
-                self.stats.dropped_stale += 1
-                self.log.warning(f"{cell}/{topic}: dropped a message of stamp {_stamp(key)}: "
-                                 "stale (that episode, or a newer one, is finished)")
+            refused = self._refuse(cell, topic, key, clock_ns)
+            if refused is not None:
+                if topic in contract.TERMINAL_TOPICS and refused != "finished":
+                    self._report(cell, key, refused)
                 return self._release(now)
             episode = self._open_episode(cell, key, now)
         if now is not None:
@@ -244,14 +351,15 @@ class TransitionAssembler:
         if topic in contract.TERMINAL_TOPICS:
             if episode.terminal is not None:
                 self.stats.dropped_duplicate += 1
-                self.log.warning(f"{cell}/{topic}: dropped a second terminal of episode "
-                                 f"{_stamp(key)} (already {episode.terminal})")
+                self.warnings.warn(f"{cell}/{topic}: dropped a second "
+                                   f"terminal of episode {_stamp(key)} (already "
+                                   f"{episode.terminal})")
             else:
                 episode.terminal = topic
                 self._terminated.append(episode)
         elif topic in episode.parts or topic in episode.malformed:
             self.stats.dropped_duplicate += 1
-            self.log.warning(f"{cell}/{topic}: dropped a duplicate of episode {_stamp(key)}")
+            self.warnings.warn(f"{cell}/{topic}: dropped a duplicate of episode {_stamp(key)}")
         else:
             problem = wrong_type or _check_part(topic, msg)
             if problem is None:
@@ -259,13 +367,14 @@ class TransitionAssembler:
             else:
                 self.stats.dropped_malformed += 1
                 episode.malformed[topic] = problem
-                self.log.warning(f"{cell}/{topic}: dropped a malformed message of episode "
-                                 f"{_stamp(key)}: {problem}")
+                self.warnings.warn(f"{cell}/{topic}: dropped a malformed message of episode "
+                                   f"{_stamp(key)}: {problem}")
         return self._release(now)
 
     def expire(self, now: float) -> list[AssembledTransition]:
         """Drop episodes open for longer than ``assembly_timeout`` since their last message;
         return the transitions that this unblocks."""
+        self.warnings.flush()
         return self._release(now)
 
     @property
@@ -279,6 +388,41 @@ class TransitionAssembler:
         return camera.model if camera else None
 
     # ------------------------------------------------------------------ internals
+    def _refuse(self, cell: str, topic: str, key: int, clock_ns: int | None) -> str | None:
+        """Why a message of an episode that is not open must not open one (None: open it);
+        "finished" for a late copy of a finished episode."""
+        gate = self._gates.get(cell)
+        if gate is None:
+            gate = self._gates[cell] = EpisodeStampGate(self.max_clock_skew,
+                                                        self.jump_threshold)
+        # Without a clock the stamp itself stands in: only the skew check is skipped.
+        verdict = gate.check(key, key if clock_ns is None else clock_ns)
+        if verdict is StampVerdict.FAR_FROM_CLOCK:
+            self.stats.dropped_far_from_clock += 1
+            self.warnings.warn(f"{cell}/{topic}: refused a message "
+                               f"of stamp {_stamp(key)}: "
+                               f"{gate.describe(verdict, key, clock_ns or key)}")
+            return FAR_FROM_CLOCK
+        if key in self._resolved.get(cell, ()):
+            self.stats.dropped_stale += 1
+            self.warnings.warn(f"{cell}/{topic}: dropped a message of stamp "
+                               f"{_stamp(key)}: stale (that episode is finished)")
+            return "finished"
+        newest = self._newest_assembled.get(cell)
+        if newest is not None and key <= newest:
+            if newest - key <= self.jump_threshold * 1e9:
+                self.stats.dropped_stale += 1
+                self.warnings.warn(f"{cell}/{topic}: dropped a message of "
+                                   f"stamp {_stamp(key)}: stale (a newer episode, "
+                                   f"{_stamp(newest)}, is finished)")
+                return STALE
+            # Much older than the newest transition: the cell's clock went back.
+            self.stats.clock_jumps += 1
+            self.log.warning(f"{cell}: episode stamps went back by {(newest - key) / 1e9:.1f} s "
+                             "(a restarted clock?): following them")
+            del self._newest_assembled[cell]
+        return None
+
     def _add_camera(self, cell: str, topic: str, msg: Any) -> None:
         camera = self._cameras.setdefault(cell, _Camera())
         if topic == contract.CAMERA_INFO:
@@ -295,12 +439,18 @@ class TransitionAssembler:
             self.log.warning(f"{cell}/{topic}: camera refused: {error}; {kept}")
 
     def _open_episode(self, cell: str, key: int, now: float | None) -> _Episode:
-        episode = _Episode(cell, key, now)
+        self._arrivals += 1
+        episode = _Episode(cell, key, now, order=self._arrivals)
+        jump = self.jump_threshold * 1e9
+        for old in [e for e in self._open.values() if e.cell == cell and e.key < key - jump]:
+            if old.terminal is None or not self._ready(old):
+                self._drop(old, f"{SUPERSEDED}: unfinished, and an episode "
+                           f"{(key - old.key) / 1e9:.0f} s newer began", SUPERSEDED)
         self._open[(cell, key)] = episode
-        in_cell = sorted(k for c, k in self._open if c == cell)
+        in_cell = sorted((e for e in self._open.values() if e.cell == cell),
+                         key=lambda e: e.order)
         for old in in_cell[: max(0, len(in_cell) - self.max_open_per_cell)]:
-            self._drop(self._open[(cell, old)], f"more than {self.max_open_per_cell} "
-                       "episodes of the cell are open")
+            self._drop(old, f"more than {self.max_open_per_cell} episodes of the cell are open")
         return episode
 
     def _release(self, now: float | None) -> list[AssembledTransition]:
@@ -328,7 +478,11 @@ class TransitionAssembler:
         return out
 
     def _older_open(self, episode: _Episode) -> bool:
-        return any(c == episode.cell and k < episode.key for c, k in self._open)
+        """An older open episode of its cell close enough in time to be its predecessor
+        (one far older is from before a clock jump or stray: it holds nothing up)."""
+        jump = self.jump_threshold * 1e9
+        return any(c == episode.cell and episode.key - jump <= k < episode.key
+                   for c, k in self._open)
 
     def _missing(self, episode: _Episode) -> list[str]:
         needed = REQUIRED_PARTS.get(episode.terminal or "", ())
@@ -345,39 +499,50 @@ class TransitionAssembler:
 
     def _finish(self, episode: _Episode) -> AssembledTransition | None:
         del self._open[(episode.cell, episode.key)]
-        self._mark_finished(episode)
+        self._mark_resolved(episode)
         name = f"{episode.cell} episode {_stamp(episode.key)}"
         if episode.terminal == contract.EPISODE_ABORTED:
             self.stats.aborted += 1
             self.log.info(f"{name}: aborted, not learned from")
+            self._report(episode.cell, episode.key, ABORTED)
             return None
         bad = {p: r for p, r in episode.malformed.items() if p in REQUIRED_PARTS[episode.terminal]}
         if bad:
             self.stats.dropped_malformed += 1
-            self.log.warning(f"{name}: dropped, malformed parts {bad}")
+            self.warnings.warn(f"{name}: dropped, malformed parts {bad}")
+            self._report(episode.cell, episode.key, MALFORMED)
             return None
         index = self._emitted.get(episode.cell, 0)
         try:
-            transition = _build(episode, self._cameras[episode.cell], index)
+            transition = _build(episode, self._cameras[episode.cell], index, self.stats)
         except ValueError as error:
             self.stats.dropped_malformed += 1
-            self.log.warning(f"{name}: dropped, {error}")
+            self.warnings.warn(f"{name}: dropped, {error}")
+            self._report(episode.cell, episode.key, MALFORMED)
             return None
         self._emitted[episode.cell] = index + 1
+        self._newest_assembled[episode.cell] = max(
+            episode.key, self._newest_assembled.get(episode.cell, episode.key))
         self.stats.emitted += 1
         return AssembledTransition(episode.cell, episode.key, transition)
 
-    def _drop(self, episode: _Episode, reason: str) -> None:
+    def _drop(self, episode: _Episode, detail: str, reason: str = INCOMPLETE) -> None:
         del self._open[(episode.cell, episode.key)]
         if episode in self._terminated:
             self._terminated.remove(episode)
-        self._mark_finished(episode)
+        self._mark_resolved(episode)
         self.stats.dropped_incomplete += 1
-        self.log.warning(f"{episode.cell} episode {_stamp(episode.key)}: dropped, {reason}; "
-                         f"it had {sorted(episode.parts)}")
+        self.warnings.warn(f"{episode.cell} episode {_stamp(episode.key)}: dropped, {detail}; "
+                           f"it had {sorted(episode.parts)}")
+        self._report(episode.cell, episode.key, reason)
 
-    def _mark_finished(self, episode: _Episode) -> None:
-        self._finished[episode.cell] = max(self._finished.get(episode.cell, -1), episode.key)
+    def _mark_resolved(self, episode: _Episode) -> None:
+        self._resolved.setdefault(episode.cell, deque(maxlen=_RESOLVED_MEMORY)).append(
+            episode.key)
+
+    def _report(self, cell: str, key: int, reason: str) -> None:
+        if self.on_drop is not None:
+            self.on_drop(cell, key, reason)
 
 
 def _stamp_of(msg: Any) -> Any:
@@ -409,8 +574,10 @@ def _check_part(topic: str, msg: Any) -> str | None:
     return None
 
 
-def _build(episode: _Episode, camera: _Camera, index: int) -> Transition:
-    """Convert the parts (pixels from world poses, images of the camera's size)."""
+def _build(episode: _Episode, camera: _Camera, index: int,
+           stats: AssemblerStats | None = None) -> Transition:
+    """Convert the parts (pixels from world poses, images of the camera's size); held
+    configurations outside the image are clipped to it (see the module docstring)."""
     model = camera.model
     size = (camera.info.height, camera.info.width)
     images = {p: contract.image_from_msg(episode.parts[p], size)
@@ -421,8 +588,13 @@ def _build(episode: _Episode, camera: _Camera, index: int) -> Transition:
             x, y, z, yaw = contract.pose_from_msg(episode.parts[part])
             u, v = model.world_to_pixel(x, y, z)
             if not model.contains(u, v):
-                raise ValueError(f"{part} at ({x:.3f}, {y:.3f}, {z:.3f}) m is outside the "
-                                 f"image: pixel ({u:.1f}, {v:.1f})")
+                if part == contract.EPISODE_GRASP:
+                    raise ValueError(f"{part} at ({x:.3f}, {y:.3f}, {z:.3f}) m is outside the "
+                                     f"image: pixel ({u:.1f}, {v:.1f})")
+                u = min(max(u, 0.0), size[1] - 1.0)
+                v = min(max(v, 0.0), size[0] - 1.0)
+                if stats is not None:
+                    stats.held_clipped += 1
             poses[part] = GraspPose(u, v, yaw)
     state, grasp = images[contract.EPISODE_STATE], poses[contract.EPISODE_GRASP]
     if episode.terminal == contract.EPISODE_GRASP_FAILED:

@@ -46,7 +46,7 @@ from mixadv_ros.graph.contract import episode_key
 from mixadv_ros.graph.runtime import REFUSED, run_node
 from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
-from mixadv_ros.nodes.learner import initial_net, weights_iteration
+from mixadv_ros.learning.run import initial_net, weights_iteration
 from mixadv_ros.seeding import role_seeds
 
 GRASP_PLANE = 0.02  # m: the objects' mid-height, where grasp pixels are mapped to

@@ -12,7 +12,11 @@ learner's weights on the same episodes.
 
 (``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT ...`` is the same.)
 The checkpoint is written with its data-set and pending files beside it, so a learner
-node started with ``checkpoint:=CKPT`` continues from it.
+node started with ``checkpoint:=CKPT`` continues from it. Stamps are checked against the
+bag's receive times (``max_clock_skew``, as the live node checks them against its clock).
+
+Bad input — initial weights that do not load, a bag that cannot be read, a bad setting —
+ends with one line on stderr saying what is wrong and exit code 1.
 """
 
 from __future__ import annotations
@@ -20,15 +24,18 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
+import sys
 from pathlib import Path
 
 import torch
 import yaml
 from rclpy.serialization import deserialize_message
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
-from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, TransitionAssembler, split_topic
-from mixadv_ros.nodes.learner import LearnerNodeConfig, LearnerStore, LearningRun
+from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, split_topic
+from mixadv_ros.learning.checkpoints import CheckpointError
+from mixadv_ros.learning.run import LearnerStore, LearningRun
+from mixadv_ros.nodes.learner import LearnerNodeConfig
 from mixadv_ros.nodes.recorder import type_name
 
 _LOG = logging.getLogger(__name__)
@@ -57,8 +64,8 @@ def train_from_bag(bag: str | Path, config: LearnerNodeConfig,
         The trained run (``run.learner``, ``run.iteration``).
     """
     log = log or _LOG
-    run = LearningRun(config, store=None, log=log)
-    assembler = TransitionAssembler(config.assembly_timeout, logger=log)
+    run = LearningRun(config.run_config(), store=None, log=log)
+    assembler = config.assembler(log)
     with Reader(Path(bag)) as reader:
         wanted = []
         for connection in reader.connections:
@@ -73,8 +80,13 @@ def train_from_bag(bag: str | Path, config: LearnerNodeConfig,
             wanted.append(connection)
         for connection, timestamp, raw in reader.messages(connections=wanted):
             cell, relative = split_topic(connection.topic, cells)
-            msg = deserialize_message(bytes(raw), ASSEMBLER_TOPICS[relative])
-            for assembled in assembler.add(relative, msg, cell, now=timestamp * 1e-9):
+            try:
+                msg = deserialize_message(bytes(raw), ASSEMBLER_TOPICS[relative])
+            except Exception as error:  # rclpy raises several kinds for bad CDR bytes
+                raise ReaderError(f"{connection.topic}: a message at {timestamp} ns does "
+                                  f"not deserialise: {error}") from error
+            for assembled in assembler.add(relative, msg, cell, now=timestamp * 1e-9,
+                                           clock_ns=timestamp):
                 run.observe(assembled.transition)
     stats = assembler.stats
     log.info(f"{bag}: {stats.emitted} transitions ({stats.aborted} aborted, "
@@ -98,9 +110,19 @@ def _parser() -> argparse.ArgumentParser:
     for field in dataclasses.fields(LearnerNodeConfig):
         if field.name in ("cells", "checkpoint"):
             continue
-        kind = {int: int, float: float}.get(type(field.default), str)
-        parser.add_argument("--" + field.name.replace("_", "-"), type=kind, default=None)
+        kind = {bool: _boolean, int: int, float: float}.get(type(field.default), str)
+        parser.add_argument("--" + field.name.replace("_", "-"), type=kind, default=None,
+                            help=f"{field.metadata.get('description', '')} "
+                                 f"(default {field.default!r})")
     return parser
+
+
+def _boolean(text: str) -> bool:
+    if text.lower() in ("true", "1", "yes"):
+        return True
+    if text.lower() in ("false", "0", "no"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
 def _file_parameters(path: Path) -> dict:
@@ -123,13 +145,26 @@ def config_from_args(args: argparse.Namespace) -> LearnerNodeConfig:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``offline_learner``: 0 on success; 1, with one line on stderr, on bad input."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
     torch.set_num_threads(1)
     args = _parser().parse_args(argv)
-    config = config_from_args(args)
-    from_file = bool(args.params_file) and "cells" in _file_parameters(args.params_file)
-    cells = args.cells or (list(config.cells) if from_file else None)
-    train_from_bag(args.bag, config, cells, args.out)
+    try:
+        config = config_from_args(args)
+        from_file = bool(args.params_file) and "cells" in _file_parameters(args.params_file)
+        cells = args.cells or (list(config.cells) if from_file else None)
+        if not args.bag.is_dir():
+            raise ReaderError(f"{args.bag}: not a rosbag2 directory")
+        train_from_bag(args.bag, config, cells, args.out)
+    except CheckpointError as error:
+        print(f"offline_learner: initial weights refused: {error}", file=sys.stderr)
+        return 1
+    except ReaderError as error:
+        print(f"offline_learner: cannot read the bag: {error}", file=sys.stderr)
+        return 1
+    except (ValueError, TypeError, OSError, yaml.YAMLError) as error:
+        print(f"offline_learner: {error}", file=sys.stderr)
+        return 1
     return 0
 
 
