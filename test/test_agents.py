@@ -52,3 +52,45 @@ def test_bad_agent_settings():
         MixedAgent(1.5)
     with pytest.raises(ValueError, match="unknown second agent 'friendly'"):
         make_agent("friendly")
+
+
+def test_role_forces_are_exact_vectors_at_the_centre_of_mass():
+    from mixadv_ros.learning.agents import PersonAgent
+
+    rng = np.random.default_rng(3)
+    arm = np.array([0.06, 0.03])
+    unit = arm / np.linalg.norm(arm)
+    for _ in range(20):
+        attack = AdversarialAgent(FORCES).act(rng, arm, 1.0)
+        assert abs(attack.force[:2] @ unit) < 1e-9  # all of it twists the object
+        assert np.linalg.norm(attack.force) == pytest.approx(attack.magnitude)
+        helps = CollaborativeAgent(FORCES).act(rng, arm, 1.0)
+        assert helps.force[:2] @ unit == pytest.approx(-helps.magnitude)  # no torque
+        assert helps.offset is None and helps.torque == 0.0
+    assert PersonAgent(0.04).help_probability(arm) == 1.0
+
+
+def test_person_helps_fragile_grasps_and_challenges_robust_ones():
+    from mixadv_ros.learning.agents import PersonAgent
+
+    rng = np.random.default_rng(4)
+    person = make_agent("person", FORCES)
+    assert isinstance(person, PersonAgent) and person.help_lever == 0.04
+    fragile = [person.act(rng, np.array([0.07, 0.0]), 1.0).intent for _ in range(200)]
+    assert all(i is Intent.COLLABORATIVE for i in fragile)
+    robust = [person.act(rng, np.array([0.004, 0.0]), 1.0).intent for _ in range(2000)]
+    assert np.mean([i is Intent.COLLABORATIVE for i in robust]) == pytest.approx(0.1, abs=0.03)
+    assert person.act(rng, None, 1.0).intent is Intent.ADVERSARIAL
+    with pytest.raises(ValueError, match="help_lever"):
+        PersonAgent(0.0)
+    with pytest.raises(ValueError, match="help_band"):
+        CollaborativeAgent(FORCES, (2.0, 1.0))
+
+
+def test_agent_force_checks_its_vector():
+    from mixadv_ros.learning.agents import AgentForce
+
+    with pytest.raises(ValueError, match="horizontal"):
+        AgentForce(Direction.LEFT, 1.0, Intent.UNKNOWN, np.array([1.0, 0.0, 1.0]))
+    push = AgentForce.push(np.array([0.0, -3.0]), Intent.ADVERSARIAL, np.array([0.01, 0.0]))
+    assert push.direction is Direction.OUTWARD and push.torque == pytest.approx(-0.03)

@@ -197,6 +197,15 @@ class CellConfig:
         return math.degrees(2.0 * math.atan(0.5 * self.field_of_view / self.camera_height))
 
 
+def lifted_magnification(config: CellConfig) -> float:
+    """How much larger a lifted object looks than on the table: the top camera's
+    distance to the grasp plane on the table over that after the lift,
+    (H - grasp_plane) / (H - grasp_plane - lift_target). The robot knows it from its own
+    hand height."""
+    table = config.camera_height - config.grasp_plane
+    return table / (table - config.lift_target)
+
+
 def _ease(s: float) -> float:
     """Smooth 0 -> 1 profile (zero velocity at both ends): stiff position actuators
     driven by step set-points would shake the object out of the fingers."""

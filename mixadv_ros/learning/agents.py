@@ -33,8 +33,7 @@ from typing import Protocol
 
 import numpy as np
 
-from mixadv_ros.cell.forces import Direction
-from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.cell.forces import Direction, ForceRange
 
 
 class Intent(enum.Enum):
@@ -157,7 +156,7 @@ class AdversarialAgent:
 #: Helper's push, in multiples of the base force x the object's force scale: the band
 #: around the force at which the bar's grasp starts to slide in the fingers (measured:
 #: 1.5 base at a 8 cm lever arm, 2.3 base at 6 cm, no slide below 2.6 base at 3 cm).
-DEFAULT_HELP_BAND = (1.3, 2.3)
+DEFAULT_HELP_BAND = (0.3, 0.8)
 
 
 @dataclass(frozen=True)

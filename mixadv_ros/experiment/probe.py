@@ -1,0 +1,260 @@
+"""Diagnostics of the force classifier and the second agents (issue 7).
+
+For a weights file and an object the probe plays episodes (half greedy, half random
+grasps; the agents take turns) and measures, on every lifted grasp and every force:
+
+* the predicted reward of the same configuration on the table (s, at the held grasp
+  expressed on the object at its reset pose) and lifted (s+, at the held configuration),
+  as the camera takes s+ and after undoing the lifted view's magnification;
+* R(s++) - R(s+) (single patch and the vote's mean) against the true in-hand
+  displacement / rotation and the true change of robustness;
+* the vote of each classifier variant on the forces the object survived, against the
+  agent's intent and against the true change (Table II of the paper);
+* per agent: fraction snatched, in-hand displacement, true change of robustness.
+
+    python -m mixadv_ros.experiment.probe --weights out/prior_bar.safetensors \\
+        --object bar --episodes 160 --out out/probe_bar
+
+writes ``probe.md`` (tables) and ``forces.csv`` (one row per force) under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from mixadv_ros.cell.cell import CellConfig, RobotCell, SimulationError, lifted_magnification
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.cell.objects import resolve_object
+from mixadv_ros.experiment.episodes import apply_force, configuration_robustness, in_hand_motion
+from mixadv_ros.learning.agents import AGENT_KINDS, Intent, make_agent
+from mixadv_ros.learning.checkpoints import load_checkpoint
+from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
+from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A classifier variant of the probe: vote settings on s+ / s++."""
+
+    name: str
+    num_samples: int
+    sigma_px: float
+    rescale: bool
+    min_gain: float | None = None
+
+
+VARIANTS = (
+    Variant("paper (17 votes, 9 px, >=)", 17, 9.0, False),
+    Variant("rescaled (17 votes, 9 px, >=)", 17, 9.0, True),
+    Variant("paper, 1 sample at a^R+", 1, 0.0, False),
+    Variant("rescaled, 1 sample at a^R+", 1, 0.0, True),
+    Variant("rescaled (17 votes, 3 px, >=)", 17, 3.0, True),
+    Variant("paper, min_gain 0.02", 17, 9.0, False, 0.02),
+)
+
+
+def _corr(x: np.ndarray, y: np.ndarray) -> float:
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3 or np.std(x[ok]) == 0 or np.std(y[ok]) == 0:
+        return float("nan")
+    return float(np.corrcoef(x[ok], y[ok])[0, 1])
+
+
+def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
+          seed: int, out: Path, forces: ForceRange | None = None) -> Path:
+    """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``."""
+    forces = forces or ForceRange()
+    checkpoint = load_checkpoint(weights)
+    net = GraspNet(checkpoint.config)
+    net.load_state_dict(checkpoint.state_dict)
+    net.eval()
+    policy = GraspPolicy(net, GraspPolicyConfig(num_patches=64))
+    config = CellConfig()
+    magnification = lifted_magnification(config)
+    cell, judge = RobotCell(config, render=True), RobotCell(config, render=False)
+    scale = resolve_object(obj).force_scale
+    made = {kind: make_agent(kind, forces) for kind in agents}
+    rng = np.random.default_rng(seed)
+    predict = policy.predict_rewards
+    rows: list[dict] = []
+    lifted_rows: list[tuple[float, float, float]] = []
+    start = time.perf_counter()
+    for k in range(episodes):
+        kind = agents[k % len(agents)]
+        image = cell.reset(obj, seed=int(rng.integers(2**31)))
+        grasp = policy.act(image, rng, previous_failed=(k // len(agents)) % 2 == 1)
+        try:
+            outcome = cell.grasp(grasp.u, grasp.v, grasp.theta)
+            if not outcome.pre_success:
+                continue
+            held, on_table = outcome.held, cell.held_grasp_on_table()
+            lifted = outcome.image
+            r_table = float(predict(image, np.array([on_table.u]), np.array([on_table.v]),
+                                    np.array([on_table.theta]))[0])
+            r_lift = float(predict(lifted, np.array([held.u]), np.array([held.v]),
+                                   np.array([held.theta]))[0])
+            small, pose = rescale_lifted(lifted, np.array([held.u, held.v, held.theta]),
+                                         magnification)
+            r_lift_scaled = float(predict(small, pose[:1], pose[1:2], pose[2:])[0])
+            lifted_rows.append((r_table, r_lift, r_lift_scaled))
+            force = made[kind].act(rng, cell.lever_arm(), scale)
+            lever = float(np.hypot(*cell.lever_arm()))
+            perturbed = apply_force(cell, force)
+        except SimulationError:
+            continue
+        row = {"episode": k, "agent": kind, "intent": force.intent.value,
+               "force_n": round(force.magnitude, 3), "lever_arm_m": round(lever, 4),
+               "snatched": not perturbed.held, "r_table": r_table, "r_lift": r_lift,
+               "r_lift_rescaled": r_lift_scaled}
+        if perturbed.held:
+            after_table = cell.held_grasp_on_table()
+            shift, turn = in_hand_motion(on_table, after_table)
+            row.update(displacement_px=shift, rotation_rad=turn,
+                       lever_after_m=float(np.hypot(*cell.lever_arm())))
+            moved = shift > 0.5 or abs(turn) > math.radians(0.5)
+            if label_trials > 0 and moved:
+                judge_seed = int(rng.integers(2**31))
+                before = configuration_robustness(judge, obj, cell, on_table, forces, scale,
+                                                  label_trials, judge_seed)
+                after = configuration_robustness(judge, obj, cell, after_table, forces, scale,
+                                                 label_trials, judge_seed)
+            else:
+                before = after = float("nan")
+            row.update(robustness_before=before, robustness_after=after,
+                       true_label=("collaborative" if not moved or after >= before
+                                   else "adversarial"))
+            for i, variant in enumerate(VARIANTS):
+                result = classify_force(
+                    lifted, perturbed.image, (held.u, held.v, held.theta),
+                    (perturbed.held_after.u, perturbed.held_after.v,
+                     perturbed.held_after.theta), predict, False,
+                    np.random.default_rng(seed * 1000 + k), variant.num_samples,
+                    variant.sigma_px, min_gain=variant.min_gain,
+                    rescale=magnification if variant.rescale else None)
+                row[f"v{i}_label"] = result.label.value
+                row[f"v{i}_delta"] = result.mean_predicted_after - result.mean_predicted_before
+                row[f"v{i}_votes"] = result.votes_collaborative
+        rows.append(row)
+    seconds = time.perf_counter() - start
+    out.mkdir(parents=True, exist_ok=True)
+    keys = sorted({key for row in rows for key in row}, key=lambda s: (s[0] == "v", s))
+    with open(out / "forces.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
+                     np.array(lifted_rows), seconds)
+    (out / "probe.md").write_text(report)
+    cell.close()
+    return out / "probe.md"
+
+
+def _col(rows: list[dict], key: str) -> np.ndarray:
+    return np.array([float(r.get(key, float("nan"))) for r in rows])
+
+
+def _report(weights, obj, episodes, label_trials, seed, magnification, rows, lifted,
+            seconds) -> str:
+    lines = [f"# Probe: {obj}, weights {weights}", "",
+             f"{episodes} episodes, seed {seed}, label_trials {label_trials}, "
+             f"lifted magnification {magnification:.3f}, {seconds:.0f} s", ""]
+    if len(lifted):
+        t, raw, scaled = lifted.T
+        lines += ["## Same configuration on the table (s) and lifted (s+), 1 patch", "",
+                  "| lifted view | n | corr with R(s) | mean abs(R(s+) - R(s)) "
+                  "| mean R(s+) - R(s) |",
+                  "|---|---|---|---|---|"]
+        for name, x in (("as the camera takes it", raw), ("rescaled by 1/m", scaled)):
+            lines.append(f"| {name} | {len(t)} | {_corr(t, x):.2f} | "
+                         f"{np.mean(np.abs(x - t)):.3f} | {np.mean(x - t):+.3f} |")
+        lines.append("")
+    lines += ["## Agents (forces applied)", "",
+              "| agent | forces | snatched | held: moved > 3 px | mean displacement px | "
+              "mean rotation deg | mean lever arm change cm | mean true robustness change |",
+              "|---|---|---|---|---|---|---|---|"]
+    for kind in sorted({r["agent"] for r in rows}):
+        sub = [r for r in rows if r["agent"] == kind]
+        held = [r for r in sub if not r["snatched"]]
+        shift = _col(held, "displacement_px")
+        turn = np.degrees(np.abs(_col(held, "rotation_rad")))
+        dlever = 100 * (_col(held, "lever_after_m") - _col(held, "lever_arm_m"))
+        drob = _col(held, "robustness_after") - _col(held, "robustness_before")
+        drob = np.where(np.isnan(drob) & np.isfinite(shift), 0.0, drob)
+        lines.append(
+            f"| {kind} | {len(sub)} | {np.mean([r['snatched'] for r in sub]):.2f} | "
+            f"{np.mean(shift > 3) if len(held) else float('nan'):.2f} | "
+            f"{np.nanmean(shift) if len(held) else float('nan'):.2f} | "
+            f"{np.nanmean(turn) if len(held) else float('nan'):.2f} | "
+            f"{np.nanmean(dlever) if len(held) else float('nan'):+.2f} | "
+            f"{np.nanmean(drob) if len(held) else float('nan'):+.3f} |")
+    held = [r for r in rows if not r["snatched"]]
+    lines += ["", "## Predicted change against the true in-hand motion (held forces)", "",
+              "| variant | corr(dR, displacement) | corr(dR, true robustness change) | "
+              "mean dR helps | mean dR attacks |", "|---|---|---|---|---|"]
+    shift = _col(held, "displacement_px")
+    drob = _col(held, "robustness_after") - _col(held, "robustness_before")
+    drob = np.where(np.isnan(drob), 0.0, drob)
+    helps = np.array([r["intent"] == Intent.COLLABORATIVE.value for r in held])
+    attacks = np.array([r["intent"] == Intent.ADVERSARIAL.value for r in held])
+    for i, variant in enumerate(VARIANTS):
+        delta = _col(held, f"v{i}_delta")
+        lines.append(f"| {variant.name} | {_corr(delta, shift):+.2f} | {_corr(delta, drob):+.2f}"
+                     f" | {np.mean(delta[helps]) if helps.any() else float('nan'):+.4f} | "
+                     f"{np.mean(delta[attacks]) if attacks.any() else float('nan'):+.4f} |")
+    lines += ["", "## Vote on held forces (Table II): share labelled correctly", "",
+              "| variant | helps vs intent (n) | attacks vs intent (n) | "
+              "true collaborative (n) | true adversarial (n) |", "|---|---|---|---|---|"]
+    truth = np.array([r.get("true_label") for r in held])
+    for i, variant in enumerate(VARIANTS):
+        label = np.array([r[f"v{i}_label"] for r in held])
+        cells = []
+        for mask, want in ((helps, "collaborative"), (attacks, "adversarial"),
+                           (truth == "collaborative", "collaborative"),
+                           (truth == "adversarial", "adversarial")):
+            n = int(mask.sum())
+            cells.append(f"{np.mean(label[mask] == want):.2f} ({n})" if n else "- (0)")
+        lines.append(f"| {variant.name} | " + " | ".join(cells) + " |")
+    lines += ["", f"Label of the truth: collaborative iff the true robustness "
+              f"({label_trials} common-random-number trials) did not go down; an object that "
+              f"did not move counts as unchanged (collaborative), as in episodes.py.",
+              f"{ForceLabel.ADVERSARIAL.value} forces that snatched are not in the vote tables.",
+              ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line of the probe."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--weights", type=Path, required=True, help="safetensors checkpoint")
+    parser.add_argument("--object", default="bar")
+    parser.add_argument("--episodes", type=int, default=160)
+    parser.add_argument("--agents", nargs="+", default=["collaborative", "adversarial"],
+                        choices=AGENT_KINDS)
+    parser.add_argument("--label-trials", type=int, default=6)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("out/probe"))
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.episodes < 1:
+        parser.error("--episodes must be >= 1")
+    torch.set_num_threads(1)
+    path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
+                 args.seed, args.out)
+    print(path.read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
