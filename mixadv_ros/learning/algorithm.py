@@ -143,29 +143,51 @@ class LearnerConfig:
 
 
 class ReplayData:
-    """The recorded (patch of s, angle index of a^R, training target) triples."""
+    """The recorded (patch of s, angle index of a^R, training target) triples.
+
+    Kept in arrays that grow by doubling, so a training step indexes them directly
+    instead of stacking every recorded patch again at each update.
+    """
 
     def __init__(self, patch_size: int) -> None:
         self.patch_size = patch_size
-        self._patches: list[np.ndarray] = []
-        self._angles: list[int] = []
-        self._targets: list[float] = []
+        self._size = 0
+        self._patches = np.zeros((0, patch_size, patch_size, 3), np.uint8)
+        self._angles = np.zeros(0, np.int64)
+        self._targets = np.zeros(0, np.float32)
 
     def __len__(self) -> int:
-        return len(self._targets)
+        return self._size
 
     def add(self, patch: np.ndarray, angle_index: int, target: float) -> None:
-        self._patches.append(patch)
-        self._angles.append(int(angle_index))
-        self._targets.append(float(target))
+        if self._size == len(self._targets):
+            capacity = max(64, 2 * self._size)
+            self._patches = _grown(self._patches, capacity)
+            self._angles = _grown(self._angles, capacity)
+            self._targets = _grown(self._targets, capacity)
+        self._patches[self._size] = patch
+        self._angles[self._size] = int(angle_index)
+        self._targets[self._size] = float(target)
+        self._size += 1
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return (np.stack(self._patches) if self._patches else
-                np.zeros((0, self.patch_size, self.patch_size, 3), np.uint8),
-                np.array(self._angles, np.int64), np.array(self._targets, np.float32))
+        """Copies of the recorded patches (N, P, P, 3) uint8, angle bins and targets."""
+        n = self._size
+        return self._patches[:n].copy(), self._angles[:n].copy(), self._targets[:n].copy()
 
     def targets(self) -> np.ndarray:
-        return np.array(self._targets, np.float32)
+        return self._targets[: self._size].copy()
+
+
+def _grown(array: np.ndarray, capacity: int) -> np.ndarray:
+    out = np.zeros((capacity, *array.shape[1:]), array.dtype)
+    out[: len(array)] = array
+    return out
+
+
+#: Arithmetic of a training step: "float32" (exact), or "bfloat16" autocast (the CPUs'
+#: AMX units; about 1.3x faster again, outputs within ~1e-2 of float32).
+UPDATE_PRECISIONS = ("float32", "bfloat16")
 
 
 @dataclass
@@ -299,30 +321,44 @@ class Learner:
         self.data.add(patch, angle, reward_to_target(reward.total))
         self.stats.recorded += 1
 
-    def update(self, steps: int | None = None) -> float:
-        """Train W on the recorded data (line 22); returns the mean loss. Ends an iteration."""
+    def update(self, steps: int | None = None, *, precision: str = "float32") -> float:
+        """Train W on the recorded data (line 22); returns the mean loss. Ends an iteration.
+
+        ``precision`` is one of :data:`UPDATE_PRECISIONS`; "float32" (the default) is
+        the arithmetic of the reported runs. The same seed gives the same weights.
+        """
+        if precision not in UPDATE_PRECISIONS:
+            raise ValueError(f"precision must be one of {UPDATE_PRECISIONS}, got {precision!r}")
         steps = self.config.updates_per_iteration if steps is None else steps
         self.iteration += 1
-        if len(self.data) == 0 or steps == 0:
+        count = len(self.data)
+        if count == 0 or steps == 0:
             return float("nan")
-        patches, angles, targets = self.data.arrays()
+        # Views of the recorded arrays: a step gathers only its batch.
+        data = self.data
+        patches, angles = data._patches[:count], data._angles[:count]
+        targets = torch.from_numpy(data._targets[:count])
+        batch_size = min(self.config.batch_size, count)
+        rows = torch.arange(batch_size)
+        bf16 = precision == "bfloat16"
         self.net.train()
-        losses = []
-        for _ in range(steps):
-            idx = torch.randint(len(targets), (min(self.config.batch_size, len(targets)),),
-                                generator=self.torch_generator).numpy()
+        losses = torch.zeros(steps)
+        for step in range(steps):
+            index = torch.randint(count, (batch_size,), generator=self.torch_generator)
+            idx = index.numpy()
             batch, batch_angles = self._augment(patches[idx], angles[idx])
-            x = _to_input(batch)
-            logits = self.net(x)
-            chosen = logits[torch.arange(len(idx)), torch.from_numpy(batch_angles)]
-            loss = torch.nn.functional.binary_cross_entropy_with_logits(
-                chosen, torch.from_numpy(targets[idx]))
+            x = _to_input(batch)  # channels-last float32, the layout oneDNN runs fastest
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                logits = self.net(x)
+            chosen = logits[rows, torch.from_numpy(batch_angles)].float()
+            loss = torch.nn.functional.binary_cross_entropy_with_logits(chosen,
+                                                                        targets[index])
             self.optimizer.zero_grad()
             loss.backward()
             self.optimizer.step()
-            losses.append(float(loss.detach()))
+            losses[step] = loss.detach()
         self.net.eval()
-        mean = float(np.mean(losses))
+        mean = float(losses.double().mean())
         self.stats.losses.append(mean)
         return mean
 
