@@ -90,6 +90,9 @@ def apply_force(cell: RobotCell, force: AgentForce) -> PerturbOutcome:
     return cell.perturb(force.force[:2], None, point=point)
 
 
+_push = apply_force
+
+
 def run_episode(cell: RobotCell, obj: str, policy: GraspPolicy, agent: SecondAgent,
                 streams: EpisodeStreams, episode: int, previous_failed: bool = False,
                 scale: float = 1.0, apply_force: bool = True, judge: RobotCell | None = None,
@@ -135,7 +138,8 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         return EpisodeResult(t, grasp, None, None, None)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
-    perturbed = apply_force(cell, force)
+    # The parameter apply_force (bool) shadows the function here: call it by module.
+    perturbed = _push(cell, force)
     held_on_table_after = cell.held_grasp_on_table()
     shift = turn = None
     if held_on_table_after is not None:
