@@ -138,7 +138,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         return EpisodeResult(t, grasp, None, None, None)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
-    # The parameter apply_force (bool) shadows the function here: call it by module.
+    # The parameter apply_force (bool) shadows the function here: call it by alias.
     perturbed = _push(cell, force)
     held_on_table_after = cell.held_grasp_on_table()
     shift = turn = None
