@@ -34,10 +34,13 @@ test: $(STAMP)  ## unit, physics, node and lint tests
 lint: $(STAMP)
 	$(PY) -m ruff check mixadv_ros test
 
-bench: $(STAMP)  ## speed benchmarks (numbers go into the README)
-	$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
-	$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
-	$(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench
+bench: $(STAMP)  ## speed benchmarks (numbers go into the README); each figure follows its command
+	@echo "== reproduce: $(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench"
+	@$(PY) -m mixadv_ros.cell.benchmark --out $(OUT)/bench
+	@echo "== reproduce: $(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench"
+	@$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
+	@echo "== reproduce: $(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench"
+	@$(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench
 
 experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick)
 	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick)

@@ -77,7 +77,7 @@ def test_monitor_counts_cells_from_diagnostics_and_acks(tmp_path):
         line = monitor.summary()
         assert line.startswith("16 episodes (grasp_failed 4, withstood 7, snatched 3, "
                                "aborted 1): pre-success 0.62, robust rate 0.70")
-        assert "3 acknowledged as learned" in line and "iteration 7" in line
+        assert "learner acks: 3 learned, 1 dropped" in line and "iteration 7" in line
 
         # A newer status of one cell replaces its counts, the other cell's stay.
         diagnostics.publish(DiagnosticArray(status=[
@@ -85,6 +85,12 @@ def test_monitor_counts_cells_from_diagnostics_and_acks(tmp_path):
                     aborted=0)]))
         assert spin_both(lambda: monitor.cell_counts("/cell1")["withstood"] == 3)
         assert monitor.totals()["episodes"] == 17
+
+        # A learner with the C3 counters: learned + dropped is what it has taken in.
+        diagnostics.publish(DiagnosticArray(status=[
+            _status("/learner", observed=30, episodes_learned=30, episodes_dropped=4,
+                    assembler_dropped_incomplete=2)]))
+        assert spin_both(lambda: monitor.learner_taken() == 34)
 
 
 def test_monitor_sets_parameters_and_reports_refusals():

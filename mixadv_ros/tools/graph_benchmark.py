@@ -98,6 +98,8 @@ class GraphBenchmarkConfig:
         "help": "checkpoint of W for every run, e.g. a prior from make pretrain (its lift "
                 "rate sets the episode mix); '' = a fresh net of the experiment's "
                 "architecture"})
+    in_process: bool = field(default=True, metadata={
+        "help": "also time the in-process runner (measurement a's ratio)"})
     free_seconds: float = field(default=60.0, metadata={
         "help": "s of the free run: one cell at full rate (no sync_weights, no pacing), "
                 "for episodes learned per episode run and the peak RSS of the nodes; "
@@ -395,6 +397,7 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
         bridges = [n for n in group.nodes if n.node == "sim_bridge"]
         monitor.spin(1.5)  # the bridge's last diagnostics (published every second)
         ran = monitor.cell_counts("/cell0")
+        rss = peak_rss(group)  # the bridge's too, before it stops
         group.stop(bridges)  # no new episodes; the learner works off what it has
         last, settle = monitor.learner_taken(), time.monotonic() + config.stall_timeout
         while time.monotonic() < settle:
@@ -402,7 +405,8 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
             if monitor.learner_taken() == last:
                 break
             last = monitor.learner_taken()
-        rss = peak_rss(group)
+        # VmHWM only grows: the later reading of the nodes still running is their peak.
+        rss.update({k: v for k, v in peak_rss(group).items() if v is not None})
         learner = dict(monitor.diagnostics.get(LEARNER_NAME, {}))
         acks = dict(monitor.acks["/cell0"])
         reasons = dict(monitor.drop_reasons)
@@ -450,13 +454,15 @@ def run(config: GraphBenchmarkConfig, out: Path, command: str = "") -> dict:
         else:
             checkpoint = write_initial_checkpoint(tmp_dir / "initial.safetensors", config.seed)
 
-        log.info("in-process: %d warm-up + %d timed episodes of train_iteration",
-                 config.warmup, config.episodes)
-        r = results["in_process"] = run_in_process(config, checkpoint,
-                                                   tmp_dir / "in_process" / "learner.safetensors")
-        log.info("in-process: %.2f episodes/s (%d episodes, %d lifted, in %.1f s, %d updates; "
-                 "policy.act median %.1f ms)", r["episodes_per_s"], r["episodes"], r["lifted"],
-                 r["seconds"], r["updates"], r["policy_act"]["median_ms"])
+        if config.in_process:
+            log.info("in-process: %d warm-up + %d timed episodes of train_iteration",
+                     config.warmup, config.episodes)
+            r = results["in_process"] = run_in_process(
+                config, checkpoint, tmp_dir / "in_process" / "learner.safetensors")
+            log.info("in-process: %.2f episodes/s (%d episodes, %d lifted, in %.1f s, %d "
+                     "updates; policy.act median %.1f ms)", r["episodes_per_s"],
+                     r["episodes"], r["lifted"], r["seconds"], r["updates"],
+                     r["policy_act"]["median_ms"])
 
         configurations = [(1, "graph_1cell")] + ([(2, "graph_2cells")] if config.scale else [])
         for cells, name in configurations:
@@ -484,11 +490,13 @@ def run(config: GraphBenchmarkConfig, out: Path, command: str = "") -> dict:
                      "episode run", r["episodes_run"], r["cell_episodes_per_s"], r["learned"],
                      r["learned_source"], r["learned_per_episode_run"])
 
-    ratio = results["graph_1cell"]["episodes_per_s"] / results["in_process"]["episodes_per_s"]
-    results["ratio_graph_to_in_process"] = ratio
-    results["target_ratio"] = TARGET_RATIO
-    results["target_met"] = ratio >= TARGET_RATIO
-    log.info("graph / in-process: %.2f (target >= %.2f)", ratio, TARGET_RATIO)
+    if config.in_process:
+        ratio = (results["graph_1cell"]["episodes_per_s"]
+                 / results["in_process"]["episodes_per_s"])
+        results["ratio_graph_to_in_process"] = ratio
+        results["target_ratio"] = TARGET_RATIO
+        results["target_met"] = ratio >= TARGET_RATIO
+        log.info("graph / in-process: %.2f (target >= %.2f)", ratio, TARGET_RATIO)
     if config.scale:
         two = results["graph_2cells"]
         gain = two["episodes_per_s"] / results["graph_1cell"]["episodes_per_s"]

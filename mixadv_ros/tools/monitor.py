@@ -33,8 +33,11 @@ WEIGHTS_ITERATION = "grasp_planner/weights_iteration"  # relative to a cell
 # The counts of a sim_bridge's diagnostics (its ``counters``), per cell.
 CELL_COUNTS = ("episodes", "grasp_failed", "withstood", "snatched", "aborted")
 # The learner's diagnostics keys whose sum is every complete episode it has taken in,
-# learned from or dropped with a reason (issue 8: none is lost silently).
-LEARNER_TAKEN_KEYS = ("observed", "assembler_dropped_incomplete", "assembler_dropped_malformed")
+# learned from or dropped with a reason (issue 8: none is lost silently); the second set
+# is that of a learner without ``episodes_learned`` / ``episodes_dropped``.
+LEARNER_TAKEN_KEYS = ("episodes_learned", "episodes_dropped")
+LEARNER_TAKEN_KEYS_BEFORE_C3 = ("observed", "assembler_dropped_incomplete",
+                                "assembler_dropped_malformed")
 
 
 class MonitorError(RuntimeError):
@@ -145,7 +148,9 @@ class GraphMonitor:
             values = {kv.key: kv.value for kv in status.values}
             self.diagnostics[status.name] = values
             if status.name == LEARNER_NAME:
-                taken = sum(_as_int(values.get(k)) for k in LEARNER_TAKEN_KEYS)
+                keys = (LEARNER_TAKEN_KEYS if LEARNER_TAKEN_KEYS[0] in values
+                        else LEARNER_TAKEN_KEYS_BEFORE_C3)
+                taken = sum(_as_int(values.get(k)) for k in keys)
                 self.learner_progress.append((received_ns(info), taken))
 
     def _on_weights(self, msg, info) -> None:
@@ -228,8 +233,11 @@ class GraphMonitor:
         played = t["episodes"]
         learned = self.learned()
         learner = self.diagnostics.get(LEARNER_NAME, {})
-        took = (f"{learned} acknowledged as learned" if learned is not None
-                else f"{learner.get('observed', '0')} observed by the learner")
+        if learned is not None:
+            dropped = sum(a["dropped"] for a in self.acks.values())
+            took = f"learner acks: {learned} learned, {dropped} dropped"
+        else:
+            took = f"{learner.get('observed', '0')} observed by the learner"
         return (f"{played} episodes ({', '.join(f'{k} {t[k]}' for k in CELL_COUNTS[1:])}): "
                 f"pre-success {lifted / max(1, played):.2f}, robust rate "
                 f"{t['withstood'] / max(1, lifted):.2f}; {took}; weights of iteration "
