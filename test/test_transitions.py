@@ -228,3 +228,137 @@ def test_a_complete_episode_behind_a_stuck_one_survives_the_timeout():
     out = assembler.expire(60.0)  # both are past the timeout, but only one is incomplete
     assert [a.key for a in out] == [fine.key]
     assert assembler.stats.dropped_incomplete == 1
+
+
+# --------------------------------------------------------------- stamps (issue 9, defect 2)
+S = 1_000_000_000  # ns
+
+
+def feed_clocked(assembler, messages, clock_ns, cell="/cell0"):
+    out = []
+    for topic, msg in messages:
+        out += assembler.add(topic, msg, cell, now=clock_ns / S, clock_ns=clock_ns)
+    return out
+
+
+def poisoned(key: int) -> list:
+    """One well-formed message of an episode stamped ``key``, nothing else of it."""
+    return make_episodes(1, seed=30, first_key=key, outcomes=("withstood",))[0].messages()[:1]
+
+
+@pytest.mark.parametrize("offset_s", [100_000, -100_000, 200, -200, 10])
+def test_no_single_message_stops_later_episodes(offset_s):
+    """A future (100,000 s ahead), far-past, or within-the-skew stamp: later real
+    episodes are all learned (on the old code every real state after the 100,000 s
+    stamp was dropped as stale or waited behind it)."""
+    drops = []
+    assembler = TransitionAssembler(assembly_timeout=60.0,
+                                    on_drop=lambda c, k, r: drops.append(r))
+    now = 5_000_000 * S
+    feed_clocked(assembler, camera_messages(), now)
+    feed_clocked(assembler, poisoned(now + offset_s * S), now)
+    real = make_episodes(6, seed=31, first_key=now + S)
+    out = []
+    for i, episode in enumerate(real):
+        out += feed_clocked(assembler, episode.messages(), now + (i + 1) * S)
+    assert [a.key for a in out] == [e.key for e in real]
+    if abs(offset_s) > 300:
+        assert assembler.stats.dropped_far_from_clock == 1 and assembler.open_episodes == 0
+    if offset_s == -200:  # a stray old message: its episode is superseded, not waited for
+        assert drops == ["superseded"]
+
+
+def test_a_future_complete_episode_costs_at_most_the_jump_threshold():
+    """Even a whole episode stamped ahead (within the skew) cannot stop the cell: real
+    episodes older than it by more than jump_threshold are a clock jump, followed."""
+    assembler = TransitionAssembler()
+    now = 5_000_000 * S
+    feed_clocked(assembler, camera_messages(), now)
+    fake = make_episodes(1, seed=32, first_key=now + 250 * S)[0]
+    assert len(feed_clocked(assembler, fake.messages(), now)) == 1
+    real = make_episodes(3, seed=33, first_key=now + S)
+    out = [a for i, e in enumerate(real)
+           for a in feed_clocked(assembler, e.messages(), now + (i + 1) * S)]
+    assert [a.key for a in out] == [e.key for e in real]
+    assert assembler.stats.clock_jumps == 1
+
+
+def test_a_clock_that_jumps_back_is_followed():
+    """A restarted simulation: stamps (and, with sim time, the receiver's clock) start
+    over; the new episodes are learned, and so is a sender jump within the skew."""
+    assembler = TransitionAssembler()
+    t = 5_000_000 * S
+    feed_clocked(assembler, camera_messages(), t)
+    before = make_episodes(3, seed=34, first_key=t)
+    out = [a for e in before for a in feed_clocked(assembler, e.messages(), e.key)]
+    # An episode in progress when the simulation restarted: never finished.
+    unfinished = make_episodes(1, seed=35, first_key=t + 3 * S, outcomes=("withstood",))[0]
+    assert feed_clocked(assembler, unfinished.messages()[:3], t + 3 * S) == []
+    restarted = make_episodes(3, seed=36, first_key=10 * S)  # receiver on sim time too
+    out += [a for e in restarted for a in feed_clocked(assembler, e.messages(), e.key)]
+    # The sender alone goes back 90 s, within the skew of the receiver's clock (400 s).
+    ahead = make_episodes(2, seed=37, first_key=390 * S)
+    back = make_episodes(2, seed=38, first_key=300 * S)
+    out += [a for e in ahead + back for a in feed_clocked(assembler, e.messages(), 400 * S)]
+    assert [a.key for a in out] == [e.key for e in before + restarted + ahead + back]
+    assert [a.transition.episode for a in out] == list(range(10))
+    assert assembler.stats.clock_jumps == 2  # the restart, and the sender going back
+
+
+def test_refused_terminals_and_dropped_episodes_are_reported():
+    drops = []
+    assembler = TransitionAssembler(assembly_timeout=5.0,
+                                    on_drop=lambda c, k, r: drops.append((c, k, r)))
+    now = 5_000_000 * S
+    feed_clocked(assembler, camera_messages(), now)
+    first, second = make_episodes(2, seed=38, first_key=now, outcomes=("withstood",))
+    aborted = make_episodes(1, seed=39, first_key=now + 5 * S, outcomes=("aborted",))[0]
+    feed_clocked(assembler, second.messages(), now)
+    feed_clocked(assembler, aborted.messages(), now)
+    late_terminal = first.messages()[-1]  # older than an assembled episode: stale
+    feed_clocked(assembler, [late_terminal], now)
+    feed_clocked(assembler, [second.messages()[-1]], now)  # a copy of a finished one: silent
+    future = make_episodes(1, seed=40, first_key=now + 100_000 * S)[0].messages()[-1:]
+    feed_clocked(assembler, future, now)
+    incomplete = make_episodes(1, seed=41, first_key=now + 6 * S)[0]
+    feed_clocked(assembler, incomplete.messages()[:2], now)
+    assembler.expire(now / S + 10.0)
+    assert [(k, r) for _, k, r in drops] == [
+        (aborted.key, "aborted"), (first.key, "stale"),
+        (now + 100_000 * S, "stamp far from the clock"), (incomplete.key, "incomplete")]
+
+
+def test_a_held_configuration_outside_the_image_is_clipped_not_dropped():
+    """The real-arm gap: held z is the pad-tip height + 0.02 m, so near the border a
+    lifted grasp projects just outside the image. The episode is learned, with the
+    held pixel clipped to the image (on the old code it was dropped)."""
+    episode = make_episodes(1, seed=42, outcomes=("withstood",))[0]
+    assembler = TransitionAssembler()
+    feed(assembler, camera_messages())
+    messages = episode.messages()
+    for topic, msg in messages:
+        if topic in (contract.EPISODE_HELD, contract.EPISODE_HELD_AFTER):
+            msg.pose.position.x = 0.3  # m: beyond the image's edge at the lifted height
+    (out,) = feed(assembler, messages)
+    t = out.transition
+    assert t.held_before.u == SIZE - 1 and t.held_after.u == SIZE - 1
+    assert t.held_before.v == pytest.approx(episode.held[1], abs=1e-6)
+    assert assembler.stats.held_clipped == 2 and assembler.stats.dropped_malformed == 0
+
+
+def test_repeated_warnings_are_logged_once_then_summarised(caplog):
+    clock = [0.0]
+    from mixadv_ros.graph.transitions import RepeatedWarnings
+
+    warnings = RepeatedWarnings(logging.getLogger("test"), interval=10.0,
+                                clock=lambda: clock[0])
+    for i in range(100):
+        clock[0] = i * 0.05
+        warnings.warn(f"/cell0 episode {i}.000000000: dropped, stale")
+    warnings.warn("/cell0 episode 7.0: dropped, malformed")
+    clock[0] = 11.0
+    warnings.flush()
+    lines = [r.getMessage() for r in caplog.records if r.name == "test"]
+    assert lines[0] == "/cell0 episode 0.000000000: dropped, stale"
+    assert len(lines) == 3 and "99 more like this" in lines[2]
+    assert "last: /cell0 episode 99.000000000" in lines[2]
