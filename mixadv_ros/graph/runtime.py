@@ -1,4 +1,11 @@
-"""The ``main()`` of every node: init, build, spin, and shut down in ``finally``."""
+"""The ``main()`` of every node: init, build, spin, and shut down in ``finally``.
+
+SIGINT and SIGTERM end a node cleanly (exit 0, no traceback): rclpy's signal handler
+shuts the context down, possibly while one of the node's callbacks is running; whatever
+that callback then raises (e.g. ``RCLError: publisher's context is invalid``) is the
+shutdown, not a fault. An error raised while the context is still valid is a real fault
+and is raised.
+"""
 
 from __future__ import annotations
 
@@ -46,29 +53,54 @@ def run_node(name: str, make_node: Callable[[], Node], args: list[str] | None = 
     """Spin the node that ``make_node`` builds until Ctrl-C or shutdown.
 
     Returns 0, or 1 (with a fatal log line giving the reason) when the constructor
-    refused its settings. ``--help`` prints the node's parameters (from its ``settings``
-    dataclass, see ``graph.params``) and returns 0 without starting ROS. Jazzy's
+    refused its settings or the node's ``close()`` failed. ``--help`` prints the
+    node's parameters (from its ``settings`` dataclass, see ``graph.params``) and returns
+    0 without starting ROS. Jazzy's
     ``rclpy.init`` is no context manager, hence the ``finally``.
     """
     if wants_help(args):
         print(node_help(name, settings, summary))
         return 0
     rclpy.init(args=args)
+    log = rclpy.logging.get_logger(name)
     node = None
     try:
         try:
             node = make_node()
         except refused as error:
-            rclpy.logging.get_logger(name).fatal(f"cannot run: {error}")
+            log.fatal(f"cannot run: {error}")
             return 1
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as error:  # noqa: BLE001 - re-raised unless ROS is shutting down
+        if rclpy.ok():
+            raise
+        # Not the node's own logger: its /rosout publisher has died with the context.
+        rclpy.logging.get_logger(f"{name}.runtime").info(
+            f"stopped while a callback was running ({type(error).__name__}: {error})")
     finally:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if callable(close):
-                close()
-            node.destroy_node()
+        closed = _close(node, log)
         rclpy.try_shutdown()
-    return 0
+    return 0 if closed else 1
+
+
+def _close(node: Node | None, log) -> bool:
+    """The node's own ``close()`` (files consistent), then ``destroy_node``. A failure
+    of either is logged in one line and the other step still runs; returns whether both
+    succeeded."""
+    if node is None:
+        return True
+    ok = True
+    for step in (getattr(node, "close", None), node.destroy_node):
+        if not callable(step):
+            continue
+        try:
+            step()
+        except KeyboardInterrupt:  # a second Ctrl-C: stop closing, quietly
+            return False
+        except Exception as error:  # noqa: BLE001 - shutdown must not end in a traceback
+            ok = False
+            log.error(f"{getattr(step, '__name__', step)} failed during shutdown: "
+                      f"{type(error).__name__}: {error}")
+    return ok
