@@ -38,6 +38,7 @@ setup(
             "perturber = mixadv_ros.nodes.perturber:main",
             "learner = mixadv_ros.nodes.learner:main",
             "recorder = mixadv_ros.nodes.recorder:main",
+            "reindex = mixadv_ros.tools.reindex:main",
             "offline_learner = mixadv_ros.tools.offline:main",
             "bringup = mixadv_ros.tools.bringup:main",
             "graph_benchmark = mixadv_ros.tools.graph_benchmark:main",

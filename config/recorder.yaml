@@ -1,7 +1,9 @@
 # The recorder node (mixadv_ros.nodes.recorder): contract topics + /weights -> rosbag2.
+# `recorder --help` describes each parameter.
 /recorder:
   ros__parameters:
-    cells: ["/cell0"]             # namespaces of the cells to record
-    output: ""                    # bag directory to create; "" = ./rosbag2_<date>-<time>
+    cells: ["/cell0"]
+    output: ""
     storage: sqlite3              # sqlite3 | mcap
-    camera_stream: true           # also record camera/image_raw (every rendered frame)
+    camera_stream: true
+    flush_period: 0.5             # s; a SIGKILL loses about this much, then `reindex BAG`

@@ -76,9 +76,7 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
             extra[contract.TELEOP_WRENCH].publish(
                 contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
             assert spin_until(executor, lambda: 2 in live, 20.0), sorted(live)
-            # The learner is through; give the recorder (slower: it writes sqlite) time to
-            # write its queue before SIGINT, which ends it without draining.
-            spin_until(executor, lambda: False, 3.0)
+            # No pause: on SIGINT the recorder writes everything it has received first.
         stop(recorder)
         assert recorder.returncode == 0
     finally:
@@ -128,17 +126,10 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
     assert (tmp_path / "offline.data.safetensors").is_file()
 
 
-def test_config_file_and_offline_options():
-    import yaml
-
-    from mixadv_ros.nodes.recorder import _PARAMETERS, check_parameter
+def test_offline_options():
     from mixadv_ros.tools.offline import _parser, config_from_args
 
-    values = yaml.safe_load((ROOT / "config" / "recorder.yaml").read_text())
-    values = values["/recorder"]["ros__parameters"]
-    assert values == {name: default for name, (default, _) in _PARAMETERS.items()}
-    assert check_parameter("storage", "zip") and check_parameter("cells", [])
-    assert check_parameter("output", str(ROOT))  # exists: never overwritten
+    # The recorder's own settings: test_recorder_storage.py.
     args = _parser().parse_args(["bag", "--out", "x.safetensors", "--params-file",
                                  str(ROOT / "config" / "learner.yaml"), "--seed", "3",
                                  "--kind", "baseline"])

@@ -8,9 +8,20 @@ contract defines it, is stored as its offered QoS profile, so a replay republish
 latched topics latched. ``cmd_vel`` (``Twist`` or ``TwistStamped``) is recorded with
 the type its publisher offers, once one is discovered.
 
-The bag is closed (its ``metadata.yaml`` written) when the node shuts down; a recorder
-killed with SIGKILL leaves the messages but no metadata (``ros2 bag reindex`` restores
-it).
+What survives a stop:
+
+- SIGINT or SIGTERM: the node first takes and writes every message the middleware had
+  already received (it spins until no message has arrived for ``DRAIN_QUIET`` s, at
+  most ``DRAIN_LIMIT`` s; a second signal cuts that short), then closes the bag, which
+  writes its ``metadata.yaml``.
+- SIGKILL (or a crash, or a power cut of the process): every ``flush_period`` s the
+  storage is made whole on disk — sqlite3 commits its transaction, mcap closes its
+  chunk (with its message indexes) and flushes the file. A killed bag therefore keeps
+  everything received up to about ``flush_period`` s before the kill, but has no
+  ``metadata.yaml`` (and an mcap file has no summary): ``reindex BAG``
+  (``mixadv_ros.tools.reindex``, no ros2cli needed) rebuilds both, after which the
+  ``rosbags`` reader and ``ros2 bag`` open the bag. Plain ``sqlite3`` reads the killed
+  ``.db3`` as it is (it rolls back the unfinished transaction).
 
 ``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT [options]`` trains a
 learner from a bag instead (see ``mixadv_ros.tools.offline``).
@@ -18,12 +29,15 @@ learner from a bag instead (see ``mixadv_ros.tools.offline``).
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
@@ -33,6 +47,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 from rosbags.interfaces import (
+    Connection,
     Qos,
     QosDurability,
     QosHistory,
@@ -46,6 +61,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
 from mixadv_ros.graph import contract
+from mixadv_ros.graph.params import check_finite, declare_settings, setting
 from mixadv_ros.graph.runtime import run_node
 from mixadv_ros.graph.transitions import (
     ASSEMBLER_TOPICS,
@@ -69,12 +85,123 @@ GLOBAL_TOPICS: dict[str, tuple[type, QoSProfile]] = {
 CMD_VEL_TYPES = {"geometry_msgs/msg/Twist": Twist, "geometry_msgs/msg/TwistStamped": TwistStamped}
 STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
 
-_PARAMETERS: dict[str, tuple[object, str]] = {
-    "cells": (["/cell0"], "namespaces of the cells to record"),
-    "output": ("", "bag directory to create; '' = ./rosbag2_<date>-<time>"),
-    "storage": ("sqlite3", "sqlite3 or mcap"),
-    "camera_stream": (True, "also record camera/image_raw (every rendered frame)"),
-}
+#: The recorder's own reader history for reliable KEEP_LAST topics: deeper than the
+#: contract's, so a burst that arrives while the node is writing (or draining after a
+#: signal) is held, not overwritten, in the reader queue. The bag still stores the
+#: contract's QoS as the offered profile.
+RECORD_DEPTH = 1000
+#: After SIGINT/SIGTERM: drain until no message arrived for this long (s) ...
+DRAIN_QUIET = 0.3
+#: ... but for no longer than this (s).
+DRAIN_LIMIT = 10.0
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's parameters (``--help`` prints them)."""
+
+    cells: tuple[str, ...] = setting(("/cell0",), "namespaces of the cells to record")
+    output: str = setting("", "bag directory to create (never overwritten); "
+                              "'' = ./rosbag2_<date>-<time>")
+    storage: str = setting("sqlite3", "sqlite3 or mcap")
+    camera_stream: bool = setting(True, "also record camera/image_raw (every rendered frame)")
+    flush_period: float = setting(
+        0.5, "s between sqlite3 commits / closed mcap chunks: at most about this much "
+             "is lost when the recorder is killed with SIGKILL")
+
+    def __post_init__(self) -> None:
+        cells = (self.cells,) if isinstance(self.cells, str) else tuple(self.cells)
+        if not cells:
+            raise ValueError("cells must name at least one cell namespace")
+        object.__setattr__(self, "cells", tuple(normalise_namespace(c) for c in cells))
+        if len(set(self.cells)) != len(self.cells):
+            raise ValueError(f"cells has duplicates: {list(self.cells)}")
+        if self.storage not in STORAGES:
+            raise ValueError(f"storage must be one of {sorted(STORAGES)}, got {self.storage!r}")
+        if self.output and Path(self.output).expanduser().exists():
+            raise ValueError(f"output {self.output!r} exists; rosbag2 bags are never "
+                             f"overwritten")
+        check_finite("flush_period", self.flush_period, minimum=0.05, maximum=60.0)
+
+
+class DurableBagWriter:
+    """A ``rosbags`` rosbag2 writer whose storage file is made whole every
+    ``flush_period`` s, so that a killed process loses at most that much.
+
+    ``rosbags``' own writer keeps the whole sqlite3 bag in one open transaction and an
+    mcap bag's current chunk in memory until ``close``. This class commits the sqlite3
+    transaction, or closes the mcap chunk (writing its message indexes) and flushes the
+    file, whenever ``flush_period`` s have passed since the last time (checked on every
+    write and by :meth:`flush_due`, which the node calls from a timer). ``close``
+    writes the summary and ``metadata.yaml`` as ``rosbags`` does; after a kill,
+    ``mixadv_ros.tools.reindex`` writes them.
+
+    Parameters
+    ----------
+    path : the bag directory to create (must not exist)
+    storage : ``"sqlite3"`` or ``"mcap"``
+    flush_period : s between commits / closed chunks
+    """
+
+    def __init__(self, path: Path, storage: str, flush_period: float) -> None:
+        if storage not in STORAGES:
+            raise ValueError(f"storage must be one of {sorted(STORAGES)}, got {storage!r}")
+        self.path = Path(path)
+        self.storage = storage
+        self.flush_period = float(flush_period)
+        self._writer: Writer | None = Writer(self.path, version=Writer.VERSION_LATEST,
+                                             storage_plugin=STORAGES[storage])
+        self._writer.open()
+        self._unflushed = 0
+        self._last_flush = time.monotonic()
+        self.flushes = 0
+
+    @property
+    def closed(self) -> bool:
+        return self._writer is None
+
+    def add_connection(self, topic: str, msgtype: str, typestore, qos: Qos) -> Connection:
+        """Add a topic; its schema and channel reach the disk with the next flush."""
+        return self._require().add_connection(topic, msgtype, typestore=typestore,
+                                              offered_qos_profiles=[qos])
+
+    def write(self, connection: Connection, timestamp: int, data: bytes) -> None:
+        """Write one message (CDR bytes) received at ``timestamp`` ns."""
+        self._require().write(connection, timestamp, data)
+        self._unflushed += 1
+        self.flush_due()
+
+    def flush_due(self) -> None:
+        """Flush if ``flush_period`` s have passed since the last flush."""
+        if time.monotonic() - self._last_flush >= self.flush_period:
+            self.flush()
+
+    def flush(self) -> None:
+        """Make everything written so far whole on disk (a no-op if nothing is new)."""
+        self._last_flush = time.monotonic()
+        if not self._unflushed:
+            return
+        storage = self._require().storage
+        # rosbags' storage writers (pinned in requirements/base.txt) keep these handles;
+        # test_recorder_durability checks a killed bag of each storage.
+        if self.storage == "sqlite3":
+            storage.conn.commit()
+        else:
+            storage.close_chunk()
+            storage.bio.flush()
+        self._unflushed = 0
+        self.flushes += 1
+
+    def close(self) -> None:
+        """Close the bag: the storage's summary and ``metadata.yaml``."""
+        if self._writer is not None:
+            writer, self._writer = self._writer, None
+            writer.close()
+
+    def _require(self) -> Writer:
+        if self._writer is None:
+            raise RuntimeError(f"bag {self.path} is closed")
+        return self._writer
 
 
 def type_name(msg_type: type) -> str:
@@ -102,21 +229,14 @@ def bag_qos(profile: QoSProfile) -> Qos:
     )
 
 
-def check_parameter(name: str, value: object) -> str | None:
-    """Why ``value`` is not a valid ``name``, or None."""
-    if name == "cells":
-        if not value:
-            return "cells must name at least one cell namespace"
-        for cell in value:
-            try:
-                normalise_namespace(cell)
-            except ValueError as error:
-                return str(error)
-    if name == "storage" and value not in STORAGES:
-        return f"storage must be one of {sorted(STORAGES)}, got {value!r}"
-    if name == "output" and value and Path(value).expanduser().exists():
-        return f"output {value!r} exists; rosbag2 bags are never overwritten"
-    return None
+def record_qos(profile: QoSProfile) -> QoSProfile:
+    """The recorder's subscription QoS for a contract topic: the same policies, with a
+    reader history of at least ``RECORD_DEPTH`` for reliable KEEP_LAST topics."""
+    if (profile.reliability != ReliabilityPolicy.RELIABLE
+            or profile.history != HistoryPolicy.KEEP_LAST or profile.depth >= RECORD_DEPTH):
+        return profile
+    return QoSProfile(reliability=profile.reliability, history=profile.history,
+                      depth=RECORD_DEPTH, durability=profile.durability)
 
 
 class RecorderNode(Node):
@@ -124,50 +244,51 @@ class RecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__("recorder")
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description) in _PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description,
-                                                                      read_only=True))
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
-        self.cells = [normalise_namespace(c) for c in p["cells"]]
-        self.path = Path(p["output"]).expanduser() if p["output"] else Path(
+        self.settings: RecorderConfig = declare_settings(self, RecorderConfig)
+        s = self.settings
+        self.cells = list(s.cells)
+        self.path = Path(s.output).expanduser() if s.output else Path(
             time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
-        self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[p["storage"]])
-        self._writer.open()
+        self._bag = DurableBagWriter(self.path, s.storage, s.flush_period)
         self._last_stamp = 0
         self.counts: dict[str, int] = {}
         topics = {cell_topic(cell, relative): spec for cell in self.cells
                   for relative, spec in CELL_TOPICS.items()
-                  if p["camera_stream"] or relative != contract.CAMERA_IMAGE}
+                  if s.camera_stream or relative != contract.CAMERA_IMAGE}
         topics.update(GLOBAL_TOPICS)
         for topic, (msg_type, qos) in topics.items():
             self._record(topic, msg_type, qos)
         self._cmd_vel = {cell_topic(cell, contract.CMD_VEL) for cell in self.cells}
         self.create_timer(0.5, self._discover)
-        self.get_logger().info(f"recording {len(topics)} topics of {self.cells} to {self.path}")
-
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        for parameter in parameters:
-            reason = check_parameter(parameter.name, parameter.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=reason)
-        return SetParametersResult(successful=True)
+        # Flushes also happen on writes; the timer covers a quiet bag.
+        self.create_timer(min(0.25, s.flush_period / 2), self._bag.flush_due)
+        self._stopping = False
+        self._cut_drain_short = False
+        self._draining = False
+        self._stop = self.create_guard_condition(self._on_stop)
+        if threading.current_thread() is threading.main_thread():
+            # Replaces rclpy's handlers, which shut the context down at once and so
+            # lose what the middleware has received but the node not yet taken.
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(signum, self._on_signal)
+        self.get_logger().info(
+            f"recording {len(topics)} topics of {self.cells} to {self.path} "
+            f"({s.storage}, flushed every {s.flush_period:g} s)")
 
     def _record(self, topic: str, msg_type: type, qos: QoSProfile) -> None:
-        connection = self._writer.add_connection(
-            topic, type_name(msg_type), typestore=self._typestore,
-            offered_qos_profiles=[bag_qos(qos)])
+        connection = self._bag.add_connection(topic, type_name(msg_type), self._typestore,
+                                              bag_qos(qos))
         self.counts[topic] = 0
 
         def write(data: bytes) -> None:
             # Receive time, strictly increasing: the bag's order is the arrival order.
             stamp = max(self.get_clock().now().nanoseconds, self._last_stamp + 1)
             self._last_stamp = stamp
-            self._writer.write(connection, stamp, data)
+            self._bag.write(connection, stamp, data)
             self.counts[topic] += 1
 
-        self.create_subscription(msg_type, topic, write, qos, raw=True)
+        self.create_subscription(msg_type, topic, write, record_qos(qos), raw=True)
 
     def _discover(self) -> None:
         if not self._cmd_vel:
@@ -180,15 +301,61 @@ class RecorderNode(Node):
                     self._record(name, CMD_VEL_TYPES[known[0]], contract.EPISODE_QOS)
                     self.get_logger().info(f"recording {name} as {known[0]}")
 
+    def _on_signal(self, signum: int, _frame) -> None:
+        # A Python signal handler runs between two bytecodes, maybe inside a write: it
+        # only wakes the executor, whose guard-condition callback then ends the spin.
+        if self._stopping:
+            self._cut_drain_short = True
+            return
+        self._stopping = True
+        self.get_logger().info(f"{signal.Signals(signum).name}: draining, then closing "
+                               f"{self.path}")
+        self._stop.trigger()
+
+    def _on_stop(self) -> None:
+        if self._stopping and not self._draining:
+            # run_node treats it as Ctrl-C and calls close(), which drains.
+            raise KeyboardInterrupt
+
+    def drain(self, quiet: float = DRAIN_QUIET, limit: float = DRAIN_LIMIT) -> int:
+        """Take and write every message the middleware holds for this node: spin until
+        none has arrived for ``quiet`` s (at most ``limit`` s). Returns how many."""
+        if not self.context.ok():
+            return 0
+        self._draining = True
+        before = total = sum(self.counts.values())
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            deadline = time.monotonic() + limit
+            last_arrival = time.monotonic()
+            while not self._cut_drain_short and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+                now_total = sum(self.counts.values())
+                if now_total != total:
+                    total, last_arrival = now_total, time.monotonic()
+                elif time.monotonic() - last_arrival >= quiet:
+                    break
+        finally:
+            executor.remove_node(self)
+            executor.shutdown()
+        return total - before
+
     def close(self) -> None:
-        """Close the bag (writes its metadata)."""
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
-            total = sum(self.counts.values())
-            self.get_logger().info(f"wrote {total} messages on "
-                                   f"{sum(1 for c in self.counts.values() if c)} topics to "
-                                   f"{self.path}")
+        """Drain what was received, then close the bag (writes its metadata)."""
+        if self._bag.closed:
+            return
+        drained = self.drain()
+        self._bag.close()
+        total = sum(self.counts.values())
+        self.get_logger().info(
+            f"wrote {total} messages ({drained} drained after the stop) on "
+            f"{sum(1 for c in self.counts.values() if c)} topics to {self.path}")
+
+
+SUMMARY = ("Records every contract topic of the cells, and /weights, to a rosbag2. Killed "
+           "with SIGKILL, the bag keeps what was received up to flush_period s before; "
+           "`reindex BAG` then writes its metadata.yaml.")
 
 
 def main(args: list[str] | None = None) -> int:
@@ -198,7 +365,7 @@ def main(args: list[str] | None = None) -> int:
         from mixadv_ros.tools.offline import main as offline_main
 
         return offline_main([a for a in argv if a != "--offline"])
-    return run_node("recorder", RecorderNode, args)
+    return run_node("recorder", RecorderNode, args, settings=RecorderConfig, summary=SUMMARY)
 
 
 if __name__ == "__main__":
