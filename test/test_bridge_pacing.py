@@ -78,3 +78,53 @@ def test_the_bridge_waits_for_the_learner_and_goes_on_after_pace_timeout(tmp_pat
     text = log.read_text()
     assert "stamp +99" in text and "from this node's clock (max_clock_skew 300 s)" in text
     assert text.count("within pace_timeout = 4.0 s: going on without them") >= 1
+
+
+def _run_cell_against_slow_learner(tmp_path, ns: str, pace: bool, episodes: int):
+    """A cell (bridge + a planner that misses at once: grasp_failed, complete episodes)
+    against the real learner node slowed down (many updates per iteration, a queue of
+    one). Returns (complete episode keys, acknowledgements key -> frame_id)."""
+    bridge = launch("sim_bridge", ns, {"pace_to_learner": pace, "max_unlearned_episodes": 1,
+                                       "pace_timeout": 120.0, "max_episodes": episodes,
+                                       "min_subscribers": 2},
+                    log_path=tmp_path / f"bridge_{pace}.log")
+    learner = launch("learner", "", {"cells": [ns], "episodes_per_iteration": 2,
+                                     "updates_per_iteration": 60, "batch_size": 8,
+                                     "max_queued_transitions": 1,
+                                     "checkpoint": str(tmp_path / f"learner_{pace}.safetensors")},
+                     log_path=tmp_path / f"learner_{pace}.log")
+    complete: list[int] = []
+    acks: dict[int, str] = {}
+    try:
+        with ros_test_node(f"planner_{int(pace)}") as (node, executor):
+            qos = contract.EPISODE_QOS
+            grasp_pub = node.create_publisher(PoseStamped, f"{ns}/{contract.GRASP_COMMAND}",
+                                              qos)
+            node.create_subscription(
+                Image, f"{ns}/{contract.EPISODE_STATE}",
+                lambda m: grasp_pub.publish(contract.pose_to_msg(
+                    0.2, 0.2, 0.02, 0.0, m.header.stamp)), qos)
+            for topic in (contract.EPISODE_GRASP_FAILED, contract.EPISODE_WITHSTOOD,
+                          contract.EPISODE_SNATCHED):
+                node.create_subscription(Header, f"{ns}/{topic}",
+                                         lambda m: complete.append(episode_key(m.stamp)), qos)
+            node.create_subscription(
+                Header, f"{ns}/{EPISODE_LEARNED}",
+                lambda m: acks.__setitem__(episode_key(m.stamp), m.frame_id), LEARNED_QOS)
+            assert spin_until(executor, lambda: len(complete) >= episodes
+                              and all(k in acks for k in complete), 150.0), \
+                (len(complete), len(acks), (tmp_path / f"learner_{pace}.log").read_text()[-2000:])
+    finally:
+        stop(bridge, learner)
+    return complete, acks
+
+
+def test_paced_to_the_real_learner_no_complete_episode_is_lost(tmp_path):
+    episodes = 8
+    # Unpaced, the cell outruns the learner: episodes are dropped (and acknowledged so).
+    complete, acks = _run_cell_against_slow_learner(tmp_path, "/cell14", False, episodes)
+    assert any(acks[k].startswith("dropped: ") for k in complete), acks
+    # Paced, every complete episode is learned.
+    complete, acks = _run_cell_against_slow_learner(tmp_path, "/cell15", True, episodes)
+    assert len(complete) == episodes
+    assert [acks[k] for k in complete] == ["learned"] * episodes, acks
