@@ -3,6 +3,8 @@
   ros__parameters:
     seed: 0                       # run seed; the policy stream is role_seeds(seed)[1]
     num_patches: 128              # Ng candidate patches per grasp (paper: 128)
+    candidates: sampled           # sampled (paper, reported runs) | sampled_dense (same Ng
+                                  # centres on the 8 px grid, one dense pass) | dense
     exploration: after_failure    # after_failure (paper) | "off" (greedy) | epsilon
                                   # (quote "off": YAML reads a bare off as false)
     epsilon: 0.1                  # random-grasp probability under exploration=epsilon
@@ -12,3 +14,4 @@
     terminal_wait: 1.0            # s a state waits for the previous episode's terminal
     sync_timeout: 5.0             # s a state waits for its iteration's weights (sync_weights)
     debug_image: false            # publish ~/debug_image (state + chosen grasp)
+    max_clock_skew: 300.0         # s a state's stamp may be from this node's clock

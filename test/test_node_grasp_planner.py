@@ -2,6 +2,9 @@
 in-process policy would choose (same stamp, inside the image), hot-swaps valid weights,
 refuses broken ones with the reason and keeps planning, and drops bad images."""
 
+import re
+import time
+
 import numpy as np
 import torch
 from diagnostic_msgs.msg import DiagnosticArray
@@ -24,6 +27,14 @@ from mixadv_ros.seeding import role_seeds
 
 SEED = 7
 PATCHES = 32
+NS = 1_000_000_000
+# Episode stamps near this machine's clock: the planner refuses stamps more than
+# max_clock_skew (300 s) away from it.
+NOW = time.time_ns() // NS * NS
+
+
+def _episodes(count: int, seed: int, first_key: int = NOW - 20 * NS):
+    return make_episodes(count, seed=seed, first_key=first_key)
 
 
 def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
@@ -81,7 +92,7 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
             policy = GraspPolicy(reference, GraspPolicyConfig(num_patches=PATCHES))
             rng = np.random.default_rng(role_seeds(SEED)[1])
             sync_rng = np.random.default_rng(role_seeds(SEED)[1])
-            episodes = make_episodes(6, seed=3)
+            episodes = _episodes(6, seed=3)
 
             def send(episode, cell_pubs=pubs) -> None:
                 cell_pubs[contract.EPISODE_STATE].publish(
@@ -104,7 +115,7 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
                 cell_pubs[topic].publish(Header(stamp=stamp_from_key(episode.key)))
 
             # sync_weights (M = 1): episode e waits for the learner's iteration e weights.
-            first, second = make_episodes(2, seed=4)
+            first, second = _episodes(2, seed=4)
             send(first, sync_pubs)
             assert not spin_until(executor, lambda: first.key in sync_grasps, 1.0)
             weights.publish(contract.weights_to_msg(weights_blob(reference, 0, "mixed", 0)))
@@ -152,6 +163,24 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
             assert spin_until(executor, lambda: {episode_key(d.header.stamp) for d in debug}
                               >= {episodes[5].key}, 5.0)
             assert debug[-1].encoding == "rgb8" and debug[-1].height == 285
+            end(episodes[5], contract.EPISODE_WITHSTOOD)
+
+            # Issue 9: one state stamped 100,000 s in the future (or past) is refused and
+            # does not make the real states after it look stale.
+            future, = _episodes(1, seed=8, first_key=NOW + 100_000 * NS)
+            send(future)
+            wait_diagnostics("states_dropped", "2")
+            real, = _episodes(1, seed=9, first_key=episodes[5].key + NS)
+            plan(real, False)
+            end(real, contract.EPISODE_GRASP_FAILED)
+            past, = _episodes(1, seed=10, first_key=NOW - 100_000 * NS)
+            send(past)
+            wait_diagnostics("states_dropped", "3")
+            # The cell restarted with its clock 60 s back: followed, not dropped as stale.
+            restarted, = _episodes(1, seed=11, first_key=real.key - 60 * NS)
+            plan(restarted, True)
+            wait_diagnostics("clock_jumps", "1")
+            end(restarted, contract.EPISODE_WITHSTOOD)
 
             client = node.create_client(SetParameters, "/cell0/grasp_planner/set_parameters")
             assert client.wait_for_service(timeout_sec=5.0)
@@ -160,7 +189,7 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
             assert spin_until(executor, future.done, 5.0)
             result = future.result().results[0]
             assert not result.successful and "num_patches" in result.reason
-            wait_diagnostics("planned", "5")
+            wait_diagnostics("planned", "7")
         assert refused.wait(20) != 0
     finally:
         stop(planner, synced, refused)
@@ -168,17 +197,30 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
     assert "refused weights" in text and "truncated" in text
     assert "foreign weights" in text and "non-finite" in text
     assert "encoding 'mono8'" in text and "keeping the current weights" in text
+    assert re.search(r"stamp \+99\d{3}\.\d s from this node's clock", text)
+    assert re.search(r"stamp -100\d{3}\.\d s from this node's clock", text)
+    assert "clock jumped back" in text
+    assert "Traceback" not in text
     assert "exploration must be one of" in bad_log.read_text()
 
 
 def test_config_file_sets_every_parameter_at_its_default():
+    import dataclasses
+
+    import pytest
     import yaml
     from ros_harness import ROOT
 
-    from mixadv_ros.nodes.grasp_planner import _PARAMETERS, check_parameter
+    from mixadv_ros.nodes.grasp_planner import PlannerConfig
 
     values = yaml.safe_load((ROOT / "config" / "grasp_planner.yaml").read_text())
     values = values["/**/grasp_planner"]["ros__parameters"]
-    assert values == {name: default for name, (default, _, _) in _PARAMETERS.items()}
-    assert all(check_parameter(name, value) is None for name, value in values.items())
-    assert check_parameter("num_patches", 0) and check_parameter("terminal_wait", -1.0)
+    defaults = PlannerConfig()
+    assert values == {f.name: getattr(defaults, f.name) for f in dataclasses.fields(defaults)}
+    assert PlannerConfig(**values) == defaults
+    for bad, reason in (({"num_patches": 0}, "num_patches"),
+                        ({"terminal_wait": -1.0}, "terminal_wait"),
+                        ({"candidates": "all"}, "candidates must be one of"),
+                        ({"max_clock_skew": 0.0}, "max_clock_skew")):
+        with pytest.raises(ValueError, match=reason):
+            PlannerConfig(**bad)

@@ -20,6 +20,16 @@ queueing the state until they arrive: the graph then replays the in-process runn
 A state whose episode ends (e.g. aborted by the bridge's timeout) while it waits is
 dropped from the queue.
 
+Stamps: a state stamped more than ``max_clock_skew`` s from this node's clock is refused,
+so no single message can make every later state look stale; a stream of states that
+jumps back in time (a restarted simulation) is followed (``graph.stamps.EpisodeStampGate``).
+
+Candidates: ``candidates:=sampled`` scores the paper's Ng sampled patches one by one (the
+mode of the reported runs and of ``experiment``); ``sampled_dense`` draws the same Ng
+centres, moves each to the net's 8 px grid and scores them in one dense pass (same choice
+as patch mode among those centres, several times faster); ``dense`` scores the whole grid
+on the object.
+
 ``/weights`` (latched) hot-swaps W; a blob that is truncated, foreign (another format,
 or another architecture than this planner's net) or non-finite is refused with the
 reason logged, and the planner keeps planning with the weights it has.
@@ -30,12 +40,12 @@ from __future__ import annotations
 import math
 import time
 from collections import OrderedDict, deque
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header, UInt8MultiArray, UInt32
@@ -43,7 +53,9 @@ from std_msgs.msg import Header, UInt8MultiArray, UInt32
 from mixadv_ros.cell.camera import TopCamera
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key
+from mixadv_ros.graph.params import check_finite, declare_settings, setting
 from mixadv_ros.graph.runtime import REFUSED, run_node
+from mixadv_ros.graph.stamps import EpisodeStampGate, StampVerdict
 from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.learning.run import initial_net, weights_iteration
@@ -56,42 +68,61 @@ DEBUG_IMAGE = "~/debug_image"
 WEIGHTS_ITERATION = "~/weights_iteration"
 DIAGNOSTICS = "/diagnostics"
 DRAIN_PERIOD = 0.02  # s between checks of the queue while a state waits
+JUMP_THRESHOLD = 30.0  # s: states this much older than the newest are a clock jump
 _REMEMBERED = 256  # planned episodes kept to match late terminals
 
-_PARAMETERS: dict[str, tuple[object, str, bool]] = {  # name: default, description, read-only
-    "seed": (0, "run seed; the policy's stream is role_seeds(seed)[1]", True),
-    "num_patches": (128, "Ng: candidate patches scored per grasp", False),
-    "exploration": ("after_failure", "after_failure (paper) | off (greedy) | epsilon", False),
-    "epsilon": (0.1, "probability of a random grasp under exploration=epsilon", False),
-    "initial_weights": ("", "checkpoint to serve until /weights arrive; '' = fresh net "
-                        "from seed", True),
-    "sync_weights": (False, "plan episode e only with weights of iteration >= "
-                     "floor(e / episodes_per_iteration) from /weights", True),
-    "episodes_per_iteration": (10, "M of the learner (for sync_weights)", True),
-    "terminal_wait": (1.0, "s a state waits for the previous episode's terminal message",
-                      False),
-    "sync_timeout": (5.0, "sync_weights: s a state waits for its iteration's weights before "
-                     "it is planned with the weights at hand (an episode the learner lost "
-                     "must not stop the cell)", False),
-    "debug_image": (False, "publish ~/debug_image: the state with the chosen grasp", False),
-}
 
+@dataclass(frozen=True)
+class PlannerConfig:
+    """The grasp planner's parameters (``config/grasp_planner.yaml``); times in seconds."""
 
-def check_parameter(name: str, value: object) -> str | None:
-    """Why ``value`` is not a valid ``name``, or None."""
-    if name == "seed" and not (isinstance(value, int) and value >= 0):
-        return f"seed must be an int >= 0, got {value!r}"
-    if name == "episodes_per_iteration" and not (isinstance(value, int) and value >= 0):
-        return f"episodes_per_iteration must be an int >= 0, got {value!r}"
-    if name in ("terminal_wait", "sync_timeout") and not (
-            isinstance(value, float) and 0.0 <= value < math.inf):
-        return f"{name} must be a finite number of s >= 0, got {value!r}"
-    if name in ("num_patches", "exploration", "epsilon"):
-        try:
-            GraspPolicyConfig(**{name: value})
-        except ValueError as error:
-            return str(error)
-    return None
+    seed: int = setting(0, "run seed; the policy's stream is role_seeds(seed)[1]")
+    num_patches: int = setting(128, "Ng: candidate grasps scored per state", read_only=False)
+    candidates: str = setting("sampled", "sampled (the paper: Ng patches one by one; the "
+                              "reported runs) | sampled_dense (the same Ng centres moved to "
+                              "the net's 8 px grid, one dense pass) | dense (the whole grid on "
+                              "the object)", read_only=False)
+    exploration: str = setting("after_failure", "after_failure (paper) | off (greedy) | "
+                               "epsilon", read_only=False)
+    epsilon: float = setting(0.1, "probability of a random grasp under exploration=epsilon",
+                             read_only=False)
+    initial_weights: str = setting("", "checkpoint to serve until /weights arrive; '' = a "
+                                   "fresh net from seed")
+    sync_weights: bool = setting(False, "plan episode e only with weights of iteration >= "
+                                 "floor(e / episodes_per_iteration) from /weights")
+    episodes_per_iteration: int = setting(10, "M of the learner (for sync_weights)")
+    terminal_wait: float = setting(1.0, "s a state waits for the previous episode's terminal "
+                                   "message", read_only=False)
+    sync_timeout: float = setting(5.0, "sync_weights: s a state waits for its iteration's "
+                                  "weights before it is planned with the weights at hand (an "
+                                  "episode the learner lost must not stop the cell)",
+                                  read_only=False)
+    debug_image: bool = setting(False, "publish ~/debug_image: the state with the chosen "
+                                "grasp", read_only=False)
+    max_clock_skew: float = setting(300.0, "s a state's stamp may be from this node's clock; "
+                                    "farther ones are refused")
+
+    def __post_init__(self) -> None:
+        for name in ("seed", "episodes_per_iteration"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
+        for name in ("terminal_wait", "sync_timeout"):
+            check_finite(name, getattr(self, name), minimum=0.0)
+        if isinstance(self.max_clock_skew, bool) or not isinstance(
+                self.max_clock_skew, (int, float)) or not self.max_clock_skew > 0:
+            raise ValueError(f"max_clock_skew must be > 0 s, got {self.max_clock_skew!r}")
+        for name in ("sync_weights", "debug_image"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        if not isinstance(self.initial_weights, str):
+            raise ValueError(f"initial_weights must be a path, got {self.initial_weights!r}")
+        self.policy_config()  # raises ValueError naming num_patches, candidates, ...
+
+    def policy_config(self) -> GraspPolicyConfig:
+        """The policy's settings."""
+        return GraspPolicyConfig(num_patches=self.num_patches, candidates=self.candidates,
+                                 exploration=self.exploration, epsilon=self.epsilon)
 
 
 def draw_grasp(image: np.ndarray, grasp: Grasp) -> np.ndarray:
@@ -116,22 +147,16 @@ class GraspPlannerNode(Node):
 
     def __init__(self) -> None:
         super().__init__("grasp_planner")
-        self._ready = False
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description, read_only) in _PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=read_only))
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
-        self.net = initial_net(p["initial_weights"], p["seed"])
+        settings: PlannerConfig = declare_settings(self, PlannerConfig,
+                                                   on_change=self._on_settings)
+        self.settings = settings
+        self.net = initial_net(settings.initial_weights, settings.seed)
         self.net.eval()
-        self.policy = GraspPolicy(self.net, GraspPolicyConfig(
-            num_patches=p["num_patches"], exploration=p["exploration"], epsilon=p["epsilon"]))
-        self.rng = np.random.default_rng(role_seeds(p["seed"])[1])
-        self.sync = bool(p["sync_weights"]) and p["episodes_per_iteration"] > 0
-        self.episodes_per_iteration = p["episodes_per_iteration"]
-        self.terminal_wait = p["terminal_wait"]
-        self.sync_timeout = p["sync_timeout"]
-        self.debug = p["debug_image"]
+        self.policy = GraspPolicy(self.net, settings.policy_config())
+        self.rng = np.random.default_rng(role_seeds(settings.seed)[1])
+        self.sync = settings.sync_weights and settings.episodes_per_iteration > 0
+        self.episodes_per_iteration = settings.episodes_per_iteration
+        self.gate = EpisodeStampGate(settings.max_clock_skew, JUMP_THRESHOLD)
         self.weights_iteration: int | None = None  # of the last /weights taken
         self._queue: deque[tuple[int, Image, float]] = deque()  # key, state, arrival
         self._planned: OrderedDict[int, bool] = OrderedDict()  # key -> terminal arrived
@@ -143,7 +168,7 @@ class GraspPlannerNode(Node):
         self._info: CameraInfo | None = None
         self._pose: PoseStamped | None = None
         self.counters = {"planned": 0, "states_dropped": 0, "weights_taken": 0,
-                         "weights_refused": 0}
+                         "weights_refused": 0, "clock_jumps": 0}
         self.last_refusal = ""
         self._grasp_pub = self.create_publisher(PoseStamped, contract.GRASP_COMMAND,
                                                 contract.EPISODE_QOS)
@@ -164,37 +189,19 @@ class GraspPlannerNode(Node):
                                  contract.LATCHED_QOS)
         self.create_timer(DRAIN_PERIOD, self._drain)
         self.create_timer(1.0, self._publish_diagnostics)
-        self._ready = True
-        source = p["initial_weights"] or f"a fresh net (seed {p['seed']})"
+        source = settings.initial_weights or f"a fresh net (seed {settings.seed})"
+        config = self.policy.config
         self.get_logger().info(
-            f"serving {source}; exploration {self.policy.config.exploration.value}, "
-            f"{self.policy.config.num_patches} patches"
+            f"serving {source}; exploration {config.exploration.value}, "
+            f"{config.num_patches} {config.candidates.value} candidates"
             + (f", sync with the learner every {self.episodes_per_iteration} episodes"
                if self.sync else ""))
 
     # ------------------------------------------------------------------ parameters
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        for parameter in parameters:
-            if parameter.name in _PARAMETERS:
-                reason = check_parameter(parameter.name, parameter.value)
-                if reason:
-                    return SetParametersResult(successful=False, reason=reason)
-        if self._ready:
-            values = {p.name: p.value for p in parameters}
-            config = self.policy.config
-            changes = {k: values[k] for k in ("num_patches", "exploration", "epsilon")
-                       if k in values}
-            if changes:
-                fields = {"num_patches": config.num_patches, "epsilon": config.epsilon,
-                          "exploration": config.exploration, **changes}
-                try:
-                    self.policy.config = GraspPolicyConfig(**fields)
-                except ValueError as error:
-                    return SetParametersResult(successful=False, reason=str(error))
-            self.terminal_wait = values.get("terminal_wait", self.terminal_wait)
-            self.sync_timeout = values.get("sync_timeout", self.sync_timeout)
-            self.debug = values.get("debug_image", self.debug)
-        return SetParametersResult(successful=True)
+    def _on_settings(self, settings: PlannerConfig) -> None:
+        """A change of a dynamic parameter, already validated by PlannerConfig."""
+        self.settings = settings
+        self.policy.config = settings.policy_config()
 
     # ------------------------------------------------------------------ inputs
     def _on_camera_info(self, msg: CameraInfo) -> None:
@@ -216,9 +223,20 @@ class GraspPlannerNode(Node):
     def _on_state(self, msg: Image) -> None:
         key = episode_key(msg.header.stamp)
         name = _name(key)
-        if key <= self._last_key or any(k == key for k, _, _ in self._queue):
-            self._drop_state(f"state {name}: stale or duplicate stamp")
+        if any(k == key for k, _, _ in self._queue):
+            self._drop_state(f"state {name}: duplicate stamp")
             return
+        now = self.get_clock().now().nanoseconds
+        verdict = self.gate.check(key, now)
+        if not verdict.admitted:
+            self._drop_state(f"state {name}: {self.gate.describe(verdict, key, now)}")
+            return
+        if verdict is StampVerdict.CLOCK_JUMP:
+            # The cell restarted: the episodes before the jump will not end any more.
+            self.counters["clock_jumps"] += 1
+            self.get_logger().warning(f"state {name}: {self.gate.describe(verdict, key, now)}")
+            self._waiting_for = None
+            self._last_key = -1
         size = None if self._info is None else (self._info.height, self._info.width)
         try:
             contract.image_from_msg(msg, size)
@@ -273,20 +291,21 @@ class GraspPlannerNode(Node):
             if self._camera is None:
                 return
             if self._waiting_for is not None:
-                if time.monotonic() - arrived < self.terminal_wait:
+                if time.monotonic() - arrived < self.settings.terminal_wait:
                     return
                 self.get_logger().warning(
                     f"no terminal message for episode {_name(self._waiting_for)} after "
-                    f"{self.terminal_wait:g} s: planning {_name(key)} with previous_failed="
-                    f"{self._previous_failed}")
+                    f"{self.settings.terminal_wait:g} s: planning {_name(key)} with "
+                    f"previous_failed={self._previous_failed}")
                 self._waiting_for = None
             if self.sync:
                 needed = self._learnable_done // self.episodes_per_iteration
                 if self.weights_iteration is None or self.weights_iteration < needed:
-                    if time.monotonic() - arrived < self.sync_timeout:
+                    if time.monotonic() - arrived < self.settings.sync_timeout:
                         return
                     self.get_logger().warning(
-                        f"no weights of iteration {needed} after {self.sync_timeout:g} s: "
+                        f"no weights of iteration {needed} after "
+                        f"{self.settings.sync_timeout:g} s: "
                         f"planning {_name(key)} with those of iteration "
                         f"{self.weights_iteration} (did the learner lose an episode?)")
             self._queue.popleft()
@@ -313,7 +332,7 @@ class GraspPlannerNode(Node):
             f"episode {_name(key)}: grasp (u {grasp.u:.0f}, v {grasp.v:.0f}, "
             f"theta {math.degrees(grasp.theta):.0f} deg) p={grasp.probability:.3f}"
             + (" explored" if grasp.explored else ""))
-        if self.debug:
+        if self.settings.debug_image:
             self._debug_pub.publish(contract.image_to_msg(draw_grasp(image, grasp),
                                                           msg.header.stamp))
 
@@ -343,8 +362,8 @@ def _name(key: int) -> str:
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros grasp_planner``."""
     torch.set_num_threads(1)  # several nodes share a few cores
-    return run_node("grasp_planner", GraspPlannerNode, args,
-                    (*REFUSED, CheckpointError))
+    return run_node("grasp_planner", GraspPlannerNode, args, (*REFUSED, CheckpointError),
+                    settings=PlannerConfig, summary=__doc__.split("\n\n")[0])
 
 
 if __name__ == "__main__":
