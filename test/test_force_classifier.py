@@ -198,3 +198,37 @@ def test_held_configuration_may_be_a_policy_grasp() -> None:
         BEFORE, AFTER, grasp, grasp, _brightness_predictor, False, np.random.default_rng(0)
     )
     assert result.label is ForceLabel.COLLABORATIVE
+
+
+def test_tolerance_forgives_a_fall_within_the_noise_only():
+    from mixadv_ros.learning.force_classifier import classify_force
+
+    def falling_by(amount):
+        def predict(image, u, v, theta):
+            return np.full(len(u), 0.5 - (amount if image[0, 0, 0] == 160 else 0.0))
+        return predict
+
+    rng = np.random.default_rng(0)
+    small = classify_force(BEFORE, AFTER, HELD, HELD, falling_by(0.01), False, rng,
+                           tolerance=0.02)
+    assert small.label is ForceLabel.COLLABORATIVE
+    large = classify_force(BEFORE, AFTER, HELD, HELD, falling_by(0.05), False, rng,
+                           tolerance=0.02)
+    assert large.label is ForceLabel.ADVERSARIAL
+    printed = classify_force(BEFORE, AFTER, HELD, HELD, falling_by(0.01), False, rng)
+    assert printed.label is ForceLabel.ADVERSARIAL  # R(s++) >= R(s+) as printed
+    with pytest.raises(ValueError, match="not both"):
+        classify_force(BEFORE, AFTER, HELD, HELD, falling_by(0.0), False, rng,
+                       min_gain=0.0, tolerance=0.1)
+
+
+def test_rescale_lifted_shrinks_about_the_image_centre_and_moves_the_grasp_with_it():
+    from mixadv_ros.learning.force_classifier import rescale_lifted
+
+    image = np.zeros((101, 101, 3), np.uint8)
+    image[50, 80] = 255  # 30 px right of the centre (50, 50)
+    small, held = rescale_lifted(image, np.array([80.0, 50.0, 0.3]), 1.5)
+    assert held == pytest.approx([70.0, 50.0, 0.3])
+    assert np.unravel_index(np.argmax(small[:, :, 0]), small.shape[:2]) == (50, 70)
+    with pytest.raises(ValueError, match="magnification"):
+        rescale_lifted(image, held, 0.0)

@@ -90,6 +90,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     predict = policy.predict_rewards
     rows: list[dict] = []
     lifted_rows: list[tuple[float, float, float]] = []
+    null_deltas: dict[str, list[float]] = {"paper": [], "rescaled": []}
     start = time.perf_counter()
     for k in range(episodes):
         kind = agents[k % len(agents)]
@@ -109,6 +110,15 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
                                          magnification)
             r_lift_scaled = float(predict(small, pose[:1], pose[1:2], pose[2:])[0])
             lifted_rows.append((r_table, r_lift, r_lift_scaled))
+            # The CNN's own noise on an unchanged grasp: hold still (a zero push of the
+            # same duration) and compare s+ with the new view, sample by sample.
+            still = cell.perturb(np.zeros(2))
+            if not still.held:
+                continue
+            null_rng = np.random.default_rng(seed * 7919 + k)
+            for key, m in (("paper", None), ("rescaled", magnification)):
+                null_deltas[key].extend(_sample_deltas(
+                    predict, lifted, still.image, held, still.held_after, null_rng, m))
             force = made[kind].act(rng, cell.lever_arm(), scale)
             lever = float(np.hypot(*cell.lever_arm()))
             perturbed = apply_force(cell, force)
@@ -135,6 +145,13 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             row.update(robustness_before=before, robustness_after=after,
                        true_label=("collaborative" if not moved or after >= before
                                    else "adversarial"))
+            vote_rng = np.random.default_rng(seed * 1000 + k)
+            row["deltas_paper"] = _sample_deltas(predict, lifted, perturbed.image, held,
+                                                 perturbed.held_after, vote_rng, None)
+            vote_rng = np.random.default_rng(seed * 1000 + k)
+            row["deltas_rescaled"] = _sample_deltas(predict, lifted, perturbed.image, held,
+                                                    perturbed.held_after, vote_rng,
+                                                    magnification)
             for i, variant in enumerate(VARIANTS):
                 result = classify_force(
                     lifted, perturbed.image, (held.u, held.v, held.theta),
@@ -149,16 +166,71 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
         rows.append(row)
     seconds = time.perf_counter() - start
     out.mkdir(parents=True, exist_ok=True)
-    keys = sorted({key for row in rows for key in row}, key=lambda s: (s[0] == "v", s))
+    keys = sorted({key for row in rows for key in row if not key.startswith("deltas")},
+                  key=lambda s: (s[0] == "v", s))
     with open(out / "forces.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, keys)
+        writer = csv.DictWriter(handle, keys, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
     report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
                      np.array(lifted_rows), seconds)
+    report += _tolerance_report(rows, null_deltas)
     (out / "probe.md").write_text(report)
     cell.close()
     return out / "probe.md"
+
+
+def _sample_deltas(predict, image_a, image_b, held_a, held_b, rng: np.random.Generator,
+                   magnification: float | None, num_samples: int = 17,
+                   sigma_px: float = 9.0) -> list[float]:
+    """Per-sample R(s_b) - R(s_a) of the vote's samples (same draws in both views)."""
+    a = np.array([held_a.u, held_a.v, held_a.theta])
+    b = np.array([held_b.u, held_b.v, held_b.theta])
+    if magnification is not None:
+        image_a, a = rescale_lifted(image_a, a, magnification)
+        image_b, b = rescale_lifted(image_b, b, magnification)
+    noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, 0.0])
+    size = image_a.shape[1] - 1.0, image_a.shape[0] - 1.0
+
+    def rewards(image, pose):
+        points = pose + noise
+        return predict(image, np.clip(points[:, 0], 0, size[0]),
+                       np.clip(points[:, 1], 0, size[1]), points[:, 2])
+
+    return list(rewards(image_b, b) - rewards(image_a, a))
+
+
+def _tolerance_report(rows: list[dict], null: dict[str, list[float]]) -> str:
+    """Votes with a tolerance t = the 95th percentile of |R(s+') - R(s+)| of an
+    unchanged grasp (zero push), against intent and the true change."""
+    held = [r for r in rows if not r["snatched"]]
+    helps = np.array([r["intent"] == Intent.COLLABORATIVE.value for r in held])
+    attacks = np.array([r["intent"] == Intent.ADVERSARIAL.value for r in held])
+    truth = np.array([r.get("true_label") for r in held])
+    lines = ["## Noise of an unchanged grasp, and the vote with a tolerance", "",
+             "| view | null samples | sd of R(s+') - R(s+) | t = q95 of abs | "
+             "rule | helps vs intent | attacks vs intent | true collab. | true adv. |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for key in ("paper", "rescaled"):
+        deltas = np.abs(np.array(null[key]))
+        if not len(deltas) or not held:
+            continue
+        t = float(np.quantile(deltas, 0.95))
+        for name, tol in (("R(s++) >= R(s+)", 0.0), (f"R(s++) >= R(s+) - {t:.3f}", t)):
+            label = np.array(["collaborative"
+                              if np.sum(np.array(r[f"deltas_{key}"]) >= -tol) * 2 >
+                              len(r[f"deltas_{key}"]) else "adversarial" for r in held])
+            cells = []
+            for mask, want in ((helps, "collaborative"), (attacks, "adversarial"),
+                               (truth == "collaborative", "collaborative"),
+                               (truth == "adversarial", "adversarial")):
+                cells.append(f"{np.mean(label[mask] == want):.2f} ({int(mask.sum())})"
+                             if mask.any() else "- (0)")
+            lines.append(f"| {key} | {len(deltas)} | {np.std(null[key]):.3f} | {t:.3f} | "
+                         f"{name} | " + " | ".join(cells) + " |")
+    lines += ["", "The null push (zero force, same duration) is played before the agent's "
+              "force in every probe episode; the tolerance never sees an intent.", ""]
+    return "\n".join(lines)
 
 
 def _col(rows: list[dict], key: str) -> np.ndarray:

@@ -117,6 +117,10 @@ class LearnerConfig:
     # CNN sees the held object at the scale it learnt on; None or 1 = the paper's
     # unscaled lifted views. See force_classifier.rescale_lifted.
     vote_rescale: float | None = None
+    # None: none. A number t: a vote is collaborative if R(s++) >= R(s+) - t, i.e. only a
+    # fall of the predicted reward beyond the CNN's noise on an unchanged grasp is
+    # adversarial (force_classifier.classify_force). Not with vote_min_gain.
+    vote_tolerance: float | None = None
     # Which rule labels a force the object survived (snatched forces are adversarial by
     # rule in every variant): "vote" (Algorithm 1's vote with the vote_* options),
     # "intent_oracle" (collaborative iff the agent meant to help), "true_change_oracle"
@@ -140,6 +144,10 @@ class LearnerConfig:
         if self.vote_rescale is not None and not (np.isfinite(self.vote_rescale)
                                                   and self.vote_rescale > 0):
             raise ValueError(f"vote_rescale must be None or > 0, got {self.vote_rescale}")
+        if self.vote_tolerance is not None and not self.vote_tolerance >= 0:
+            raise ValueError(f"vote_tolerance must be None or >= 0, got {self.vote_tolerance}")
+        if self.vote_tolerance is not None and self.vote_min_gain is not None:
+            raise ValueError("LearnerConfig: give vote_min_gain or vote_tolerance, not both")
 
 
 class ReplayData:
@@ -231,7 +239,8 @@ class Learner:
                                              self.config.vote_samples,
                                              self.config.vote_sigma_px,
                                              min_gain=self.config.vote_min_gain,
-                                             rescale=self.config.vote_rescale)
+                                             rescale=self.config.vote_rescale,
+                                             tolerance=self.config.vote_tolerance)
         self._always = AlwaysAdversarial()
 
     def fork(self, kind: str) -> Learner:

@@ -173,6 +173,7 @@ def classify_force(
     sigma_theta: float = DEFAULT_SIGMA_THETA,
     min_gain: float | None = None,
     rescale: float | None = None,
+    tolerance: float | None = None,
 ) -> ForceClassification:
     """Label the second agent's force as adversarial or collaborative (Algorithm 1, l. 9-17).
 
@@ -210,6 +211,13 @@ def classify_force(
         (:func:`rescale_lifted`), so the held object appears at the scale of the table
         views the CNN learnt on; sigma_px is then in those table-scale pixels.
 
+    tolerance
+        ``None``: no tolerance. A number t >= 0: a sample votes collaborative if
+        R_{s++} >= R_{s+} - t: a force counts as adversarial only if it lowered the
+        predicted reward by more than the CNN's own noise on an unchanged grasp (without
+        it, a force that changes nothing is a coin toss between rendering noise of either
+        sign). Cannot be combined with ``min_gain``.
+
     Returns
     -------
     ForceClassification
@@ -236,7 +244,11 @@ def classify_force(
     noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, sigma_theta])
     rewards_before = _predict(predict, image_before, before + noise, "s+")
     rewards_after = _predict(predict, image_after, after + noise, "s++")
-    if min_gain is None:
+    if tolerance is not None and min_gain is not None:
+        raise ValueError("give min_gain or tolerance, not both")
+    if tolerance is not None:
+        raised = rewards_after >= rewards_before - tolerance
+    elif min_gain is None:
         raised = rewards_after >= rewards_before
     else:
         raised = rewards_after > rewards_before + min_gain
@@ -272,7 +284,7 @@ class VotingForceClassifier:
     ----------
     predict
         Predicted reward R_s(a), e.g. ``reward_predictor(policy)``.
-    num_samples, sigma_px, sigma_theta, min_gain, rescale
+    num_samples, sigma_px, sigma_theta, min_gain, rescale, tolerance
         See :func:`classify_force`.
     """
 
@@ -284,6 +296,7 @@ class VotingForceClassifier:
         sigma_theta: float = DEFAULT_SIGMA_THETA,
         min_gain: float | None = None,
         rescale: float | None = None,
+        tolerance: float | None = None,
     ) -> None:
         if not callable(predict):
             raise TypeError(f"predict must be callable, got {type(predict).__name__}")
@@ -298,6 +311,11 @@ class VotingForceClassifier:
         if rescale is not None and not (np.isfinite(rescale) and rescale > 0):
             raise ValueError(f"rescale must be None or a finite number > 0, got {rescale!r}")
         self.rescale = rescale
+        if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
+            raise ValueError(f"tolerance must be None or a finite number >= 0, got {tolerance!r}")
+        if tolerance is not None and min_gain is not None:
+            raise ValueError("give min_gain or tolerance, not both")
+        self.tolerance = tolerance
 
     def __call__(
         self,
@@ -322,6 +340,7 @@ class VotingForceClassifier:
             sigma_theta=self.sigma_theta,
             min_gain=self.min_gain,
             rescale=self.rescale,
+            tolerance=self.tolerance,
         )
 
 

@@ -1,0 +1,53 @@
+"""The role agents in the cell's physics: a help does not harm, an attack harms."""
+
+import math
+
+import numpy as np
+
+from mixadv_ros.cell.cell import ObjectPose, RobotCell
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.cell.objects import resolve_object
+from mixadv_ros.experiment.episodes import apply_force, in_hand_motion
+from mixadv_ros.learning.agents import AdversarialAgent, CollaborativeAgent
+
+SCALE = resolve_object("bar").force_scale
+
+
+def _fragile_bar_grasp(cell: RobotCell, offset: float, yaw: float) -> bool:
+    """Grasp the bar across its axis, ``offset`` metres from its centre of mass."""
+    pose = ObjectPose(0.01, -0.01, 0.0, yaw)
+    cell.reset("bar", pose=pose)
+    u, v = cell.camera.world_to_pixel(pose.x + offset * math.cos(yaw),
+                                      pose.y + offset * math.sin(yaw), 0.02)
+    return cell.grasp(u, v, (yaw + math.pi / 2) % math.pi).pre_success
+
+
+def _outcomes(agent, seeds: range) -> list[tuple[bool, float, float]]:
+    """(snatched, lever arm change m, in-hand displacement px) per seeded episode."""
+    cell = RobotCell(render=False)
+    out = []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        assert _fragile_bar_grasp(cell, 0.05 + 0.02 * rng.random(), rng.uniform(-0.7, 0.7))
+        lever = float(np.linalg.norm(cell.lever_arm()))
+        before = cell.held_grasp_on_table()
+        result = apply_force(cell, agent.act(rng, cell.lever_arm(), SCALE))
+        if not result.held:
+            out.append((True, math.nan, math.nan))
+            continue
+        shift, _ = in_hand_motion(before, cell.held_grasp_on_table())
+        out.append((False, float(np.linalg.norm(cell.lever_arm())) - lever, shift))
+    cell.close()
+    return out
+
+
+def test_a_help_on_a_fragile_bar_grasp_never_snatches_nor_moves_it_away():
+    outcomes = _outcomes(CollaborativeAgent(ForceRange()), range(8))
+    assert not any(snatched for snatched, _, _ in outcomes)
+    assert all(change <= 1e-3 for _, change, _ in outcomes)  # never away from the centre
+
+
+def test_an_attack_on_a_fragile_bar_grasp_snatches_or_twists_it_in_most_episodes():
+    outcomes = _outcomes(AdversarialAgent(ForceRange()), range(8))
+    harmed = [snatched or shift > 3.0 for snatched, _, shift in outcomes]
+    assert sum(harmed) >= 6

@@ -1,0 +1,28 @@
+"""The probe command writes its tables and one CSV row per force."""
+
+import csv
+
+import torch
+
+from mixadv_ros.experiment.probe import VARIANTS, main
+from mixadv_ros.learning.checkpoints import save_checkpoint
+from mixadv_ros.learning.grasp_net import GraspNet
+
+
+def test_probe_writes_tables_and_a_row_per_force(tmp_path):
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    out = tmp_path / "probe"
+    assert main(["--weights", str(weights), "--object", "bar", "--episodes", "12",
+                 "--agents", "person", "adversarial", "--label-trials", "1",
+                 "--out", str(out)]) == 0
+    text = (out / "probe.md").read_text()
+    for heading in ("Same configuration on the table", "Agents", "Vote on held forces"):
+        assert heading in text
+    rows = list(csv.DictReader(open(out / "forces.csv")))
+    assert rows and {r["agent"] for r in rows} <= {"person", "adversarial"}
+    held = [r for r in rows if r["snatched"] == "False"]
+    for r in held:
+        assert r["v0_label"] in ("collaborative", "adversarial")
+        assert 0 <= int(r[f"v{len(VARIANTS) - 1}_votes"]) <= 17
