@@ -19,7 +19,11 @@ setup(
     ],
     # ROS 2 (rclpy, messages) comes from the system or from requirements/standalone.txt;
     # it is deliberately not an install requirement.
-    install_requires=["numpy", "mujoco", "opencv-python-headless", "scipy", "tqdm", "PyYAML"],
+    # The names of requirements/base.txt (which pins them); test_dependencies checks both
+    # against what the code imports.
+    install_requires=["mujoco", "numpy", "opencv-python-headless", "torch", "safetensors",
+                      "rosbags", "scipy", "statsmodels", "pandas", "matplotlib", "tqdm",
+                      "PyYAML"],
     zip_safe=False,
     maintainer="mixadv_ros maintainers",
     maintainer_email="maintainers@mixadv-ros.invalid",
