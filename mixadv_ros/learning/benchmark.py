@@ -1,26 +1,37 @@
-"""Benchmark of the learning code: planner latency (Ng = 128 patches x Na = 18 angles in
-patch mode, and the dense fully convolutional pass), the force-classification vote, and
-one training update of W.
+"""Benchmark of the learning code, every figure beside its baseline in the same process.
 
-    python -m mixadv_ros.learning.benchmark --threads 2
+* planner: one greedy decision of ``GraspPolicy.act`` with Ng = 128 candidates x Na = 18
+  angles, patch mode (``candidates=sampled``, the paper, the reported runs) beside
+  ``sampled_dense`` (the same 128 centres on the net's 8 px grid, one dense pass);
+  median, p95 and their ratio;
+* the force-classification vote (17 grasp samples, R(s+) and R(s++));
+* one training step of W at batch 64: float32 (the default) and the bfloat16 autocast
+  fast path, beside the layout W was trained in before (NCHW input, conv -> ReLU -> pool),
+  plus what the prior's 600 steps cost with each; and how far bfloat16 is from float32
+  (max |output difference| and the loss trajectory of the same steps).
+
+    python -m mixadv_ros.learning.benchmark --threads 1
+
+Ratios are the figures to compare across machines: absolute times move with the load.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import logging
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 
-from mixadv_ros.cell.cell import RobotCell
-from mixadv_ros.experiment.protocol import ExperimentConfig
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
-from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.grasp_net import GraspNet, extract_patches, preprocess
 from mixadv_ros.learning.policy import (
     CandidateMode,
     ExplorationRule,
@@ -32,55 +43,199 @@ from mixadv_ros.learning.rewards import robot_reward
 
 log = logging.getLogger(__name__)
 
+PRIOR_STEPS = 600  # the updates of the reward prior in the paper profile
+BATCH = 64
 
-def _median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up
+
+def _timed(fn: Callable[[], object], repeats: int) -> dict[str, float]:
+    fn()  # warm-up (oneDNN picks its kernels on the first call)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(1000 * (time.perf_counter() - start))
-    return statistics.median(times)
+    times.sort()
+    return {"median_ms": statistics.median(times),
+            "p95_ms": times[min(len(times) - 1, int(round(0.95 * (len(times) - 1))))]}
 
 
-def run(threads: int, repeats: int) -> dict[str, float]:
+def _interleaved(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, dict]:
+    """Time each function ``repeats`` times, taking turns, so that a change of the
+    machine's load hits every variant alike."""
+    for fn in fns.values():
+        fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(1000 * (time.perf_counter() - start))
+    out = {}
+    for name, values in times.items():
+        values.sort()
+        out[name] = {"median_ms": statistics.median(values),
+                     "p95_ms": values[min(len(values) - 1,
+                                          int(round(0.95 * (len(values) - 1))))]}
+    return out
+
+
+def state_image(seed: int = 0) -> np.ndarray:
+    """A rendered state of the round nut (MuJoCo cell, EGL)."""
+    from mixadv_ros.cell.cell import RobotCell
+
+    cell = RobotCell(render=True)
+    try:
+        return cell.reset("round_nut", seed=seed)
+    finally:
+        cell.close()
+
+
+def _previous_layout(net: GraspNet) -> Callable[[torch.Tensor], torch.Tensor]:
+    """W as it was computed before: NCHW input, conv -> ReLU -> pool (the same function)."""
+    reference = copy.deepcopy(net)
+    stages = [reference.features[i:i + 3] for i in range(0, len(reference.features), 3)]
+    features = nn.Sequential(*(layer for conv, pool, relu in stages
+                               for layer in (conv, relu, pool)))
+
+    def forward(x: torch.Tensor) -> torch.Tensor:
+        return reference.classifier(features(x.contiguous())).flatten(1)
+
+    forward.parameters = reference.parameters  # type: ignore[attr-defined]
+    return forward
+
+
+def _training_data(image: np.ndarray, net: GraspNet, count: int = 512):
+    rng = np.random.default_rng(0)
+    centres = np.stack([rng.uniform(60, 220, count), rng.uniform(60, 220, count)], axis=1)
+    patches = extract_patches(image, centres, net.patch_size)
+    angles = rng.integers(0, net.num_angles, count)
+    targets = rng.integers(0, 2, count).astype(np.float32)
+    return patches, angles, targets
+
+
+def _step_fn(forward, parameters, data, precision: str, seed: int = 0):
+    """One Adam step at batch 64 on a fixed stream of batches, as Learner.update does."""
+    patches, angles, targets = data
+    optimizer = torch.optim.Adam(parameters, lr=1e-3, weight_decay=1e-4)
+    generator = torch.Generator().manual_seed(seed)
+    rows = torch.arange(BATCH)
+    losses: list[float] = []
+
+    def step() -> None:
+        index = torch.randint(len(targets), (BATCH,), generator=generator).numpy()
+        x = preprocess(patches[index])
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16"):
+            logits = forward(x)
+        loss = nn.functional.binary_cross_entropy_with_logits(
+            logits[rows, torch.from_numpy(angles[index])].float(),
+            torch.from_numpy(targets[index]))
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+
+    step.losses = losses  # type: ignore[attr-defined]
+    return step
+
+
+def run(threads: int, repeats: int) -> dict[str, object]:
+    """All figures; see the module docstring."""
     torch.set_num_threads(threads)
     torch.manual_seed(0)
-    net = GraspNet(ExperimentConfig().net)
-    cell = RobotCell(render=True)
-    image = cell.reset("round_nut", seed=0)
-    cell.close()
-    rng = np.random.default_rng(0)
-    patch = GraspPolicy(net, GraspPolicyConfig(num_patches=128, exploration=ExplorationRule.OFF))
-    dense = GraspPolicy(net, GraspPolicyConfig(candidates=CandidateMode.DENSE,
-                                               exploration=ExplorationRule.OFF))
-    learner = Learner(net, LearnerConfig(batch_size=64))
-    for k in range(256):
-        pose = GraspPose(float(rng.uniform(60, 220)), float(rng.uniform(60, 220)), 0.3 * k)
-        learner.record(image, pose, robot_reward(bool(k % 2), None))
+    net = GraspNet()
+    net.eval()
+    image = state_image()
+    off = ExplorationRule.OFF
+    patch = GraspPolicy(net, GraspPolicyConfig(num_patches=128, exploration=off))
+    dense = GraspPolicy(net, GraspPolicyConfig(num_patches=128, exploration=off,
+                                               candidates=CandidateMode.SAMPLED_DENSE))
+    rng_patch, rng_dense = np.random.default_rng(0), np.random.default_rng(0)
+    planner = _interleaved({"patch": lambda: patch.act(image, rng_patch),
+                            "sampled_dense": lambda: dense.act(image, rng_dense)}, repeats)
     votes = (np.full(17, 142.0), np.full(17, 142.0), np.zeros(17))
-    results = {
-        "planner.patch_128x18_ms": _median_ms(lambda: patch.act(image, rng), repeats),
-        "planner.dense_ms": _median_ms(lambda: net.dense_scores(image), repeats),
-        "planner.dense_policy_ms": _median_ms(lambda: dense.act(image, rng), repeats),
-        "classifier.vote_17_ms": _median_ms(lambda: patch.predict_rewards(image, *votes),
-                                            repeats),
-        "learner.update_batch64_ms": _median_ms(lambda: learner.update(1), repeats),
+    vote = _timed(lambda: patch.predict_rewards(image, *votes), repeats)
+
+    # Training step: the same batches, three ways.
+    data = _training_data(image, net)
+    steps = {}
+    for name, precision in (("float32", "float32"), ("bfloat16", "bfloat16")):
+        model = copy.deepcopy(net).train()
+        steps[name] = _step_fn(model, model.parameters(), data, precision)
+    previous = _previous_layout(net)
+    steps["previous_float32"] = _step_fn(previous, previous.parameters(), data, "float32")
+    update = _interleaved(steps, max(5, repeats // 3))
+
+    # bfloat16 against float32 on the same weights and batches.
+    trajectory = {name: steps[name].losses for name in ("float32", "bfloat16")}
+    x = preprocess(data[0][:BATCH])
+    with torch.no_grad():
+        reference = net(x)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            fast = net(x).float()
+
+    # The vote and Learner.update as the algorithm runs them.
+    learner = Learner(copy.deepcopy(net), LearnerConfig(batch_size=BATCH))
+    for k in range(256):
+        pose = GraspPose(float(60 + k % 160), float(60 + (7 * k) % 160), 0.3 * k)
+        learner.record(image, pose, robot_reward(bool(k % 2), None))
+    learner_update = _interleaved({
+        "float32": lambda: learner.update(1),
+        "bfloat16": lambda: learner.update(1, precision="bfloat16")}, max(5, repeats // 3))
+
+    return {
+        "threads": threads,
+        "planner_ms": planner,
+        "planner_patch_over_sampled_dense": (planner["patch"]["median_ms"]
+                                             / planner["sampled_dense"]["median_ms"]),
+        "vote_17_ms": vote,
+        "update_step_batch64_ms": update,
+        "update_speedup_float32": (update["previous_float32"]["median_ms"]
+                                   / update["float32"]["median_ms"]),
+        "update_speedup_bfloat16": (update["previous_float32"]["median_ms"]
+                                    / update["bfloat16"]["median_ms"]),
+        "prior_600_steps_s": {name: PRIOR_STEPS * value["median_ms"] / 1000
+                              for name, value in update.items()},
+        "learner_update_1_step_ms": learner_update,
+        "bfloat16_max_abs_logit_difference": float((fast - reference).abs().max()),
+        "bfloat16_max_abs_probability_difference": float(
+            (torch.sigmoid(fast) - torch.sigmoid(reference)).abs().max()),
+        "loss_trajectory": {name: [round(v, 5) for v in values]
+                            for name, values in trajectory.items()},
     }
-    return results
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch intra-op threads (the nodes and the protocol use 1)")
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     results = run(args.threads, args.repeats)
-    for key, value in results.items():
-        log.info("%s: %.1f ms (median of %d, %d threads)", key, value, args.repeats,
-                 args.threads)
+    command = (f"python -m mixadv_ros.learning.benchmark --threads {args.threads} "
+               f"--repeats {args.repeats}")
+    p, d = results["planner_ms"]["patch"], results["planner_ms"]["sampled_dense"]
+    log.info("planner, Ng=128 x Na=18: patch (sampled) median %.1f ms, p95 %.1f ms; "
+             "sampled_dense median %.1f ms, p95 %.1f ms; patch/sampled_dense %.2fx   [%s]",
+             p["median_ms"], p["p95_ms"], d["median_ms"], d["p95_ms"],
+             results["planner_patch_over_sampled_dense"], command)
+    v = results["vote_17_ms"]
+    log.info("vote, 17 samples: median %.1f ms, p95 %.1f ms   [%s]", v["median_ms"],
+             v["p95_ms"], command)
+    u = results["update_step_batch64_ms"]
+    log.info("update step, batch 64: float32 %.1f ms, bfloat16 %.1f ms, previous layout "
+             "(NCHW, conv-ReLU-pool) float32 %.1f ms; speed-up %.2fx (float32), %.2fx "
+             "(bfloat16); prior's 600 steps %.0f s / %.0f s / %.0f s   [%s]",
+             u["float32"]["median_ms"], u["bfloat16"]["median_ms"],
+             u["previous_float32"]["median_ms"], results["update_speedup_float32"],
+             results["update_speedup_bfloat16"], *results["prior_600_steps_s"].values(),
+             command)
+    log.info("bfloat16 vs float32: max |logit diff| %.4f, max |probability diff| %.4f; "
+             "loss float32 %s, bfloat16 %s", results["bfloat16_max_abs_logit_difference"],
+             results["bfloat16_max_abs_probability_difference"],
+             results["loss_trajectory"]["float32"][-3:],
+             results["loss_trajectory"]["bfloat16"][-3:])
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "learning_benchmark.json").write_text(json.dumps(results, indent=2))
     return 0
