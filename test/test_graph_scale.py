@@ -7,6 +7,8 @@ acknowledgements, not from log lines — and publish weights whose iteration no 
 cell could have produced, and both planners must report swapping them in on
 ``grasp_planner/weights_iteration``."""
 
+from pathlib import Path
+
 from mixadv_ros.graph import contract
 from mixadv_ros.tools.monitor import GraphMonitor
 from mixadv_ros.tools.processes import pick_domain_id, running_nodes
@@ -70,3 +72,16 @@ def test_two_cells_feed_one_learner_that_publishes_weights_learned_from_both(tmp
         assert max(learnable.values()) < M * iteration <= total
         assert monitor.diagnostics["/learner"]["iteration"] == str(iteration)
         assert all(a["dropped"] == 0 for a in monitor.acks.values()), monitor.acks
+
+    # msg_docs names every /diagnostics key each node published (a real cell's monitor
+    # is written from the documents alone).
+    docs = (Path(__file__).resolve().parents[1] / "msg_docs" / "topics.md").read_text()
+    rows = {line.split("|")[1].strip(): line for line in docs.splitlines()
+            if line.startswith(("| sim_bridge |", "| grasp_planner |", "| perturber |",
+                                "| learner |"))}
+    assert len(monitor.diagnostics) == len(names)
+    for name, values in monitor.diagnostics.items():
+        row = rows[name.rsplit("/", 1)[-1]]
+        for key in values:
+            if not key.startswith("dropped: "):  # one key per drop reason, documented so
+                assert f"`{key}`" in row, (name, key)

@@ -17,9 +17,10 @@ The paper's tests then compare them with the prior.
    object survived, scored against the agent's intent (snatches reported apart). A table
    (``results.md``), a plot (``results.png``) and a bag per learner go to ``--out``.
 
-Time budget of ``make run`` on 2 cores (the defaults): prior about 1 min, two trainings
-of 3 min plus about 20 s of start-up and shut-down each, tests of three weights and the
-probe about 2 min: under 10 minutes.
+Time budget of ``make run`` on 2 cores (the defaults, fixed before any outcome was
+seen): the prior about 1.5 min (400 random grasps, 300 updates), two trainings of
+2.5 min plus about 20 s of start-up and shut-down each, the tests of three weights
+(3 x 2 x 49 episodes) and the probe (60 episodes) about 2 min: under 10 minutes.
 
 There is no ``launch`` package on PyPI, so this module is the launch file, over the
 process helpers of ``mixadv_ros.tools.processes``. ``python -m mixadv_ros.tools.bringup
@@ -59,7 +60,7 @@ class BringupConfig:
     object: str = field(default="bar", metadata={"help": "the object of the cell"})
     learners: str = field(default="baseline,mixed", metadata={
         "help": "learners trained one after the other, comma-separated: baseline, mixed"})
-    minutes: float = field(default=3.0, metadata={
+    minutes: float = field(default=2.5, metadata={
         "help": "minutes of training through the graph, per learner"})
     cells: int = field(default=1, metadata={
         "help": "namespaced cells (/cell0, /cell1, ...) feeding the one learner"})
