@@ -29,7 +29,6 @@ setup(
     maintainer_email="maintainers@mixadv-ros.invalid",
     description="Robot learning of robust grasps in mixed adversarial/collaborative settings",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "cell_demo = mixadv_ros.cell.demo:main",
