@@ -14,6 +14,7 @@
     checkpoint: "~/.ros/mixadv_ros/learner.safetensors"  # + .data/.pending files beside it
     max_iterations: 0             # stop learning after this many iterations; 0 = never
     assembly_timeout: 60.0        # s an incomplete episode may wait for missing parts
+    max_open_episodes: 64         # open episodes per cell before the oldest is dropped
     max_clock_skew: 300.0         # s a stamp may differ from the node's clock (.inf: off)
     max_queued_transitions: 64    # transitions waiting to be learned before drops
     alpha: 1.0                    # Eq. 2 trade-off

@@ -103,6 +103,9 @@ class LearnerNodeConfig:
     max_iterations: int = setting(0, "stop learning after this many iterations; 0 = never")
     assembly_timeout: float = setting(60.0, "s an incomplete episode may wait for its "
                                       "missing parts")
+    max_open_episodes: int = setting(64, "open (incomplete) episodes per cell before the "
+                                     "oldest is dropped: a burst delivers the topics of "
+                                     "one episode out of step by tens of episodes")
     max_clock_skew: float = setting(300.0, "s an episode stamp may differ from this node's "
                                     "clock before it is refused (.inf: no check, e.g. "
                                     "for a sim clock the node does not share)")
@@ -135,7 +138,7 @@ class LearnerNodeConfig:
         for name, minimum in (("episodes_per_iteration", 1), ("unclassified_iterations", 0),
                               ("updates_per_iteration", 1), ("seed", 0),
                               ("max_iterations", 0), ("max_queued_transitions", 1),
-                              ("batch_size", 1), ("vote_samples", 1)):
+                              ("max_open_episodes", 1), ("batch_size", 1), ("vote_samples", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
@@ -174,8 +177,9 @@ class LearnerNodeConfig:
 
     def assembler(self, logger=None, on_drop=None) -> TransitionAssembler:
         """The transition assembler with these settings."""
-        return TransitionAssembler(self.assembly_timeout, logger=logger,
-                                   max_clock_skew=self.max_clock_skew, on_drop=on_drop)
+        return TransitionAssembler(self.assembly_timeout, self.max_open_episodes,
+                                   logger=logger, max_clock_skew=self.max_clock_skew,
+                                   on_drop=on_drop)
 
     @property
     def checkpoint_path(self) -> Path:
