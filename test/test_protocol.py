@@ -1,14 +1,27 @@
 """The paper's protocol end to end at a tiny size, and learning that works."""
 
 import dataclasses
+import math
 
 import numpy as np
+import pytest
 import torch
 
 from mixadv_ros.cell import RobotCell
 from mixadv_ros.experiment.episodes import EpisodeStreams, safe_episode
 from mixadv_ros.experiment.pretrain import pretrain
-from mixadv_ros.experiment.protocol import PROFILES, pretrain_prior, run_object
+from mixadv_ros.experiment.protocol import (
+    PROFILES,
+    ExperimentConfig,
+    PhaseClock,
+    Setting,
+    load_test_force_scales,
+    pretrain_prior,
+    read_progress,
+    run_experiment,
+    run_object,
+    variant_name,
+)
 from mixadv_ros.learning.agents import RandomAgent
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import load_checkpoint
@@ -19,23 +32,92 @@ TINY = dataclasses.replace(
     PROFILES["quick"], objects=("bar",), pretrain_episodes=40, pretrain_updates=20,
     iterations=3, unclassified_iterations=1, episodes_per_iteration=3,
     updates_per_iteration=3, tests=2, test_episodes=4, label_trials=2, num_patches=16,
-    map_trials=1, map_grid_step=40, net=GraspNetConfig(patch_size=48),
+    map_trials=1, map_grid_step=40, net=GraspNetConfig(patch_size=48), agent="person",
 )
 
 
-def test_tiny_protocol_trains_both_learners_and_tests_them(tmp_path):
-    run = run_object("bar", TINY, tmp_path)
-    assert {(t.learner, t.test) for t in run.tests} == {
-        (k, n) for k in ("mixed", "baseline") for n in (1, 2)}
-    assert all(0 <= t.post_success <= t.pre_success <= 4 for t in run.tests)
-    for name in ("prior", "mixed", "baseline"):
-        checkpoint = load_checkpoint(tmp_path / f"bar_{name}.safetensors")
-        assert checkpoint.learner_kind == name
-    assert load_checkpoint(tmp_path / "bar_mixed.safetensors").iteration == 3
+def _numbers(run):
+    tests = sorted((t.object, t.learner, t.seed, t.test, t.pre_success, t.post_success)
+                   for t in [*(t for p in run.priors for t in p.tests),
+                             *(t for b in run.branches for t in b.tests)])
+    forces = sorted((f.learner, f.seed, f.iteration, f.intent, f.snatched, f.label,
+                     round(f.predicted_before, 9) if not math.isnan(f.predicted_before) else None)
+                    for b in run.branches for f in b.forces)
+    return tests, forces
+
+
+def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
+    config = dataclasses.replace(TINY, seeds=(0, 1), test_force_scales=(("bar", 2.5),),
+                                 learners=("mixed", "baseline", "mixed_intent", "mixed_truth"))
+    run = run_object("bar", config, tmp_path)
+    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth")
+    assert {(b.learner, b.seed) for b in run.branches} == {(k, s) for k in kinds for s in (0, 1)}
+    assert {(p.seed, t.test) for p in run.priors for t in p.tests} == {
+        (s, n) for s in (0, 1) for n in (1, 2)}
+    tests = [t for b in run.branches for t in b.tests]
+    assert all(0 <= t.post_success <= t.pre_success <= 4 for t in tests)
+    assert {t.learner for b in run.branches for t in b.tests} == set(kinds)
+    for kind in ("mixed", "baseline"):
+        checkpoint = load_checkpoint(tmp_path / f"bar_seed1_person_{kind}.safetensors")
+        assert checkpoint.iteration == 3 and checkpoint.seed == 1
+    assert load_checkpoint(tmp_path / "bar_seed0_prior.safetensors").learner_kind == "prior"
     maps = np.load(tmp_path / "bar_reward_maps.npz")
     assert maps["truth"].shape == maps["predicted"].shape == (285, 285)
-    assert (tmp_path / "fig4_bar.png").stat().st_size > 1000
-    assert run.training["mixed"]["observed"] >= TINY.pretrain_episodes + 9
+    forces = [f for b in run.branches for f in b.forces]
+    assert forces and {f.learner for f in forces} <= set(kinds)
+    # Every applied force is recorded; the baseline takes no vote and no true label.
+    assert all(f.votes == 0 and f.true_label is None for f in forces if f.learner == "baseline")
+    assert all(f.label == "adversarial" for f in forces if f.snatched)
+    # Phases were timed: the prior, the shared stage (once per setting), each branch.
+    seconds = run.phase_seconds()
+    for key in ("prior_episodes", "prior_updates", "prior_tests", "shared", "train", "tests",
+                "planner", "cnn_updates"):
+        assert seconds[key] > 0, key
+    assert run.branches[0].training["observed"] >= TINY.pretrain_episodes
+    # The progress file rebuilds the run.
+    again = read_progress(tmp_path / "progress.json", config, run.settings)
+    assert _numbers(again) == _numbers(run)
+
+
+def test_the_same_seed_gives_the_same_numbers_in_one_or_two_worker_processes(tmp_path):
+    config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, test_prior=False,
+                                 pretrain_episodes=60, pretrain_updates=30)
+    settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
+    first = run_experiment(config, tmp_path / "a", workers=1, settings=settings, report=False)
+    second = run_experiment(config, tmp_path / "b", workers=2, settings=settings, report=False)
+    assert _numbers(first) == _numbers(second)
+    assert _numbers(first)[1], "no force was recorded"
+
+
+def test_phase_clock_times_wrapped_calls_and_restores_the_object():
+    class Thing:
+        def work(self):
+            return 7
+
+    thing, clock = Thing(), PhaseClock()
+    with clock.timing(thing, "work", "work"):
+        assert thing.work() == 7
+    assert "work" not in vars(thing) and clock.seconds["work"] > 0
+
+
+def test_settings_and_config_refuse_bad_values(tmp_path):
+    with pytest.raises(ValueError, match="unknown learner"):
+        ExperimentConfig(learners=("mixed", "oracle"))
+    with pytest.raises(ValueError, match="label_trials"):
+        ExperimentConfig(learners=("mixed_truth",), label_trials=0)
+    with pytest.raises(ValueError, match="test force scale"):
+        ExperimentConfig(test_force_scales=(("bar", -1.0),))
+    with pytest.raises(ValueError, match="ablation objects"):
+        Setting("x", "person", 0.5, ("bar",), ("mixed",), ablation_objects=("bottle",))
+    assert variant_name(LearnerConfig(kind="mixed", force_rule="intent_oracle")) == "mixed_intent"
+    assert variant_name(LearnerConfig(kind="baseline")) == "baseline"
+    path = tmp_path / "experiment.yaml"
+    path.write_text("test_force_scale:\n  bar: 2.5\n  bottle: 3\n")
+    assert load_test_force_scales(path) == (("bar", 2.5), ("bottle", 3.0))
+    assert dataclasses.replace(TINY, test_force_scales=(("bar", 2.5),)).test_scale("bar") == 2.5
+    path.write_text("other: 1\n")
+    with pytest.raises(ValueError, match="no test_force_scale"):
+        load_test_force_scales(path)
 
 
 def test_a_tiny_seeded_training_run_lifts_the_bar_more_often_than_random_grasps():

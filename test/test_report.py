@@ -42,9 +42,16 @@ def make_results() -> list[TestResult]:
 
 def make_records() -> list[ForceRecord]:
     adv, col = "adversarial", "collaborative"
-    records = [ForceRecord("bottle", adv, adv)] * 10 + [ForceRecord("bottle", adv, col)] * 4
-    records += [ForceRecord("bottle", col, col)] * 19 + [ForceRecord("bottle", col, adv)] * 6
-    records += [ForceRecord("bar", adv, adv), ForceRecord("bar", col, adv)]
+
+    def held(obj, intent, label, true_label=None, seed=0):
+        return ForceRecord(obj, MIXED, seed, 40, intent, False, label, true_label, 2.0, 0.1,
+                           0.5, 0.52, 10, 17, 0.6, 0.7)
+
+    records = [held("bottle", adv, adv, adv)] * 10 + [held("bottle", adv, col, adv)] * 4
+    records += [held("bottle", col, col, col)] * 19 + [held("bottle", col, adv, adv)] * 6
+    records += [held("bar", adv, adv), held("bar", col, adv)]
+    records += [ForceRecord("bar", MIXED, 0, 41, adv, True, adv)] * 3  # snatched: apart
+    records += [ForceRecord("bar", BASELINE, 0, 41, col, False, adv)]  # not scored
     return records
 
 
@@ -96,13 +103,14 @@ def test_all_files_are_written(report):
 
 def test_table_one_holds_measured_and_paper_pre_success_rates(report):
     _, results, _, markdown = report
-    rows = table_after(markdown, "## Table I: pre-success rate (%), mean over tests")
+    rows = table_after(markdown, "## Table I: pre-success rate (%), mean over seeds [95 % CI]")
     assert [row["object"] for row in rows] == list(OBJECT_ORDER)
     bar = row_of(rows, "object", "bar")
     expected = 100 * mean_of(results, "bar", MIXED, "pre_success_rate")
-    assert float(bar["with force classification"]) == pytest.approx(expected, abs=0.005)
+    assert float(bar["with force classification (mixed)"]) == pytest.approx(expected, abs=0.005)
     expected = 100 * mean_of(results, "bar", BASELINE, "pre_success_rate")
-    assert float(bar["without force classification"]) == pytest.approx(expected, abs=0.005)
+    assert float(bar["without force classification (baseline)"]) == pytest.approx(
+        expected, abs=0.005)
     assert bar["paper: finetuned baseline"] == "83.38"
     assert row_of(rows, "object", "round_nut")["paper: finetuned baseline"] == "91.86"
 
@@ -110,21 +118,26 @@ def test_table_one_holds_measured_and_paper_pre_success_rates(report):
 def test_table_two_holds_counts_and_paper_fractions(report):
     _, _, _, markdown = report
     rows = table_after(
-        markdown, "## Table II: force classification (detected / total per true class)"
+        markdown, "## Table II: force classification on the forces the object survived"
     )
     bottle = [row for row in rows if row["object"] == "bottle"]
-    assert [(r["force"], r["detected / total"], r["fraction"], r["paper"]) for r in bottle] == [
-        ("adversarial", "10/14", "0.714", "0.714"),
-        ("collaborative", "19/25", "0.760", "0.760"),
-    ]
+    cells = [(r["force"], r["vs intent: detected / total"], r["fraction (intent)"],
+              r["paper (vs experimenter)"]) for r in bottle]
+    assert cells == [("adversarial", "10/14", "0.714", "0.714"),
+                     ("collaborative", "19/25", "0.760", "0.760")]
+    # Against the true change: adversarial 10 + 6 labelled adv, 10 + 6 truly adv.
+    assert [r["vs true change: detected / total"] for r in bottle] == ["16/20", "19/19"]
     bar = [row for row in rows if row["object"] == "bar"]
-    bar_cells = [(r["detected / total"], r["paper"]) for r in bar]
+    bar_cells = [(r["vs intent: detected / total"], r["paper (vs experimenter)"]) for r in bar]
     assert bar_cells == [("1/1", "0.861"), ("0/1", "0.828")]
+    snatched = table_after(markdown, "### Snatched forces (adversarial by rule, no vote)")
+    bar_adv = [r for r in snatched if (r["object"], r["agent's intent"]) == ("bar", "adversarial")]
+    assert [r["snatched / applied"] for r in bar_adv] == ["3/4"]
 
 
 def test_tables_three_and_four_follow_the_papers_layout(report):
     _, results, _, markdown = report
-    rows = table_after(markdown, "## Table III: post-successes per test (of 98 episodes)")
+    rows = table_after(markdown, "### Table III per test: post-successes (of 98 episodes)")
     assert [row["test #"] for row in rows] == ["1", "2", "3", "4", "5", "average", "paper average"]
     third = next(r for r in results if (r.object, r.learner, r.test) == ("half_nut", BASELINE, 3))
     assert row_of(rows, "test #", "3")["half_nut without"] == str(third.post_success)
@@ -135,7 +148,7 @@ def test_tables_three_and_four_follow_the_papers_layout(report):
     assert (paper["round_nut with"], paper["round_nut without"]) == ("73.0", "23.8")
     assert (paper["t_shape with"], paper["t_shape without"]) == ("71.6", "64.6")
 
-    rows = table_after(markdown, "## Table IV: robust rates per test")
+    rows = table_after(markdown, "### Table IV per test: robust rates")
     average = row_of(rows, "test #", "average")
     expected = mean_of(results, "bottle", BASELINE, "robust_rate")
     assert float(average["bottle without"]) == pytest.approx(expected, abs=5e-4)
@@ -181,9 +194,12 @@ def test_run_section_lists_seeds_and_extra_lines(report):
 def test_csv_files_round_trip(report):
     files, results, records, _ = report
     assert sorted(read_results_csv(files.results_csv), key=repr) == sorted(results, key=repr)
-    assert read_classification_csv(files.classification_csv) == records
+    # repr: NaN fields (no vote, not measured) compare equal as text.
+    assert [repr(r) for r in read_classification_csv(files.classification_csv)] == [
+        repr(r) for r in records]
     header = files.results_csv.read_text().splitlines()[0].split(",")
-    assert header[:6] == ["object", "learner", "test", "episodes", "pre_success", "post_success"]
+    assert header[:7] == ["object", "learner", "seed", "test", "episodes", "pre_success",
+                          "post_success"]
     assert "robust_rate" in header
 
 
@@ -223,7 +239,7 @@ def test_report_without_force_records(tmp_path):
 def test_bad_results_are_refused_before_anything_is_written(tmp_path):
     out = tmp_path / "out"
     only_mixed = [r for r in make_results() if r.learner == MIXED]
-    with pytest.raises(ValueError, match="single learner"):
+    with pytest.raises(ValueError, match="needs both 'mixed' and 'baseline'"):
         write_report(out, only_mixed, make_records())
     assert not out.exists()
     with pytest.raises(ValueError, match="no test results"):

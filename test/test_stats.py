@@ -1,6 +1,7 @@
 """Statistics of the evaluation (paper Sec. VI): ANOVA, Tukey HSD, per-object comparison,
 Table II counts, and their refusals of malformed input."""
 
+import dataclasses
 import math
 import warnings
 
@@ -13,11 +14,15 @@ from mixadv_ros.experiment.stats import (
     BASELINE,
     LEARNERS,
     MIXED,
+    MIXED_INTENT,
     OBJECT_ORDER,
     ForceRecord,
     TestResult,
     classification_table,
     compare_learners,
+    mean_interval,
+    seed_summary,
+    snatch_table,
     tukey_hsd,
     two_way_anova,
 )
@@ -247,34 +252,79 @@ def test_compare_learners_counts_objects_where_mixed_is_significantly_above():
     assert compare_learners(from_values(values), "post_success").claim_holds(4)
 
 
-def test_classification_table_counts_by_true_class():
+def force(obj: str, intent: str, label: str, true_label: str | None = None,
+          snatched: bool = False, seed: int = 0, learner: str = MIXED) -> ForceRecord:
+    return ForceRecord(obj, learner, seed, 30, intent, snatched,
+                       "adversarial" if snatched else label, true_label)
+
+
+def test_classification_table_scores_held_forces_against_intent_or_true_change():
     adv, col = "adversarial", "collaborative"
     records = [
-        ForceRecord("bar", adv, col),
-        ForceRecord("bottle", adv, adv),
-        ForceRecord("bottle", adv, adv),
-        ForceRecord("bottle", adv, col),
-        ForceRecord("bottle", col, col),
-        ForceRecord("bottle", col, adv),
-        ForceRecord("teapot", col, col),
+        force("bar", adv, col),
+        force("bottle", adv, adv, true_label=col),
+        force("bottle", adv, adv, true_label=adv, seed=1),
+        force("bottle", adv, col, true_label=col, seed=1),
+        force("bottle", col, col, true_label=col),
+        force("bottle", col, adv, true_label=col),
+        force("bottle", adv, adv, snatched=True),  # snatches are left out of Table II
+        force("bottle", col, adv, snatched=True),
+        force("bottle", col, adv, learner=BASELINE),  # only the vote is scored
+        force("bottle", "unknown", adv),  # the random agent has no intent
+        force("teapot", col, col),
     ]
     table = classification_table(records)
     assert table.objects == ("bottle", "bar", "teapot")  # paper order, then the rest
     bottle_adv = table.row("bottle", adv)
     assert (bottle_adv.detected, bottle_adv.total) == (2, 3)
     assert bottle_adv.fraction == pytest.approx(2 / 3)
+    assert bottle_adv.seed_fractions == (1.0, 0.5)
+    low, high = bottle_adv.interval
+    assert low < 0.75 < high
     assert (table.row("bottle", col).detected, table.row("bottle", col).total) == (1, 2)
     assert (table.row("bar", adv).detected, table.row("bar", adv).total) == (0, 1)
     assert table.row("bar", col).total == 0 and math.isnan(table.row("bar", col).fraction)
     assert table.row("teapot", col).fraction == 1.0
     assert len(table.rows) == 6
+    truth = classification_table(records, "true_label")
+    assert (truth.row("bottle", col).detected, truth.row("bottle", col).total) == (2, 4)
+    assert (truth.row("bottle", adv).detected, truth.row("bottle", adv).total) == (1, 1)
+    assert truth.row("bar", adv).total == 0  # not labelled
+    snatches = {(s.object, s.intent): (s.snatched, s.total) for s in snatch_table(records)}
+    assert snatches[("bottle", adv)] == (1, 4) and snatches[("bottle", col)] == (1, 3)
+
+
+def test_seed_summary_and_anova_use_training_seeds_as_replicates():
+    results = []
+    for seed, (m, b) in enumerate([(80, 60), (84, 62), (82, 58)]):
+        for name in ("bar", "bottle"):
+            for test in (1, 2):
+                results.append(TestResult(name, MIXED, test, 98, 90, m + test, seed=seed))
+                results.append(TestResult(name, BASELINE, test, 98, 90, b + test, seed=seed))
+    summary = seed_summary(results, "post_success").set_index(["object", "learner"])
+    bar = summary.loc[("bar", MIXED)]
+    assert bar["seeds"] == 3 and bar["tests"] == 6
+    assert bar["mean"] == pytest.approx(83.5)
+    half = scipy_stats.t.ppf(0.975, 2) * np.std([81.5, 85.5, 83.5], ddof=1) / np.sqrt(3)
+    assert (bar["low"], bar["high"]) == pytest.approx((83.5 - half, 83.5 + half))
+    anova = two_way_anova(results, "post_success")
+    assert anova.replicate == "seed" and anova.term("residual").df == 12 - 4
+    assert two_way_anova(results, "post_success", replicate="test").term("residual").df == 24 - 4
+    # The per-object Welch test pools seeds x tests.
+    assert compare_learners(results, "post_success").for_object("bar").n_mixed == 6
+    # Any pair of learners can be compared; the first minus the second.
+    ablation = [dataclasses.replace(r, learner=MIXED_INTENT) for r in results
+                if r.learner == MIXED]
+    pair = compare_learners(results + ablation, "post_success", pair=(MIXED_INTENT, BASELINE))
+    assert pair.for_object("bar").difference == pytest.approx(22.0)
+    assert mean_interval([1.0])[0] == 1.0 and math.isnan(mean_interval([1.0])[1])
 
 
 def test_bad_inputs_are_refused_with_the_reason():
     good = synthetic({MIXED: 0.8, BASELINE: 0.6}, seed=0, objects=("bottle", "bar"), tests=2)
     with pytest.raises(ValueError, match="no test results"):
         two_way_anova([], "post_success")
-    with pytest.raises(ValueError, match="single learner"):
+    with pytest.raises(ValueError, match="needs both 'mixed' and 'baseline'"):
         tukey_hsd([r for r in good if r.learner == MIXED], "post_success")
     with pytest.raises(ValueError, match="mismatched objects.*'bar'"):
         compare_learners([r for r in good if r.learner == MIXED or r.object == "bottle"],
@@ -293,7 +343,13 @@ def test_bad_inputs_are_refused_with_the_reason():
         TestResult("bar", "random", 1, 98, 80, 60)
     with pytest.raises(ValueError, match="test number"):
         TestResult("bar", MIXED, 0, 98, 80, 60)
+    with pytest.raises(ValueError, match="unknown intent 'helpful'"):
+        ForceRecord("bar", MIXED, 0, 1, "helpful", False, "adversarial")
     with pytest.raises(ValueError, match="true_label"):
-        ForceRecord("bar", "helpful", "adversarial")
+        ForceRecord("bar", MIXED, 0, 1, "adversarial", False, "adversarial", "helpful")
+    with pytest.raises(ValueError, match="learner 'prior'"):
+        ForceRecord("bar", "prior", 0, 1, "adversarial", False, "adversarial")
+    with pytest.raises(ValueError, match="reference"):
+        classification_table([force("bar", "adversarial", "adversarial")], "votes")
     with pytest.raises(ValueError, match="no force records"):
         classification_table([])

@@ -1,22 +1,39 @@
-"""The paper's experiment (Sec. VI), end to end, in one process per object.
+"""The paper's experiment (Sec. VI), end to end, over objects and training seeds.
 
-Per object: initialise W on R^R (random grasps, grasp success only), train the first
-``unclassified_iterations`` iterations treating every force as adversarial (shared by
-both learners, as both start from the same prior), then fork into the baseline (every
-force adversarial, Duan et al.) and the mixed learner (force classification) for the
-remaining iterations; finally ``tests`` x ``test_episodes`` greedy episodes without
-updates, with the paper's random forces, give pre-success, post-success and robust rate.
+Per object and training seed: initialise W on R^R (random grasps, grasp success only),
+test that prior, train the first ``unclassified_iterations`` iterations treating every
+force as adversarial (shared by every learner, as all start from the same prior), then
+fork into the learners of ``ExperimentConfig.learners`` (the baseline: every force
+adversarial, Duan et al.; the mixed learner: force classification by the vote; the
+oracle ablations) for the remaining iterations; finally ``tests`` x ``test_episodes``
+greedy episodes without updates, with the paper's random forces, give pre-success,
+post-success and robust rate.
+
+The stages run as jobs in worker processes (one thread each): a prior job per (object,
+seed), a shared-iterations job per (object, seed, second agent), a branch job per
+(object, seed, second agent, learner). Each job seeds itself from its key and receives
+its parent's learner and random streams, so the same seeds give the same numbers
+whichever worker runs which job. Every branch of one (object, seed, agent) continues
+the same episode streams (object poses, agent draws): common random numbers between
+the learners, and the tests of every learner and the prior share their poses and forces.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import heapq
 import json
 import logging
+import math
 import multiprocessing as mp
 import os
+import pickle
 import time
+from collections import defaultdict
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,15 +43,38 @@ import torch
 from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
-from mixadv_ros.experiment.episodes import EpisodeStreams, safe_episode
+from mixadv_ros.experiment import episodes as episodes_module
+from mixadv_ros.experiment.episodes import EpisodeResult, EpisodeStreams, safe_episode
 from mixadv_ros.experiment.stats import ForceRecord, TestResult
 from mixadv_ros.learning.agents import AGENT_KINDS, RandomAgent, make_agent
-from mixadv_ros.learning.algorithm import LEARNER_KINDS, Learner, LearnerConfig
+from mixadv_ros.learning.algorithm import Decision, Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 from mixadv_ros.learning.policy import ExplorationRule, GraspPolicy, GraspPolicyConfig
+from mixadv_ros.learning.run import LearningRun
 
 log = logging.getLogger(__name__)
+
+#: The learners a protocol can train: name -> (LearnerConfig.kind, LearnerConfig.force_rule).
+#: "mixed" is Algorithm 1 with the vote; the two oracles replace the vote on the forces
+#: the object survived (issue 7's ablation: they bound what any classifier can gain).
+LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
+    "mixed": ("mixed", "vote"),
+    "baseline": ("baseline", "vote"),
+    "mixed_intent": ("mixed", "intent_oracle"),
+    "mixed_truth": ("mixed", "true_change_oracle"),
+}
+
+#: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
+CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.yaml"
+
+
+def variant_name(config: LearnerConfig) -> str:
+    """The protocol's name of a learner configuration (``LEARNER_VARIANTS`` key)."""
+    for name, (kind, rule) in LEARNER_VARIANTS.items():
+        if config.kind == kind and (kind == "baseline" or config.force_rule == rule):
+            return name
+    raise ValueError(f"no learner variant for kind {config.kind!r}, rule {config.force_rule!r}")
 
 
 @dataclass(frozen=True)
@@ -42,7 +82,7 @@ class ExperimentConfig:
     """The protocol's sizes. ``paper`` is the paper's; ``quick`` a smoke run."""
 
     objects: tuple[str, ...] = PAPER_OBJECTS
-    learners: tuple[str, ...] = LEARNER_KINDS
+    learners: tuple[str, ...] = ("mixed", "baseline")  # LEARNER_VARIANTS names
     pretrain_episodes: int = 800  # random grasps for the R^R initialisation
     pretrain_updates: int = 600
     iterations: int = 100  # batches of Algorithm 1
@@ -57,15 +97,22 @@ class ExperimentConfig:
     num_patches: int = 128  # Ng
     map_trials: int = 20  # grasps per point of the ground-truth map of Fig. 4 (0: no map)
     map_grid_step: int = 10  # px between its grid points
-    seed: int = 0
+    seed: int = 0  # the training seed when ``seeds`` is empty
+    seeds: tuple[int, ...] = ()  # training seeds (the unit of replication)
+    # Force scale of the TEST forces per object ((name, scale) pairs); an object not
+    # named is tested at its own force_scale (the training forces' scale).
+    test_force_scales: tuple[tuple[str, float], ...] = ()
+    test_prior: bool = True  # also test the R^R prior on the same tests
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
         for obj in self.objects:
             resolve_object(obj)
         for kind in self.learners:
-            if kind not in LEARNER_KINDS:
-                raise ValueError(f"unknown learner {kind!r}: expected {LEARNER_KINDS}")
+            if kind not in LEARNER_VARIANTS:
+                raise ValueError(f"unknown learner {kind!r}: expected {tuple(LEARNER_VARIANTS)}")
+        if len(set(self.learners)) != len(self.learners):
+            raise ValueError(f"ExperimentConfig.learners repeats a learner: {self.learners}")
         if self.agent not in AGENT_KINDS:
             raise ValueError(f"unknown agent {self.agent!r}: expected {AGENT_KINDS}")
         if not 0 <= self.unclassified_iterations <= self.iterations:
@@ -74,6 +121,42 @@ class ExperimentConfig:
                      "test_episodes", "num_patches"):
             if getattr(self, name) < 1:
                 raise ValueError(f"ExperimentConfig.{name} must be >= 1")
+        if any(s < 0 for s in self.seeds) or len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"ExperimentConfig.seeds must be distinct and >= 0: {self.seeds}")
+        for name, scale in self.test_force_scales:
+            if not (math.isfinite(scale) and scale > 0):
+                raise ValueError(f"test force scale of {name!r} must be positive, got {scale}")
+        if "mixed_truth" in self.learners and self.label_trials < 1:
+            raise ValueError("learner 'mixed_truth' needs ground-truth labels: label_trials >= 1")
+
+    @property
+    def run_seeds(self) -> tuple[int, ...]:
+        """The training seeds this protocol runs."""
+        return self.seeds or (self.seed,)
+
+    def test_scale(self, obj: str) -> float:
+        """Force scale of the test forces on ``obj``."""
+        return dict(self.test_force_scales).get(obj, resolve_object(obj).force_scale)
+
+
+def load_test_force_scales(path: Path = CALIBRATION_FILE) -> tuple[tuple[str, float], ...]:
+    """The calibrated test force scales (``test_force_scale:`` mapping of ``path``).
+
+    Raises
+    ------
+    ValueError
+        If the file has no ``test_force_scale`` mapping of positive numbers.
+    """
+    import yaml
+
+    data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
+    scales = data.get("test_force_scale")
+    if not isinstance(scales, dict) or not scales:
+        raise ValueError(f"{path}: no test_force_scale mapping")
+    try:
+        return tuple((str(k), float(v)) for k, v in scales.items())
+    except (TypeError, ValueError):
+        raise ValueError(f"{path}: test_force_scale values must be numbers") from None
 
 
 PROFILES: dict[str, ExperimentConfig] = {
@@ -87,38 +170,49 @@ PROFILES: dict[str, ExperimentConfig] = {
 }
 
 
-@dataclass
-class ForceOutcome:
-    object: str
-    learner: str
-    iteration: int
-    true_label: str
-    predicted_label: str
-    intent: str
-    snatched: bool
+def force_record(obj: str, learner: Learner, iteration: int, result: EpisodeResult,
+                 decision: Decision) -> ForceRecord:
+    """The classification CSV's row of one applied force (contract C6)."""
+    t = result.transition
+    c = decision.classification
+    voted = c is not None and (c.votes_collaborative + c.votes_adversarial) > 0
+
+    def number(value: float | None) -> float:
+        return float("nan") if value is None else float(value)
+
+    return ForceRecord(
+        object=obj, learner=variant_name(learner.config), seed=learner.config.seed,
+        iteration=iteration,
+        intent=result.force.intent.value if result.force is not None else "unknown",
+        snatched=bool(t.snatched), label=decision.label.value,
+        true_label=None if t.true_label is None else t.true_label.value,
+        displacement_px=number(result.displacement_px),
+        rotation_rad=number(result.rotation_rad),
+        predicted_before=number(c.mean_predicted_before) if voted else float("nan"),
+        predicted_after=number(c.mean_predicted_after) if voted else float("nan"),
+        votes_collaborative=c.votes_collaborative if voted else 0,
+        votes=(c.votes_collaborative + c.votes_adversarial) if voted else 0,
+        robustness_before=number(result.robustness_before),
+        robustness_after=number(result.robustness_after),
+    )
 
 
-@dataclass
-class ObjectRun:
-    object: str
-    tests: list[TestResult]
-    forces: list[ForceOutcome]
-    seconds: dict[str, float]
-    training: dict[str, dict]
-
-
-def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: str,
-                     policy: GraspPolicy, agent, streams: EpisodeStreams,
-                     config: ExperimentConfig, scale: float,
-                     forces_log: list[ForceOutcome], state: dict) -> None:
-    """One iteration of Algorithm 1 (lines 3-22): M observed episodes, then one update.
+def train_iteration(learner: Learner | LearningRun, cell: RobotCell, judge: RobotCell, obj: str,
+                    policy: GraspPolicy, agent, streams: EpisodeStreams,
+                    config: ExperimentConfig, scale: float,
+                    forces_log: list[ForceRecord], state: dict) -> None:
+    """One iteration of Algorithm 1 (lines 3-22): M observed episodes, then one update,
+    by the schedule the learner node runs (``learning.run.LearningRun``).
 
     Episodes in which MuJoCo went unstable do not count towards M (the learner node,
     which never sees them, counts the same way). ``state`` carries the episode counter
     and whether the last grasp failed (the exploration rule) across iterations.
     """
-    observed = 0
-    while observed < config.episodes_per_iteration:
+    run = learner if isinstance(learner, LearningRun) else LearningRun.around(
+        learner, config.episodes_per_iteration, label=f"{obj} {learner.config.kind}", log=log)
+    learner = run.learner
+    updated = False
+    while not updated:
         label = learner.classifying and config.label_trials > 0
         result = safe_episode(cell, obj, policy, agent, streams, state["episode"],
                               previous_failed=state["failed"], scale=scale, judge=judge,
@@ -127,19 +221,15 @@ def train_iteration(learner: Learner, cell: RobotCell, judge: RobotCell, obj: st
         state["episode"] += 1
         if result is None:
             continue  # MuJoCo went unstable: never learn from it
-        observed += 1
         t = result.transition
         state["failed"] = not t.pre_success
-        decision = learner.observe(t)
-        if decision.label is not None and t.true_label is not None:
-            forces_log.append(ForceOutcome(
-                obj, learner.config.kind, learner.iteration, t.true_label.value,
-                decision.label.value, result.force.intent.value, bool(t.snatched)))
-    loss = learner.update()
-    s = learner.stats
-    log.info("%s %s iteration %d: loss %.3f, %d recorded, %d forces, %d ignored as "
-             "collaborative", obj, learner.config.kind, learner.iteration, loss, len(learner.data),
-             s.forces, s.ignored_collaborative)
+        iteration = learner.iteration  # the iteration this transition belongs to
+        observation = run.observe(t)
+        if observation is None:
+            return  # the run's max_iterations is reached
+        decision, updated = observation.decision, observation.updated
+        if decision.label is not None:
+            forces_log.append(force_record(obj, learner, iteration, result, decision))
 
 
 def _progress(iterable, desc: str, total: int | None = None):
@@ -170,8 +260,11 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
 
 
 def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig, scale: float,
-             learner: str, seed: int) -> list[TestResult]:
-    """The paper's tests: greedy policy, no updates, random forces."""
+             learner: str, seed: int, training_seed: int = 0) -> list[TestResult]:
+    """The paper's tests: greedy policy, no updates, random forces at ``scale``.
+
+    ``seed`` seeds the tests (test k plays the streams of ``[seed, k]``, the same for
+    every learner); ``training_seed`` is recorded on the results."""
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches,
                                                 exploration=ExplorationRule.OFF))
     agent = RandomAgent(ForceRange())
@@ -188,75 +281,311 @@ def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig,
             t = result.transition
             pre += t.pre_success
             post += bool(t.pre_success and not t.snatched)
-        outcomes.append(TestResult(obj, learner, test, config.test_episodes, pre, post))
-        log.info("%s %s test %d: pre %d post %d of %d", obj, learner, test, pre, post,
-                 config.test_episodes)
+        outcomes.append(TestResult(obj, learner, test, config.test_episodes, pre, post,
+                                   seed=training_seed))
+        log.info("%s %s seed %d test %d: pre %d post %d of %d", obj, learner, training_seed,
+                 test, pre, post, config.test_episodes)
     return outcomes
 
 
-def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ObjectRun:
-    """Train both learners on one object and test them."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    seed = [config.seed, PAPER_OBJECTS.index(obj) if obj in PAPER_OBJECTS else 99]
-    torch.manual_seed(int(np.random.SeedSequence(seed).generate_state(1)[0]))
-    torch.set_num_threads(1)
-    streams = EpisodeStreams.from_seed(seed)
-    scale = resolve_object(obj).force_scale
-    cell, judge = RobotCell(render=True), RobotCell(render=False)
-    net = GraspNet(config.net)
-    policy_config = GraspPolicyConfig(num_patches=config.num_patches)
-    seconds: dict[str, float] = {}
-    start = time.perf_counter()
+# ----------------------------------------------------------------------- time by phase
+class PhaseClock:
+    """Seconds per phase of a job, including the parts of an episode that the
+    protocol does not call itself (planner, CNN updates, vote, ground-truth labels),
+    timed by wrapping those calls for the duration of a ``with`` block."""
 
-    learner = Learner(net, LearnerConfig(kind="baseline", seed=config.seed,
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    @contextlib.contextmanager
+    def phase(self, name: str) -> Iterator[None]:
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] += time.perf_counter() - start
+
+    @contextlib.contextmanager
+    def timing(self, owner: object, attribute: str, name: str) -> Iterator[None]:
+        """Count the time of every call of ``owner.attribute`` under ``name``."""
+        original = getattr(owner, attribute)
+        own = attribute in vars(owner)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                self.seconds[name] += time.perf_counter() - start
+
+        setattr(owner, attribute, timed)
+        try:
+            yield
+        finally:
+            # Restore the object as it was, so that a learner pickles afterwards.
+            if own or isinstance(owner, type(os)):
+                setattr(owner, attribute, original)
+            else:
+                delattr(owner, attribute)
+
+    @contextlib.contextmanager
+    def training(self, learner: Learner, policy: GraspPolicy) -> Iterator[None]:
+        """Time the planner, the CNN updates, the vote and the ground-truth labels."""
+        with contextlib.ExitStack() as stack:
+            stack.enter_context(self.timing(policy, "act", "planner"))
+            stack.enter_context(self.timing(learner, "update", "cnn_updates"))
+            stack.enter_context(self.timing(learner, "classify", "vote"))
+            stack.enter_context(self.timing(episodes_module, "configuration_robustness",
+                                            "ground_truth_labels"))
+            yield
+
+
+#: Phases of the time table, in order: (key, description).
+PHASES: tuple[tuple[str, str], ...] = (
+    ("prior_episodes", "R^R prior: random grasps"),
+    ("prior_updates", "R^R prior: CNN updates"),
+    ("prior_tests", "tests of the prior"),
+    ("shared", "shared iterations (all forces adversarial)"),
+    ("train", "learner iterations after the fork"),
+    ("tests", "tests of the trained learners"),
+    ("reward_maps", "Fig. 4 reward maps"),
+    ("planner", "  of which: planner (CNN pass, policy.act)"),
+    ("cnn_updates", "  of which: CNN updates"),
+    ("vote", "  of which: force classification vote"),
+    ("ground_truth_labels", "  of which: ground-truth labels (judge cell)"),
+)
+
+
+# --------------------------------------------------------------------------- the jobs
+@dataclass(frozen=True)
+class Setting:
+    """A second agent to train against, the objects and learners it is run for, and
+    optionally ablation learners on some of its objects (they share the setting's
+    prior and shared iterations). ``group``: lower groups are scheduled first."""
+
+    name: str
+    agent: str
+    p_help: float
+    objects: tuple[str, ...]
+    learners: tuple[str, ...]
+    ablation_objects: tuple[str, ...] = ()
+    ablation_learners: tuple[str, ...] = ()
+    group: int = 0
+
+    def __post_init__(self) -> None:
+        if self.agent not in AGENT_KINDS:
+            raise ValueError(f"setting {self.name!r}: unknown agent {self.agent!r}")
+        for kind in (*self.learners, *self.ablation_learners):
+            if kind not in LEARNER_VARIANTS:
+                raise ValueError(f"setting {self.name!r}: unknown learner {kind!r}")
+        if not set(self.ablation_objects) <= set(self.objects):
+            raise ValueError(f"setting {self.name!r}: ablation objects must be among its "
+                             "objects")
+
+    def learners_for(self, obj: str) -> tuple[tuple[str, int], ...]:
+        """(learner, tier) pairs trained on ``obj``: tier 0 the setting's learners, tier 1
+        the ablations."""
+        main = tuple((kind, 0) for kind in self.learners)
+        if obj not in self.ablation_objects:
+            return main
+        return main + tuple((kind, 1) for kind in self.ablation_learners
+                            if kind not in self.learners)
+
+    @property
+    def all_learners(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys((*self.learners, *self.ablation_learners)))
+
+
+@dataclass
+class StageState:
+    """What a stage hands to its children: the learner, the streams, the episode counter
+    and the exploration rule's state (pickled between processes)."""
+
+    object: str
+    seed: int
+    learner: Learner
+    streams: EpisodeStreams
+    state: dict
+
+
+@dataclass
+class BranchRun:
+    """One trained learner on one (object, seed, second agent): its tests and forces."""
+
+    setting: str
+    object: str
+    seed: int
+    learner: str
+    tests: list[TestResult]
+    forces: list[ForceRecord]
+    seconds: dict[str, float]
+    training: dict
+
+
+@dataclass
+class PriorRun:
+    object: str
+    seed: int
+    tests: list[TestResult]
+    lifted: int
+    seconds: dict[str, float]
+
+
+@dataclass
+class ExperimentRun:
+    """Everything a protocol run measured."""
+
+    config: ExperimentConfig
+    settings: tuple[Setting, ...]
+    priors: list[PriorRun]
+    branches: list[BranchRun]
+    wall_seconds: float
+    workers: int
+
+    def results(self, setting: str) -> list[TestResult]:
+        """The tests of the prior and of every learner trained against ``setting``, for
+        the (object, seed) pairs on which all the setting's main learners finished (a
+        run stopped early reports whole pairs only)."""
+        spec = next(s for s in self.settings if s.name == setting)
+        mine = [b for b in self.branches if b.setting == setting]
+        done = defaultdict(set)
+        for b in mine:
+            done[(b.object, b.seed)].add(b.learner)
+        complete = {key for key, kinds in done.items() if set(spec.learners) <= kinds}
+        tests = [t for p in self.priors if (p.object, p.seed) in complete for t in p.tests]
+        return tests + [t for b in mine if (b.object, b.seed) in complete for t in b.tests]
+
+    def forces(self, setting: str) -> list[ForceRecord]:
+        return [f for b in self.branches if b.setting == setting for f in b.forces]
+
+    def phase_seconds(self, setting: str | None = None) -> dict[str, float]:
+        """Seconds per phase summed over jobs (CPU time of the workers, not wall time);
+        the priors count for every setting."""
+        total: dict[str, float] = defaultdict(float)
+        jobs = [p.seconds for p in self.priors]
+        jobs += [b.seconds for b in self.branches if setting in (None, b.setting)]
+        for seconds in jobs:
+            for key, value in seconds.items():
+                total[key] += value
+        return dict(total)
+
+
+_WORKER_CELLS: dict[str, RobotCell] = {}
+
+
+def _cells() -> tuple[RobotCell, RobotCell]:
+    """This process's rendering cell and judge cell (built once: a renderer is costly)."""
+    if not _WORKER_CELLS:
+        _WORKER_CELLS["cell"] = RobotCell(render=True)
+        _WORKER_CELLS["judge"] = RobotCell(render=False)
+    return _WORKER_CELLS["cell"], _WORKER_CELLS["judge"]
+
+
+def _object_index(obj: str) -> int:
+    return PAPER_OBJECTS.index(obj) if obj in PAPER_OBJECTS else 99
+
+
+def _seed_torch(key: Sequence[int]) -> None:
+    torch.manual_seed(int(np.random.SeedSequence(list(key)).generate_state(1)[0]))
+
+
+def _test_seed(seed: int) -> int:
+    return 1000 + seed
+
+
+def _setting_key(setting: Setting) -> int:
+    return int(np.random.SeedSequence(list(setting.name.encode())).generate_state(1)[0])
+
+
+def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
+              ) -> tuple[PriorRun, StageState]:
+    """The R^R prior of (object, seed) and its tests."""
+    _seed_torch([seed, _object_index(obj)])
+    cell, _ = _cells()
+    streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
+    net = GraspNet(config.net)
+    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed,
                                          unclassified_iterations=config.unclassified_iterations,
                                          updates_per_iteration=config.updates_per_iteration))
-    policy = GraspPolicy(net, policy_config)
-    agent = make_agent(config.agent, ForceRange(), config.p_help)
-    lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
-                            config.pretrain_updates, scale)
-    seconds["pretrain"] = time.perf_counter() - start
-    log.info("%s: initialised on %d random grasps (%.0f %% lifted) in %.0f s", obj,
+    policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches))
+    clock = PhaseClock()
+    scale = resolve_object(obj).force_scale
+    with clock.phase("prior_episodes"), clock.timing(learner, "update", "prior_updates"):
+        lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
+                                config.pretrain_updates, scale)
+    clock.seconds["prior_episodes"] -= clock.seconds["prior_updates"]
+    log.info("%s seed %d: prior on %d random grasps (%.0f %% lifted) in %.0f s", obj, seed,
              config.pretrain_episodes, 100 * lifted / config.pretrain_episodes,
-             seconds["pretrain"])
-    save_checkpoint(out_dir / f"{obj}_prior.safetensors", net, iteration=0,
-                    learner_kind="prior", seed=config.seed)
-
-    forces_log: list[ForceOutcome] = []
-    state = {"episode": config.pretrain_episodes, "failed": False}
-    t0 = time.perf_counter()
-    for _ in _progress(range(config.unclassified_iterations), f"{obj} shared iterations"):
-        train_iteration(learner, cell, judge, obj, policy, agent, streams, config, scale,
-                         forces_log, state)
-    seconds["shared_iterations"] = time.perf_counter() - t0
-
+             clock.seconds["prior_episodes"] + clock.seconds["prior_updates"])
+    save_checkpoint(out_dir / f"{obj}_seed{seed}_prior.safetensors", net, iteration=0,
+                    learner_kind="prior", seed=seed)
     tests: list[TestResult] = []
-    training: dict[str, dict] = {}
-    for kind in config.learners:
-        t0 = time.perf_counter()
-        branch = learner.fork(kind)
-        branch_policy = GraspPolicy(branch.net, policy_config)
-        branch_streams = EpisodeStreams.from_seed([*seed, 1 + LEARNER_KINDS.index(kind)])
-        branch_state = dict(state)
-        bar = _progress(None, f"{obj} {kind}", total=config.iterations - branch.iteration)
+    if config.test_prior:
+        with clock.phase("prior_tests"):
+            tests = evaluate(net, cell, obj, config, config.test_scale(obj), "prior",
+                             _test_seed(seed), training_seed=seed)
+    state = {"episode": config.pretrain_episodes, "failed": False}
+    return (PriorRun(obj, seed, tests, lifted, dict(clock.seconds)),
+            StageState(obj, seed, learner, streams, state))
+
+
+def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
+               ) -> tuple[dict[str, float], StageState]:
+    """The first ``unclassified_iterations`` against the setting's agent (every force
+    adversarial), shared by all learners of the setting."""
+    obj, seed = stage.object, stage.seed
+    _seed_torch([seed, _object_index(obj), _setting_key(setting)])
+    cell, judge = _cells()
+    learner = stage.learner
+    policy = GraspPolicy(learner.net, GraspPolicyConfig(num_patches=config.num_patches))
+    agent = make_agent(setting.agent, ForceRange(), setting.p_help)
+    clock = PhaseClock()
+    with clock.phase("shared"), clock.training(learner, policy):
+        for _ in _progress(range(config.unclassified_iterations),
+                           f"{obj} s{seed} {setting.name} shared"):
+            train_iteration(learner, cell, judge, obj, policy, agent, stage.streams, config,
+                            resolve_object(obj).force_scale, [], stage.state)
+    return dict(clock.seconds), stage
+
+
+def branch_job(stage: StageState, setting: Setting, variant: str, config: ExperimentConfig,
+               out_dir: Path, shared_seconds: dict[str, float] | None = None) -> BranchRun:
+    """One learner from the shared iterations to ``iterations``, then its tests."""
+    obj, seed = stage.object, stage.seed
+    _seed_torch([seed, _object_index(obj), _setting_key(setting),
+                 list(LEARNER_VARIANTS).index(variant)])
+    cell, judge = _cells()
+    kind, rule = LEARNER_VARIANTS[variant]
+    branch = stage.learner.fork(kind)
+    branch.config = dataclasses.replace(branch.config, force_rule=rule)
+    policy = GraspPolicy(branch.net, GraspPolicyConfig(num_patches=config.num_patches))
+    agent = make_agent(setting.agent, ForceRange(), setting.p_help)
+    clock = PhaseClock()
+    forces: list[ForceRecord] = []
+    bar = _progress(None, f"{obj} s{seed} {setting.name} {variant}",
+                    total=config.iterations - branch.iteration)
+    with clock.phase("train"), clock.training(branch, policy):
         while branch.iteration < config.iterations:
             bar.update(1)
-            train_iteration(branch, cell, judge, obj, branch_policy, agent, branch_streams,
-                             config, scale, forces_log, branch_state)
-        seconds[f"train_{kind}"] = time.perf_counter() - t0
-        save_checkpoint(out_dir / f"{obj}_{kind}.safetensors", branch.net,
-                        iteration=branch.iteration, learner_kind=kind, seed=config.seed)
-        training[kind] = dataclasses.asdict(branch.stats) | {"recorded_total": len(branch.data)}
-        t0 = time.perf_counter()
-        tests += evaluate(branch.net, cell, obj, config, scale, kind, config.seed + 1000)
-        seconds[f"test_{kind}"] = time.perf_counter() - t0
-        if kind == "mixed" and config.map_trials > 0:
-            t0 = time.perf_counter()
+            train_iteration(branch, cell, judge, obj, policy, agent, stage.streams, config,
+                            resolve_object(obj).force_scale, forces, stage.state)
+    bar.close()
+    save_checkpoint(out_dir / f"{obj}_seed{seed}_{setting.name}_{variant}.safetensors",
+                    branch.net, iteration=branch.iteration, learner_kind=kind, seed=seed)
+    with clock.phase("tests"):
+        tests = evaluate(branch.net, cell, obj, config, config.test_scale(obj), variant,
+                         _test_seed(seed), training_seed=seed)
+    if variant == "mixed" and config.map_trials > 0 and seed == config.run_seeds[0]:
+        with clock.phase("reward_maps"):
             write_reward_maps(branch.net, obj, config, out_dir)
-            seconds["reward_maps"] = time.perf_counter() - t0
-    cell.close()
-    seconds["total"] = time.perf_counter() - start
-    return ObjectRun(obj, tests, forces_log, seconds, training)
+    seconds = dict(clock.seconds)
+    for key, value in (shared_seconds or {}).items():
+        # The shared iterations are counted once, with the setting's first learner.
+        if variant == setting.learners[0]:
+            seconds[key] = seconds.get(key, 0.0) + value
+    training = dataclasses.asdict(branch.stats) | {"recorded_total": len(branch.data)}
+    training.pop("losses", None)
+    return BranchRun(setting.name, obj, seed, variant, tests, forces, seconds, training)
 
 
 def predicted_reward_map(net: GraspNet, image: np.ndarray) -> np.ndarray:
@@ -289,58 +618,222 @@ def write_reward_maps(net: GraspNet, obj: str, config: ExperimentConfig, out_dir
                             np.clip(predicted, 0, 1), title=obj)
 
 
-def _run_object_job(args: tuple[str, ExperimentConfig, Path]) -> ObjectRun:
+# ------------------------------------------------------------------------- scheduling
+def _init_worker() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    torch.set_num_threads(1)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    return run_object(*args)
 
 
-def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None
-                   ) -> list[ObjectRun]:
-    """Run every object (in parallel, one process per object) and write the report."""
+class _InlineExecutor:
+    """``ProcessPoolExecutor``'s submit in this process (``workers == 1``)."""
+
+    def submit(self, fn, *args) -> Future:
+        future: Future = Future()
+        # Round-trip the arguments through pickle, as a worker process would, so that
+        # one and two workers run exactly the same code on the same data.
+        future.set_result(fn(*pickle.loads(pickle.dumps(args))))
+        return future
+
+    def shutdown(self) -> None:
+        pass
+
+
+def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
+    """One setting: the config's agent, objects and learners."""
+    return (Setting(config.agent if config.agent != "mixed" else f"mixed_p{config.p_help:g}",
+                    config.agent, config.p_help, config.objects, config.learners),)
+
+
+def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
+                   settings: Sequence[Setting] | None = None, report: bool = True
+                   ) -> ExperimentRun:
+    """Run every (object, seed) prior, shared stage and learner branch, in ``workers``
+    processes (default: every core), and write the report of each setting.
+
+    The prior of an (object, seed) is shared by every setting that names the object;
+    each setting's shared iterations by its learners. Jobs are started in order of
+    (setting group, tier, seed, depth first), so that an interrupted run has whole
+    seeds of the main comparison; ``progress.json`` holds every finished job.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(config.objects)))
-    jobs = [(obj, config, out_dir) for obj in config.objects]
+    settings = tuple(settings or default_settings(config))
+    objects = list(dict.fromkeys(o for s in settings for o in s.objects))
+    seeds = config.run_seeds
+    workers = max(1, workers or os.cpu_count() or 1)
+    torch.set_num_threads(1)
+    executor = (_InlineExecutor() if workers == 1 else
+                ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+                                    initializer=_init_worker))
     start = time.perf_counter()
-    if workers == 1:
-        runs = [run_object(*job) for job in jobs]
-    else:
-        with mp.get_context("spawn").Pool(workers) as pool:
-            runs = pool.map(_run_object_job, jobs)
-    wall = time.perf_counter() - start
-    (out_dir / "runs.json").write_text(json.dumps(
-        {"config": dataclasses.asdict(config), "wall_seconds": wall,
-         "runs": [dataclasses.asdict(r) for r in runs]}, indent=1, default=str))
-    _write_report(config, runs, out_dir, wall)
-    return runs
+    run = ExperimentRun(config, settings, [], [], 0.0, workers)
+    ready: list = []
+    count = iter(range(1 << 30))
+
+    def push(key: tuple, fn, args: tuple, tag: tuple) -> None:
+        heapq.heappush(ready, (key, next(count), fn, args, tag))
+
+    for seed_index, seed in enumerate(seeds):
+        for obj in objects:
+            group = min(s.group for s in settings if obj in s.objects)
+            push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
+                 (obj, seed, config, out_dir), ("prior",))
+    in_flight: dict[Future, tuple] = {}
+    try:
+        while ready or in_flight:
+            while ready and len(in_flight) < workers:
+                _, _, fn, args, tag = heapq.heappop(ready)
+                in_flight[executor.submit(fn, *args)] = tag
+            done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+            for future in done:
+                tag = in_flight.pop(future)
+                if tag[0] == "prior":
+                    prior, stage = future.result()
+                    run.priors.append(prior)
+                    seed_index = seeds.index(stage.seed)
+                    for k, setting in enumerate(settings):
+                        if stage.object in setting.objects:
+                            push((setting.group, 0, seed_index, -1, k,
+                                  _object_index(stage.object)), shared_job,
+                                 (stage, setting, config), ("shared", k))
+                elif tag[0] == "shared":
+                    seconds, stage = future.result()
+                    k = tag[1]
+                    setting = settings[k]
+                    seed_index = seeds.index(stage.seed)
+                    for variant, tier in setting.learners_for(stage.object):
+                        push((setting.group, tier, seed_index, -2, k,
+                              _object_index(stage.object)), branch_job,
+                             (stage, setting, variant, config, out_dir, seconds), ("branch",))
+                else:
+                    branch = future.result()
+                    run.branches.append(branch)
+                    log.info("done: %s %s seed %d %s (%d branches, %.0f s)", branch.setting,
+                             branch.object, branch.seed, branch.learner, len(run.branches),
+                             time.perf_counter() - start)
+                run.wall_seconds = time.perf_counter() - start
+                write_progress(run, out_dir)
+    finally:
+        for future in in_flight:
+            future.cancel()
+        executor.shutdown()
+    run.wall_seconds = time.perf_counter() - start
+    write_run(run, out_dir)
+    if report:
+        for setting in settings:
+            write_setting_report(run, setting, out_dir / setting.name if len(settings) > 1
+                                 else out_dir)
+    return run
 
 
-def _write_report(config: ExperimentConfig, runs: list[ObjectRun], out_dir: Path,
-                  wall: float) -> None:
+def write_progress(run: ExperimentRun, out_dir: Path) -> Path:
+    """Every finished prior and branch so far (``progress.json``, rewritten atomically),
+    from which ``read_progress`` rebuilds the run."""
+    path = out_dir / "progress.json"
+    data = {"wall_seconds": run.wall_seconds, "workers": run.workers,
+            "priors": [dataclasses.asdict(p) for p in run.priors],
+            "branches": [dataclasses.asdict(b) for b in run.branches]}
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, default=str))
+    tmp.replace(path)
+    return path
+
+
+def read_progress(path: Path, config: ExperimentConfig, settings: Sequence[Setting]
+                  ) -> ExperimentRun:
+    """The run as far as ``progress.json`` holds it."""
+    data = json.loads(Path(path).read_text())
+
+    def tests(rows: list[dict]) -> list[TestResult]:
+        return [TestResult(**row) for row in rows]
+
+    priors = [PriorRun(p["object"], p["seed"], tests(p["tests"]), p["lifted"], p["seconds"])
+              for p in data["priors"]]
+    branches = [BranchRun(b["setting"], b["object"], b["seed"], b["learner"], tests(b["tests"]),
+                          [ForceRecord(**f) for f in b["forces"]], b["seconds"], b["training"])
+                for b in data["branches"]]
+    return ExperimentRun(config, tuple(settings), priors, branches, data["wall_seconds"],
+                         data["workers"])
+
+
+def write_run(run: ExperimentRun, out_dir: Path) -> Path:
+    """Everything measured, as JSON (``runs.json``)."""
+    path = out_dir / "runs.json"
+    path.write_text(json.dumps({
+        "config": dataclasses.asdict(run.config), "workers": run.workers,
+        "wall_seconds": run.wall_seconds,
+        "settings": [dataclasses.asdict(s) for s in run.settings],
+        "priors": [dataclasses.asdict(p) for p in run.priors],
+        "branches": [dataclasses.asdict(b) | {"forces": len(b.forces)} for b in run.branches],
+    }, indent=1, default=str))
+    return path
+
+
+def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) -> None:
+    """The report (tables, figures, CSV) of one setting."""
     from mixadv_ros.experiment import report
 
-    results = [t for r in runs for t in r.tests]
-    records = [ForceRecord(f.object, f.true_label, f.predicted_label)
-               for r in runs for f in r.forces if f.learner == "mixed"]
-    extra = [f"wall time {wall:.0f} s on {os.cpu_count()} cores"]
-    extra += [f"{r.object}: " + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items())
-              for r in runs]
-    report.write_report(out_dir, results, records, seeds={"seed": config.seed}, extra=extra)
+    config = run.config
+    extra = [
+        f"second agent during training: {setting.agent}"
+        + (f" (p_help {setting.p_help:g})" if setting.agent == "mixed" else ""),
+        f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
+        "1000 + training seed, the same for every learner and the prior",
+        f"sizes: {config.pretrain_episodes} prior grasps, {config.pretrain_updates} prior "
+        f"updates; {config.iterations} iterations of M = {config.episodes_per_iteration} "
+        f"({config.unclassified_iterations} shared, unclassified), "
+        f"{config.updates_per_iteration} updates each; {config.tests} tests x "
+        f"{config.test_episodes} episodes; Ng = {config.num_patches}; "
+        f"{config.label_trials} ground-truth trials per configuration",
+        "test force scale per object: " + ", ".join(
+            f"{o} {config.test_scale(o):g} (training {resolve_object(o).force_scale:g})"
+            for o in setting.objects),
+        f"wall time {run.wall_seconds:.0f} s for the whole run ({len(run.settings)} "
+        f"setting(s)) with {run.workers} worker processes on {os.cpu_count()} cores",
+    ]
+    report.write_report(out_dir, run.results(setting.name), run.forces(setting.name),
+                        seeds={"training": ",".join(map(str, config.run_seeds))}, extra=extra,
+                        phases=phase_table(run, setting.name),
+                        learners=setting.all_learners)
+
+
+def phase_table(run: ExperimentRun, setting: str | None = None) -> list[tuple[str, float]]:
+    """(description, seconds) rows of the time by phase (summed over jobs)."""
+    seconds = run.phase_seconds(setting)
+    return [(text, seconds[key]) for key, text in PHASES if key in seconds]
+
+
+def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ExperimentRun:
+    """Train the config's learners on one object (every seed) in this process."""
+    return run_experiment(dataclasses.replace(config, objects=(obj,)), out_dir, workers=1,
+                          report=False)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--profile", choices=sorted(PROFILES), default="quick")
     parser.add_argument("--objects", nargs="*", default=None)
+    parser.add_argument("--learners", nargs="*", choices=tuple(LEARNER_VARIANTS), default=None)
     parser.add_argument("--agent", choices=AGENT_KINDS, default=None)
-    parser.add_argument("--seed", type=int, default=None)
+    parser.add_argument("--p-help", type=float, default=None)
+    parser.add_argument("--seeds", type=int, nargs="*", default=None,
+                        help="training seeds (default: the profile's)")
+    parser.add_argument("--calibration", type=Path, default=None,
+                        help=f"YAML with the calibrated test force scales (e.g. "
+                             f"{CALIBRATION_FILE.relative_to(CALIBRATION_FILE.parents[1])}); "
+                             "default: test at the training forces' scale")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     config = PROFILES[args.profile]
     changes = {k: v for k, v in (("objects", tuple(args.objects) if args.objects else None),
-                                 ("agent", args.agent), ("seed", args.seed)) if v is not None}
+                                 ("learners", tuple(args.learners) if args.learners else None),
+                                 ("agent", args.agent), ("p_help", args.p_help),
+                                 ("seeds", tuple(args.seeds) if args.seeds else None))
+               if v is not None}
+    if args.calibration is not None:
+        changes["test_force_scales"] = load_test_force_scales(args.calibration)
     config = dataclasses.replace(config, **changes)
     run_experiment(config, args.out, args.workers)
     log.info("report -> %s", args.out / "report.md")

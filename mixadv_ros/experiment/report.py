@@ -15,7 +15,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, astuple, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -27,17 +27,25 @@ from mixadv_ros.experiment.stats import (
     ALL_OBJECTS,
     BASELINE,
     FORCE_LABELS,
+    KNOWN_LEARNERS,
     LEARNER_TITLES,
     LEARNERS,
     MEASURES,
     MIXED,
+    MIXED_INTENT,
+    MIXED_TRUTH,
+    OBJECT_ORDER,
+    PRIOR,
     ForceRecord,
     TestResult,
     check_results,
     classification_table,
     compare_learners,
+    mean_interval,
     object_order,
     results_frame,
+    seed_summary,
+    snatch_table,
     tukey_hsd,
     two_way_anova,
 )
@@ -45,7 +53,9 @@ from mixadv_ros.experiment.stats import (
 logger = logging.getLogger(__name__)
 
 # The paper's colours: blue with force classification, red without (Figs. 5, 6).
-LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red"}
+LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
+                                   MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
+                                   PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}
 
@@ -125,7 +135,7 @@ class ReportFiles:
 # --------------------------------------------------------------------------- CSV files
 
 _RESULT_FIELDS = ("object", "learner", "test", "episodes", "pre_success", "post_success")
-_RECORD_FIELDS = ("object", "true_label", "predicted_label")
+_RECORD_FIELDS = tuple(f.name for f in fields(ForceRecord))
 
 
 def write_results_csv(path: Path, results: Sequence[TestResult]) -> Path:
@@ -140,6 +150,7 @@ def read_results_csv(path: Path) -> list[TestResult]:
     missing = set(_RESULT_FIELDS) - set(frame.columns)
     if missing:
         raise ValueError(f"{path}: missing columns {sorted(missing)}")
+    seeds = frame["seed"] if "seed" in frame.columns else pd.Series(0, index=frame.index)
     return [
         TestResult(
             object=row.object,
@@ -148,38 +159,52 @@ def read_results_csv(path: Path) -> list[TestResult]:
             episodes=int(row.episodes),
             pre_success=int(row.pre_success),
             post_success=int(row.post_success),
+            seed=int(seed),
         )
-        for row in frame.itertuples(index=False)
+        for row, seed in zip(frame.itertuples(index=False), seeds, strict=True)
     ]
 
 
 def write_classification_csv(path: Path, records: Sequence[ForceRecord]) -> Path:
-    """Write one row per labelled force (header only when there are none)."""
-    frame = pd.DataFrame(
-        [[r.object, r.true_label, r.predicted_label] for r in records],
-        columns=list(_RECORD_FIELDS),
-    )
+    """Write one row per applied force, every field of ``ForceRecord`` (header only when
+    there are none)."""
+    frame = pd.DataFrame([astuple(r) for r in records], columns=list(_RECORD_FIELDS))
     frame.to_csv(path, index=False)
     return path
 
 
 def read_classification_csv(path: Path) -> list[ForceRecord]:
     """Read ``classification.csv`` back."""
-    frame = pd.read_csv(path, dtype=str)
+    frame = pd.read_csv(path, dtype={"object": str, "learner": str, "intent": str,
+                                     "label": str, "true_label": str})
     missing = set(_RECORD_FIELDS) - set(frame.columns)
     if missing:
         raise ValueError(f"{path}: missing columns {sorted(missing)}")
-    return [ForceRecord(*row) for row in frame[list(_RECORD_FIELDS)].itertuples(index=False)]
+    records = []
+    for row in frame[list(_RECORD_FIELDS)].to_dict("records"):
+        row["true_label"] = None if pd.isna(row["true_label"]) else row["true_label"]
+        row["snatched"] = bool(row["snatched"])
+        for name in ("seed", "iteration", "votes_collaborative", "votes"):
+            row[name] = int(row[name])
+        records.append(ForceRecord(**row))
+    return records
 
 
 # --------------------------------------------------------------------------- markdown
 
 def _fmt(value: float, digits: int) -> str:
-    return MISSING if math.isnan(value) else f"{value:.{digits}f}"
+    return MISSING if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
 def _fmt_p(value: float) -> str:
     return MISSING if math.isnan(value) else f"{value:.3g}"
+
+
+def _fmt_ci(mean: float, low: float, high: float, digits: int) -> str:
+    """``mean [low, high]``; the mean alone when the interval is undefined (one seed)."""
+    if math.isnan(low):
+        return _fmt(mean, digits)
+    return f"{_fmt(mean, digits)} [{_fmt(low, digits)}, {_fmt(high, digits)}]"
 
 
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -192,88 +217,170 @@ def _paper_value(table: Mapping[str, Mapping[str, float]], name: str, key: str) 
     return table.get(name, {}).get(key, float("nan"))
 
 
-def _table_one(frame: pd.DataFrame, objects: list[str], paper: PaperTables) -> list[str]:
-    means = frame.groupby(["object", "learner"])["pre_success_rate"].mean() * 100.0
-    rows = [
-        [name]
-        + [_fmt(means[(name, learner)], 2) for learner in LEARNERS]
-        + [_fmt(paper.pre_success_pct.get(name, float("nan")), 2)]
-        for name in objects
-    ]
-    header = ["object", *(LEARNER_TITLES[le] for le in LEARNERS), "paper: finetuned baseline"]
+def _summary(results: Sequence[TestResult], measure: str) -> dict[tuple[str, str], pd.Series]:
+    frame = seed_summary(results, measure)
+    return {(row.object, row.learner): row for row in frame.itertuples(index=False)}
+
+
+def _learner_columns(learners: Sequence[str]) -> list[str]:
+    return [LEARNER_TITLES[le] + f" ({le})" for le in learners]
+
+
+def _summary_table(results: Sequence[TestResult], objects: list[str], learners: Sequence[str],
+                   measure: str, digits: int, scale: float,
+                   paper: Mapping[str, Mapping[str, float]] | None,
+                   paper_columns: Sequence[str]) -> list[str]:
+    """Objects as rows, learners as columns: mean over seeds [95 % CI], then the paper's."""
+    if measure == "pre_success_rate":
+        frame = results_frame(results)
+        summary = {}
+        for (name, learner), cell in frame.groupby(["object", "learner"], observed=True):
+            per_seed = cell.groupby("seed")[measure].mean().to_numpy() * scale
+            summary[(str(name), str(learner))] = mean_interval(per_seed)
+    else:
+        summary = {k: (row.mean * scale, row.low * scale, row.high * scale)
+                   for k, row in _summary(results, measure).items()}
+    rows = []
+    for name in objects:
+        row = [name]
+        for learner in learners:
+            values = summary.get((name, learner))
+            row.append(MISSING if values is None else _fmt_ci(*values, digits))
+        if paper is not None:
+            row += [_fmt(_paper_value(paper, name, key), digits) for key in paper_columns]
+        rows.append(row)
+    header = ["object", *_learner_columns(learners)]
+    if paper is not None:
+        header += [f"paper: {LEARNER_SHORT.get(k, k)}" for k in paper_columns]
+    return _md_table(header, rows)
+
+
+def _table_one(results: Sequence[TestResult], objects: list[str], learners: Sequence[str],
+               paper: PaperTables) -> list[str]:
     return [
-        "## Table I: pre-success rate (%), mean over tests",
+        "## Table I: pre-success rate (%), mean over seeds [95 % CI]",
         "",
-        *_md_table(header, rows),
+        *_summary_table(results, objects, learners, "pre_success_rate", 2, 100.0,
+                        {k: {"finetuned baseline": v} for k, v in paper.pre_success_pct.items()},
+                        ["finetuned baseline"]),
     ]
 
 
 def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
-    lines = ["## Table II: force classification (detected / total per true class)", ""]
-    if len(records) == 0:
-        return lines + ["No force records were given.", ""]
-    table = classification_table(records)
-    rows = [
-        [
-            row.object,
-            row.true_label,
-            f"{row.detected}/{row.total}",
-            _fmt(row.fraction, 3),
-            _fmt(_paper_value(paper.classification, row.object, row.true_label), 3),
-        ]
-        for row in table.rows
+    lines = [
+        "## Table II: force classification on the forces the object survived",
+        "",
+        "The vote's label (mixed learner) against the second agent's intent (what the "
+        "paper's experimenter labelled) and against the true change of robustness "
+        "(collaborative if the held configuration's ground-truth robustness did not go "
+        "down). Snatched forces are adversarial by rule and counted apart below. "
+        "Fractions pooled over seeds; [95 % CI] over seeds.",
+        "",
     ]
-    return lines + _md_table(["object", "force", "detected / total", "fraction", "paper"], rows)
-
-
-def _per_test_table(
-    frame: pd.DataFrame,
-    objects: list[str],
-    measure: str,
-    digits: int,
-    average_digits: int,
-    paper: Mapping[str, Mapping[str, float]],
-) -> list[str]:
-    """Tests as rows, (object, learner) pairs as columns, as in the paper's Tables III/IV."""
-    cells = frame.set_index(["object", "learner", "test"])[measure]
-    header = ["test #"] + [f"{name} {LEARNER_SHORT[le]}" for name in objects for le in LEARNERS]
+    voted = [r for r in records if r.learner == MIXED]
+    if len(voted) == 0:
+        return lines + ["No force records were given.", ""]
+    by_intent = classification_table(voted, "intent")
+    by_truth = classification_table(voted, "true_label")
     rows = []
-    for test in sorted(frame["test"].unique()):
-        row = [str(test)]
+    for row in by_intent.rows:
+        truth = by_truth.row(row.object, row.true_label)
+        rows.append([
+            row.object, row.true_label,
+            f"{row.detected}/{row.total}", _fmt_ci(row.fraction, *row.interval, 3),
+            f"{truth.detected}/{truth.total}", _fmt_ci(truth.fraction, *truth.interval, 3),
+            _fmt(_paper_value(paper.classification, row.object, row.true_label), 3),
+        ])
+    header = ["object", "force", "vs intent: detected / total", "fraction (intent)",
+              "vs true change: detected / total", "fraction (true change)",
+              "paper (vs experimenter)"]
+    lines += _md_table(header, rows)
+    snatches = snatch_table(voted)
+    lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
+    lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
+                       [[s.object, s.intent, f"{s.snatched}/{s.total}", _fmt(s.fraction, 3)]
+                        for s in snatches])
+    return lines
+
+
+def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
+    """Per object and intent, what the held forces did: in-hand motion, true and
+    predicted change (the evidence behind Table II)."""
+    frame = pd.DataFrame([asdict(r) for r in records if r.learner == MIXED and not r.snatched])
+    if frame.empty:
+        return []
+    frame["true_change"] = frame["robustness_after"] - frame["robustness_before"]
+    frame["predicted_change"] = frame["predicted_after"] - frame["predicted_before"]
+    rows = []
+    for (name, intent), cell in frame.groupby(["object", "intent"], sort=False):
+        rows.append([
+            str(name), str(intent), str(len(cell)),
+            _fmt(float(cell["displacement_px"].median()), 2),
+            _fmt(float((cell["displacement_px"] > 3.0).mean()), 3),
+            _fmt(float(cell["true_change"].mean()), 3),
+            _fmt(float(cell["predicted_change"].mean()), 4),
+            _fmt(float(cell["predicted_change"].std()), 4),
+        ])
+    rows.sort(key=lambda r: (OBJECT_ORDER.index(r[0]) if r[0] in OBJECT_ORDER else 99, r[1]))
+    return [
+        "### Held forces: in-hand motion, true and predicted change (mixed learner)",
+        "",
+        "True change: mean of robustness after - before where it was measured (a force "
+        "that moved nothing counts as no change and is not measured). Predicted change: "
+        "the vote's mean R(s++) - R(s+).",
+        "",
+        *_md_table(["object", "intent", "forces", "median displacement (px)",
+                    "moved > 3 px", "true change", "predicted change", "sd"], rows),
+    ]
+
+
+def _per_test_table(frame: pd.DataFrame, objects: list[str], pair: Sequence[str],
+                    measure: str, digits: int, average_digits: int,
+                    paper: Mapping[str, Mapping[str, float]]) -> list[str]:
+    """Tests as rows (seed, test), (object, learner) pairs as columns, as in the paper's
+    Tables III/IV."""
+    cells = frame.set_index(["object", "learner", "seed", "test"])[measure]
+    short = {pair[0]: "with", pair[1]: "without"} if tuple(pair) == LEARNERS else {
+        le: le for le in pair}
+    header = ["test #"] + [f"{name} {short[le]}" for name in objects for le in pair]
+    rows = []
+    keys = sorted(set(zip(frame["seed"], frame["test"], strict=True)))
+    several = len({seed for seed, _ in keys}) > 1
+    for seed, test in keys:
+        row = [f"s{seed} t{test}" if several else str(test)]
         for name in objects:
-            for learner in LEARNERS:
-                key = (name, learner, test)
+            for learner in pair:
+                key = (name, learner, seed, test)
                 row.append(_fmt(cells[key], digits) if key in cells.index else MISSING)
         rows.append(row)
     means = frame.groupby(["object", "learner"])[measure].mean()
-    rows.append(
-        ["average"] + [_fmt(means[(n, le)], average_digits) for n in objects for le in LEARNERS]
-    )
-    rows.append(
-        ["paper average"]
-        + [_fmt(_paper_value(paper, n, le), average_digits) for n in objects for le in LEARNERS]
-    )
+    rows.append(["average"] + [_fmt(means.get((n, le), float("nan")), average_digits)
+                               for n in objects for le in pair])
+    rows.append(["paper average"] + [_fmt(_paper_value(paper, n, le), average_digits)
+                                     for n in objects for le in pair])
     return _md_table(header, rows)
 
 
-def _anova_section(results: Sequence[TestResult]) -> list[str]:
-    lines = ["## Two-way ANOVA (object x learner, type II)", ""]
+def _anova_section(results: Sequence[TestResult], pair: Sequence[str]) -> list[str]:
+    lines = [f"## Two-way ANOVA (object x learner, type II): {pair[0]} vs {pair[1]}", ""]
     for measure in MEASURES:
-        table = two_way_anova(results, measure)
+        table = two_way_anova(results, measure, pair)
         rows = [
             [t.term, _fmt(t.df, 0), _fmt(t.sum_sq, 4), _fmt(t.F, 3), _fmt_p(t.p)]
             for t in table.terms
         ]
-        lines += [f"### {measure}", "", *_md_table(["term", "df", "sum sq", "F", "p"], rows)]
+        unit = "training seeds (mean over tests)" if table.replicate == "seed" else "tests"
+        lines += [f"### {measure}", "", f"Replicates: {unit}.", "",
+                  *_md_table(["term", "df", "sum sq", "F", "p"], rows)]
         if table.note:
             lines += [f"Note: {table.note}.", ""]
     return lines
 
 
-def _tukey_section(results: Sequence[TestResult], alpha: float) -> list[str]:
+def _tukey_section(results: Sequence[TestResult], alpha: float, pair: Sequence[str]) -> list[str]:
     rows = []
     for measure in MEASURES:
-        result = tukey_hsd(results, measure, alpha)
+        result = tukey_hsd(results, measure, alpha, pair)
         scoped = [
             (f"{ALL_OBJECTS} (two-way error)", result.overall),
             (f"{ALL_OBJECTS} (one-way)", result.overall_one_way),
@@ -287,58 +394,109 @@ def _tukey_section(results: Sequence[TestResult], alpha: float) -> list[str]:
                 ]
             )
     header = ["measure", "scope", "mean diff", "p-adj", "lower", "upper", "reject", "note"]
+    title = "with - without" if tuple(pair) == LEARNERS else f"{pair[0]} - {pair[1]}"
     return [
-        f"## Post-hoc Tukey HSD (with - without, FWER = {alpha})",
+        f"## Post-hoc Tukey HSD ({title}, FWER = {alpha})",
         "",
         *_md_table(header, rows),
     ]
 
 
-def _comparison_section(
-    results: Sequence[TestResult], paper: PaperTables, alpha: float
-) -> list[str]:
-    lines = ["## Per-object comparison (Welch t-test over tests, two-sided)", ""]
+def _comparison_section(results: Sequence[TestResult], paper: PaperTables, alpha: float,
+                        pair: Sequence[str]) -> list[str]:
+    paper_pair = tuple(pair) == LEARNERS
+    lines = [f"## Per-object comparison: {pair[0]} vs {pair[1]} (Welch t-test over seeds x "
+             "tests, two-sided)", ""]
     papers = {"post_success": paper.post_success, "robust_rate": paper.robust_rate}
     for measure in MEASURES:
-        comparison = compare_learners(results, measure, alpha)
+        comparison = compare_learners(results, measure, alpha, pair)
         digits = 2 if measure == "post_success" else 3
         rows = []
         for c in comparison.objects:
-            rows.append(
-                [
-                    c.object,
-                    _fmt(c.mean_mixed, digits),
-                    _fmt(_paper_value(papers[measure], c.object, MIXED), digits),
-                    _fmt(c.mean_baseline, digits),
-                    _fmt(_paper_value(papers[measure], c.object, BASELINE), digits),
-                    _fmt(c.difference, digits),
-                    _fmt(c.t, 3),
-                    _fmt_p(c.p),
-                    "yes" if c.mixed_above(alpha) else "no",
-                    c.note,
-                ]
-            )
-        header = [
-            "object", "with", "paper with", "without", "paper without", "difference",
-            "t", "p", f"with > without (p < {alpha})", "note",
-        ]
-        paper_higher = sum(
-            _paper_value(papers[measure], name, MIXED)
-            > _paper_value(papers[measure], name, BASELINE)
-            for name in papers[measure]
-        )
+            row = [c.object, _fmt(c.mean_mixed, digits)]
+            if paper_pair:
+                row.append(_fmt(_paper_value(papers[measure], c.object, MIXED), digits))
+            row.append(_fmt(c.mean_baseline, digits))
+            if paper_pair:
+                row.append(_fmt(_paper_value(papers[measure], c.object, BASELINE), digits))
+            row += [_fmt(c.difference, digits), _fmt(c.t, 3), _fmt_p(c.p),
+                    "yes" if c.mixed_above(alpha) else "no", c.note]
+            rows.append(row)
+        first, second = ("with", "without") if paper_pair else pair
+        header = ["object", first] + (["paper with"] if paper_pair else []) + [second]
+        header += (["paper without"] if paper_pair else [])
+        header += ["difference", "t", "p", f"{first} > {second} (p < {alpha})", "note"]
         higher = sum(c.difference > 0.0 for c in comparison.objects)
-        lines += [
-            f"### {measure}",
-            "",
-            *_md_table(header, rows),
-            f"With force classification higher than without on {higher} of "
-            f"{len(comparison.objects)} objects, significantly (p < {alpha}) on "
-            f"{len(comparison.mixed_above)} (paper: higher on {paper_higher} of "
-            f"{len(papers[measure])}).",
-            "",
-        ]
+        summary = (f"{pair[0]} higher than {pair[1]} on {higher} of {len(comparison.objects)} "
+                   f"objects, significantly (p < {alpha}) on {len(comparison.mixed_above)}")
+        if paper_pair:
+            paper_higher = sum(
+                _paper_value(papers[measure], name, MIXED)
+                > _paper_value(papers[measure], name, BASELINE)
+                for name in papers[measure]
+            )
+            summary += f" (paper: higher on {paper_higher} of {len(papers[measure])})"
+        lines += [f"### {measure}", "", *_md_table(header, rows), summary + ".", ""]
     return lines
+
+
+def _targets_section(results: Sequence[TestResult], records: Sequence[ForceRecord],
+                     objects: list[str], alpha: float) -> list[str]:
+    """Issue 7's targets, met or missed, from the numbers above."""
+    lines = ["## Targets (issue 7)", ""]
+    present = {r.learner for r in results}
+    summary = _summary(results, "robust_rate")
+    if {MIXED, BASELINE} <= present:
+        comparison = compare_learners(results, "robust_rate", alpha)
+        above = comparison.mixed_above
+        need = min(4, len(objects))
+        lines.append(f"- mixed beats the baseline in robust rate on >= {need} of "
+                     f"{len(objects)} objects (p < {alpha}, seeds x tests): "
+                     f"{'MET' if len(above) >= need else 'MISSED'} ({len(above)}: "
+                     f"{', '.join(above) or 'none'})")
+        low = [o for o in objects if summary[(o, MIXED)].mean < 0.90]
+        lines.append(f"- mixed robust rate >= 0.90 on every object: "
+                     f"{'MET' if not low else 'MISSED'}"
+                     + (f" (below on {', '.join(low)})" if low else ""))
+    if PRIOR in present:
+        high = [o for o in objects if (o, PRIOR) in summary and summary[(o, PRIOR)].mean > 0.85]
+        lines.append(f"- the R^R prior's robust rate <= 0.85 on each object (tests that "
+                     f"separate policies): {'MET' if not high else 'MISSED'}"
+                     + (f" (above on {', '.join(high)})" if high else ""))
+    voted = [r for r in records if r.learner == MIXED]
+    if voted:
+        table = classification_table(voted, "intent")
+        low = [f"{row.object} {row.true_label} {_fmt(row.fraction, 3)}" for row in table.rows
+               if not row.fraction >= 0.80]
+        lines.append(f"- Table II on held forces against intent >= 0.80 for both classes on "
+                     f"every object: {'MET' if not low else 'MISSED'}"
+                     + (f" ({'; '.join(low)})" if low else ""))
+    return lines + [""]
+
+
+def _phase_section(phases: Sequence[tuple[str, float]]) -> list[str]:
+    if not phases:
+        return []
+    rows = [[text, f"{seconds:.0f}"] for text, seconds in phases]
+    return ["## Time by phase (seconds, summed over the worker processes' jobs)", "",
+            *_md_table(["phase", "seconds"], rows)]
+
+
+def _paired_results(results: Sequence[TestResult], pair: Sequence[str]) -> list[TestResult]:
+    """The pair's tests on the (object, seed) pairs where both learners were tested."""
+    seen: dict[tuple[str, int], set[str]] = {}
+    for r in results:
+        if r.learner in pair:
+            seen.setdefault((r.object, r.seed), set()).add(r.learner)
+    both = {key for key, kinds in seen.items() if kinds == set(pair)}
+    return [r for r in results if r.learner in pair and (r.object, r.seed) in both]
+
+
+def _pairs(learners: Sequence[str]) -> list[tuple[str, str]]:
+    """The comparisons the report makes: every trained learner against the baseline."""
+    if BASELINE not in learners:
+        return []
+    return [(le, BASELINE) for le in learners if le not in (BASELINE, PRIOR)]
 
 
 def _markdown(
@@ -350,15 +508,19 @@ def _markdown(
     extra: Sequence[str],
     figures: Sequence[Path],
     alpha: float,
+    learners: Sequence[str],
+    phases: Sequence[tuple[str, float]],
 ) -> str:
     objects = object_order(frame["object"])
     episodes = ", ".join(str(e) for e in sorted(frame["episodes"].unique()))
+    n_seeds = frame["seed"].nunique()
+    titles = "; ".join(f"{le} = {LEARNER_TITLES[le]}" for le in learners)
     lines = [
         "# Evaluation: learning in mixed adversarial and collaborative settings",
         "",
-        f"{len(frame)} tests; objects: {', '.join(objects)}; episodes per test: {episodes}. "
-        f"\"with\" = {LEARNER_TITLES[MIXED]} ({MIXED}), "
-        f"\"without\" = {LEARNER_TITLES[BASELINE]} ({BASELINE}).",
+        f"{len(frame)} tests; objects: {', '.join(objects)}; {n_seeds} training seed(s); "
+        f"episodes per test: {episodes}. Learners: {titles}. \"with\" = mixed, "
+        "\"without\" = baseline.",
         "",
         "## Run",
         "",
@@ -366,15 +528,31 @@ def _markdown(
     lines += [f"- seed {name}: {value}" for name, value in seeds.items()] or ["- seeds: none"]
     lines += [f"- {line}" for line in extra]
     lines += [""]
-    lines += _table_one(frame, objects, paper)
+    lines += _targets_section(results, records, objects, alpha)
+    lines += _table_one(results, objects, learners, paper)
     lines += _table_two(records, paper)
-    lines += [f"## Table III: post-successes per test (of {episodes} episodes)", ""]
-    lines += _per_test_table(frame, objects, "post_success", 0, 1, paper.post_success)
-    lines += ["## Table IV: robust rates per test", ""]
-    lines += _per_test_table(frame, objects, "robust_rate", 3, 3, paper.robust_rate)
-    lines += _anova_section(results)
-    lines += _tukey_section(results, alpha)
-    lines += _comparison_section(results, paper, alpha)
+    lines += _motion_table(records)
+    lines += ["## Table III: post-successes per test, mean over seeds [95 % CI]", ""]
+    lines += _summary_table(results, objects, learners, "post_success", 1, 1.0,
+                            paper.post_success, LEARNERS)
+    lines += ["## Table IV: robust rate, mean over seeds [95 % CI]", ""]
+    lines += _summary_table(results, objects, learners, "robust_rate", 3, 1.0,
+                            paper.robust_rate, LEARNERS)
+    pair_frame = frame[frame["learner"].isin(LEARNERS)]
+    lines += [f"### Table III per test: post-successes (of {episodes} episodes)", ""]
+    lines += _per_test_table(pair_frame, objects, LEARNERS, "post_success", 0, 1,
+                             paper.post_success)
+    lines += ["### Table IV per test: robust rates", ""]
+    lines += _per_test_table(pair_frame, objects, LEARNERS, "robust_rate", 3, 3,
+                             paper.robust_rate)
+    for pair in _pairs(learners):
+        paired = _paired_results(results, pair)
+        if not paired:
+            continue
+        lines += _anova_section(paired, pair)
+        lines += _tukey_section(paired, alpha, pair)
+        lines += _comparison_section(paired, paper, alpha, pair)
+    lines += _phase_section(phases)
     lines += ["## Figures", ""]
     lines += [f"![{path.stem}]({path.name})" for path in figures]
     return "\n".join(lines) + "\n"
@@ -388,10 +566,12 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def plot_averages(path: Path, results: Sequence[TestResult]) -> Path:
-    """Fig. 5: per object, mean post-success rate and robust rate of both learners.
+def plot_averages(path: Path, results: Sequence[TestResult],
+                  learners: Sequence[str] | None = None) -> Path:
+    """Fig. 5: per object, mean post-success rate and robust rate of every learner.
 
-    Error bars are the sample standard deviation over tests.
+    Error bars: the 95 % interval over training seeds, or with a single seed the sample
+    standard deviation over tests.
 
     Parameters
     ----------
@@ -399,6 +579,8 @@ def plot_averages(path: Path, results: Sequence[TestResult]) -> Path:
         PNG file to write.
     results:
         Test results of both learners on the same objects.
+    learners:
+        Learners to draw, in order (default: those present, in report order).
 
     Returns
     -------
@@ -406,35 +588,46 @@ def plot_averages(path: Path, results: Sequence[TestResult]) -> Path:
         ``path``.
     """
     frame = check_results(results)
+    learners = list(learners or _present(frame))
     objects = object_order(frame["object"])
-    grouped = frame.groupby(["object", "learner"])
-    fig = Figure(figsize=(2.0 + 1.6 * len(objects), 4.4), layout="constrained")
+    fig = Figure(figsize=(2.0 + 0.45 * len(learners) * len(objects), 4.4), layout="constrained")
     axes = fig.subplots(1, 2)
     x = np.arange(len(objects))
-    width = 0.38
+    width = 0.8 / len(learners)
     panels = (("post_success_rate", "average post-success rate"), ("robust_rate", "robust rate"))
+    several = frame["seed"].nunique() > 1
     for ax, (column, label) in zip(axes, panels, strict=True):
-        means = grouped[column].mean()
-        stds = grouped[column].std(ddof=1).fillna(0.0)
-        for offset, learner in zip((-width / 2, width / 2), LEARNERS, strict=True):
-            ax.bar(
-                x + offset,
-                [means[(name, learner)] for name in objects],
-                width,
-                yerr=[stds[(name, learner)] for name in objects],
-                capsize=3,
-                color=LEARNER_COLOURS[learner],
-                label=LEARNER_TITLES[learner],
-            )
+        for k, learner in enumerate(learners):
+            means, errors = [], []
+            for name in objects:
+                cell = frame[(frame["object"] == name) & (frame["learner"] == learner)]
+                if several:
+                    mean, low, _ = mean_interval(cell.groupby("seed")[column].mean().to_numpy())
+                    error = 0.0 if math.isnan(low) else mean - low
+                else:
+                    mean = float(cell[column].mean()) if len(cell) else float("nan")
+                    error = float(cell[column].std(ddof=1)) if len(cell) > 1 else 0.0
+                means.append(mean)
+                errors.append(error)
+            ax.bar(x - 0.4 + width * (k + 0.5), means, width, yerr=errors, capsize=3,
+                   color=LEARNER_COLOURS[learner], label=LEARNER_TITLES[learner])
         ax.set_xticks(x, objects)
         ax.set_ylim(bottom=0.0)
         ax.set_ylabel(label)
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=2)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+               ncols=min(3, len(learners)))
     return _save(fig, path)
 
 
+def _present(frame: pd.DataFrame) -> list[str]:
+    present = set(frame["learner"])
+    return [le for le in KNOWN_LEARNERS if le in present]
+
+
 def plot_per_test(path: Path, results: Sequence[TestResult]) -> Path:
-    """Fig. 6: per object, post-successes (top) and robust rate (bottom) per test.
+    """Fig. 6: per object, post-successes (top) and robust rate (bottom) per test, for
+    the paper's two learners (tests of every seed in a row: seed s, test k at
+    s * tests + k).
 
     Parameters
     ----------
@@ -458,11 +651,12 @@ def plot_per_test(path: Path, results: Sequence[TestResult]) -> Path:
             ax = axes[row, col]
             for learner in LEARNERS:
                 tests = frame[(frame["object"] == name) & (frame["learner"] == learner)]
+                order = np.arange(1, len(tests) + 1)
                 ax.plot(
-                    tests["test"], tests[column], marker="o",
+                    order, tests[column], marker="o",
                     color=LEARNER_COLOURS[learner], label=LEARNER_TITLES[learner],
                 )
-            ax.set_xlabel("test #")
+            ax.set_xlabel("test # (seeds in a row)")
             ax.xaxis.set_major_locator(MaxNLocator(integer=True))
             if col == 0:
                 ax.set_ylabel(label)
@@ -542,9 +736,11 @@ def write_report(
     results: Sequence[TestResult],
     records: Sequence[ForceRecord] = (),
     paper_tables: PaperTables = PAPER,
-    seeds: Mapping[str, int] | None = None,
+    seeds: Mapping[str, int | str] | None = None,
     extra: Sequence[str] = (),
     alpha: float = 0.05,
+    phases: Sequence[tuple[str, float]] = (),
+    learners: Sequence[str] | None = None,
 ) -> ReportFiles:
     """Write the CSV data, the markdown report and Figs. 5 and 6 to ``out_dir``.
 
@@ -553,17 +749,24 @@ def write_report(
     out_dir:
         Folder to write into (created if missing; files there are overwritten).
     results:
-        Test results of both learners on the same objects.
+        Test results of both learners (and optionally the ablations and the prior) on
+        the same objects, any number of training seeds.
     records:
-        Labelled forces for Table II; may be empty (the table then says so).
+        Applied forces for Table II and the classification CSV; may be empty (the table
+        then says so).
     paper_tables:
         The paper's numbers for the "paper" columns.
     seeds:
-        Seeds of the run, by name (e.g. ``{"train": 0, "test": 1}``).
+        Seeds of the run, by name (e.g. ``{"training": "0,1,2"}``).
     extra:
-        Free-form lines for the report's "Run" section (timings, versions, ...).
+        Free-form lines for the report's "Run" section (sizes, versions, ...).
     alpha:
         Significance level of the Tukey and per-object tests.
+    phases:
+        (phase, seconds) rows of the time table.
+    learners:
+        Learners of the tables, in order (default: those present, in report order;
+        the prior is always added when present).
 
     Returns
     -------
@@ -576,14 +779,19 @@ def write_report(
         On results that ``check_results`` refuses.
     """
     frame = check_results(results)
+    present = _present(frame)
+    learners = [le for le in (learners or present) if le in present]
+    if PRIOR in present and PRIOR not in learners:
+        learners.append(PRIOR)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fig5 = plot_averages(out / "fig5_averages.png", results)
+    fig5 = plot_averages(out / "fig5_averages.png", results, learners)
     fig6 = plot_per_test(out / "fig6_per_test.png", results)
     report_md = out / "report.md"
     report_md.write_text(
         _markdown(
-            frame, results, records, paper_tables, seeds or {}, extra, (fig5, fig6), alpha
+            frame, results, records, paper_tables, seeds or {}, extra, (fig5, fig6), alpha,
+            learners, phases,
         ),
         encoding="utf-8",
     )
@@ -596,4 +804,3 @@ def write_report(
     )
     logger.info("wrote the evaluation report to %s", out)
     return files
-

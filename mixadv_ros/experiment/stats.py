@@ -9,10 +9,19 @@ and the analyses the paper reports on them:
   model's error term) and per object;
 * ``compare_learners``: per object, learner means over the tests and a Welch t-test,
   behind the claim "higher in four out of the five objects";
-* ``classification_table``: detected / total per object and true force class (Table II).
+* ``seed_summary``: per object and learner, the mean over training seeds with its 95 %
+  confidence interval (the seed is the unit of replication of a training run);
+* ``classification_table``: on the forces the object survived, detected / total per
+  object and reference class (Table II), against the second agent's intent (what the
+  paper's experimenter labelled) or the true change of robustness; ``snatch_table``
+  reports the snatched forces apart (they are adversarial by rule, no vote).
 
-Learners are named ``"mixed"`` (Algorithm 1, with force classification) and
-``"baseline"`` (every force treated as adversarial, as in the previous work [4]).
+Learners are named ``"mixed"`` (Algorithm 1, with force classification by the vote) and
+``"baseline"`` (every force treated as adversarial, as in the previous work [4]); the
+oracle ablations ``"mixed_intent"`` (the agent's intent replaces the vote) and
+``"mixed_truth"`` (the true change of robustness replaces it), and ``"prior"`` (the R^R
+initialisation, tested without training) may appear beside them. Every comparison is a
+pair of learners, by default (mixed, baseline).
 Degenerate data (no variance, no residual degrees of freedom) gives NaN statistics with
 a note saying why, never an exception; malformed input raises ``ValueError``.
 """
@@ -36,11 +45,20 @@ logger = logging.getLogger(__name__)
 
 MIXED = "mixed"
 BASELINE = "baseline"
+MIXED_INTENT = "mixed_intent"
+MIXED_TRUTH = "mixed_truth"
+PRIOR = "prior"
+# The paper's comparison: with and without force classification.
 LEARNERS: tuple[str, ...] = (MIXED, BASELINE)
-# The paper's words for the two learners, as in its table captions.
+# Every learner a result may name, in report order.
+KNOWN_LEARNERS: tuple[str, ...] = (MIXED, BASELINE, MIXED_INTENT, MIXED_TRUTH, PRIOR)
+# The paper's words for the two learners, as in its table captions, and the ablations'.
 LEARNER_TITLES: dict[str, str] = {
     MIXED: "with force classification",
     BASELINE: "without force classification",
+    MIXED_INTENT: "agent's intent instead of the vote",
+    MIXED_TRUTH: "true change of robustness instead of the vote",
+    PRIOR: "R^R prior, untrained",
 }
 
 MEASURES: tuple[str, ...] = ("post_success", "robust_rate")
@@ -48,6 +66,10 @@ MEASURES: tuple[str, ...] = ("post_success", "robust_rate")
 ADVERSARIAL = "adversarial"
 COLLABORATIVE = "collaborative"
 FORCE_LABELS: tuple[str, ...] = (ADVERSARIAL, COLLABORATIVE)
+UNKNOWN = "unknown"  # the random agent's intent
+# What Table II scores the vote against.
+REFERENCES: tuple[str, ...] = ("intent", "true_label")
+REPLICATES: tuple[str, ...] = ("auto", "seed", "test")
 
 # The paper's object order (same as ``mixadv_ros.cell.PAPER_OBJECTS``, repeated here so
 # that the statistics need no MuJoCo).
@@ -82,6 +104,8 @@ class TestResult:
         Episodes in which the robot grasped and lifted the object.
     post_success:
         Episodes in which it also withstood the external force.
+    seed:
+        Training seed of the policy (the unit of replication over training runs).
     """
 
     __test__ = False  # a data class, not a pytest test class
@@ -92,12 +116,17 @@ class TestResult:
     episodes: int
     pre_success: int
     post_success: int
+    seed: int = 0
 
     def __post_init__(self) -> None:
         if not self.object:
             raise ValueError("object name must not be empty")
-        if self.learner not in LEARNERS:
-            raise ValueError(f"unknown learner {self.learner!r}; expected one of {LEARNERS}")
+        if self.learner not in KNOWN_LEARNERS:
+            raise ValueError(
+                f"unknown learner {self.learner!r}; expected one of {KNOWN_LEARNERS}"
+            )
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
         if self.test < 1:
             raise ValueError(f"test number must be >= 1, got {self.test}")
         if self.episodes < 1:
@@ -128,31 +157,93 @@ class TestResult:
         return self.post_success / self.episodes
 
 
+def _nan(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
+
+
 @dataclass(frozen=True)
 class ForceRecord:
-    """One labelled external force that left the object in the gripper (Table II).
+    """One external force applied during training (the classification CSV, Table II).
 
     Parameters
     ----------
     object:
         Object name.
+    learner:
+        The learner that was training (``KNOWN_LEARNERS`` less ``"prior"``).
+    seed:
+        Training seed.
+    iteration:
+        Iteration of Algorithm 1 in which the force was applied.
+    intent:
+        The second agent's own label (what the paper's experimenter wrote down):
+        ``"adversarial"``, ``"collaborative"`` or ``"unknown"`` (random agent).
+    snatched:
+        The force removed the object from the gripper (s++ terminal).
+    label:
+        The learner's label of the force, ``"adversarial"`` or ``"collaborative"``.
     true_label:
-        The experimenter's label, ``"adversarial"`` or ``"collaborative"``.
-    predicted_label:
-        The force classifier's label, same strings.
+        The true change of robustness as a label (``"collaborative"`` if the held
+        configuration's ground-truth robustness did not go down), or ``None`` when the
+        force was not labelled.
+    displacement_px, rotation_rad:
+        In-hand motion of the held configuration s+ -> s++ (px on the table image, rad);
+        NaN if unknown or snatched.
+    predicted_before, predicted_after:
+        Mean predicted reward R(s+) and R(s++) over the vote's samples (NaN: no vote).
+    votes_collaborative, votes:
+        Collaborative votes and samples of the vote (0, 0: no vote taken).
+    robustness_before, robustness_after:
+        Ground-truth robustness of the held configuration before and after (NaN: not
+        measured).
     """
 
     object: str
-    true_label: str
-    predicted_label: str
+    learner: str
+    seed: int
+    iteration: int
+    intent: str
+    snatched: bool
+    label: str
+    true_label: str | None = None
+    displacement_px: float = float("nan")
+    rotation_rad: float = float("nan")
+    predicted_before: float = float("nan")
+    predicted_after: float = float("nan")
+    votes_collaborative: int = 0
+    votes: int = 0
+    robustness_before: float = float("nan")
+    robustness_after: float = float("nan")
 
     def __post_init__(self) -> None:
         if not self.object:
             raise ValueError("object name must not be empty")
-        for name in ("true_label", "predicted_label"):
-            label = getattr(self, name)
-            if label not in FORCE_LABELS:
-                raise ValueError(f"unknown {name} {label!r}; expected one of {FORCE_LABELS}")
+        if self.learner not in KNOWN_LEARNERS or self.learner == PRIOR:
+            raise ValueError(f"unknown learner {self.learner!r} of a force record")
+        if self.intent not in (*FORCE_LABELS, UNKNOWN):
+            raise ValueError(
+                f"unknown intent {self.intent!r}; expected one of {(*FORCE_LABELS, UNKNOWN)}"
+            )
+        if self.label not in FORCE_LABELS:
+            raise ValueError(f"unknown label {self.label!r}; expected one of {FORCE_LABELS}")
+        if self.true_label is not None and self.true_label not in FORCE_LABELS:
+            raise ValueError(
+                f"unknown true_label {self.true_label!r}; expected one of {FORCE_LABELS}"
+            )
+        if not 0 <= self.votes_collaborative <= self.votes:
+            raise ValueError(
+                f"votes_collaborative must be in [0, votes={self.votes}], got "
+                f"{self.votes_collaborative}"
+            )
+
+    def reference(self, name: str) -> str | None:
+        """The label Table II scores against: ``"intent"`` (None for an unknown intent)
+        or ``"true_label"``."""
+        if name == "intent":
+            return self.intent if self.intent in FORCE_LABELS else None
+        if name == "true_label":
+            return self.true_label
+        raise ValueError(f"unknown reference {name!r}; expected one of {REFERENCES}")
 
 
 def object_order(names: Iterable[str]) -> list[str]:
@@ -173,9 +264,9 @@ def results_frame(results: Sequence[TestResult]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Columns ``object, learner, test, episodes, pre_success, post_success,
+        Columns ``object, learner, seed, test, episodes, pre_success, post_success,
         pre_success_rate, post_success_rate, robust_rate``, sorted by object (paper
-        order), learner (mixed first) and test.
+        order), learner (``KNOWN_LEARNERS`` order), seed and test.
     """
     rows = [
         {
@@ -187,52 +278,93 @@ def results_frame(results: Sequence[TestResult]) -> pd.DataFrame:
         for result in results
     ]
     columns = [
-        "object", "learner", "test", "episodes", "pre_success", "post_success",
+        "object", "learner", "seed", "test", "episodes", "pre_success", "post_success",
         "pre_success_rate", "post_success_rate", "robust_rate",
     ]
     frame = pd.DataFrame(rows, columns=columns)
     frame["object"] = pd.Categorical(frame["object"], categories=object_order(frame["object"]))
-    frame["learner"] = pd.Categorical(frame["learner"], categories=list(LEARNERS))
-    frame = frame.sort_values(["object", "learner", "test"]).reset_index(drop=True)
+    frame["learner"] = pd.Categorical(frame["learner"], categories=list(KNOWN_LEARNERS))
+    frame = frame.sort_values(["object", "learner", "seed", "test"]).reset_index(drop=True)
     frame["object"] = frame["object"].astype(str)
     frame["learner"] = frame["learner"].astype(str)
     return frame
 
 
-def check_results(results: Sequence[TestResult]) -> pd.DataFrame:
-    """Check that results form a learner comparison and return ``results_frame``.
+def _check_pair(pair: Sequence[str]) -> tuple[str, str]:
+    pair = tuple(pair)
+    if len(pair) != 2 or pair[0] == pair[1] or not set(pair) <= set(KNOWN_LEARNERS):
+        raise ValueError(f"a comparison needs two different learners of {KNOWN_LEARNERS}, "
+                         f"got {pair!r}")
+    return pair  # type: ignore[return-value]
+
+
+def check_results(results: Sequence[TestResult],
+                  pair: Sequence[str] = LEARNERS) -> pd.DataFrame:
+    """Check that results form a comparison of the learners ``pair`` and return
+    ``results_frame`` (every learner present, not only the pair).
 
     Raises
     ------
     ValueError
-        If there are no results, only one learner, objects tested with one learner but
-        not the other, or the same (object, learner, test) twice.
+        If there are no results, a learner of the pair is missing, objects were tested
+        with one learner of the pair but not the other, or the same (object, learner,
+        seed, test) appears twice.
     """
+    first, second = _check_pair(pair)
     if len(results) == 0:
         raise ValueError("no test results given")
     frame = results_frame(results)
     learners = set(frame["learner"])
-    if learners != set(LEARNERS):
+    if not {first, second} <= learners:
         raise ValueError(
-            f"results hold a single learner ({', '.join(sorted(learners))}); comparing "
-            f"learners needs both {MIXED!r} and {BASELINE!r}"
+            f"results hold {', '.join(sorted(learners))}; comparing learners needs both "
+            f"{first!r} and {second!r}"
         )
     objects = {
-        learner: set(frame.loc[frame["learner"] == learner, "object"]) for learner in LEARNERS
+        learner: set(frame.loc[frame["learner"] == learner, "object"])
+        for learner in (first, second)
     }
-    if objects[MIXED] != objects[BASELINE]:
+    if objects[first] != objects[second]:
         raise ValueError(
-            "mismatched objects between learners: only mixed: "
-            f"{sorted(objects[MIXED] - objects[BASELINE])}, only baseline: "
-            f"{sorted(objects[BASELINE] - objects[MIXED])}"
+            f"mismatched objects between learners: only {first}: "
+            f"{sorted(objects[first] - objects[second])}, only {second}: "
+            f"{sorted(objects[second] - objects[first])}"
         )
-    duplicated = frame.duplicated(["object", "learner", "test"])
+    duplicated = frame.duplicated(["object", "learner", "seed", "test"])
     if duplicated.any():
-        first = frame.loc[duplicated].iloc[0]
+        row = frame.loc[duplicated].iloc[0]
         raise ValueError(
-            f"duplicate test {first['test']} of {first['object']!r} with {first['learner']!r}"
+            f"duplicate test {row['test']} of {row['object']!r} with {row['learner']!r}, "
+            f"seed {row['seed']}"
         )
     return frame
+
+
+def _pair_view(frame: pd.DataFrame, pair: Sequence[str]) -> pd.DataFrame:
+    """The rows of the pair's learners, renamed to the roles (MIXED, BASELINE) that the
+    statistics below compare: the first of the pair minus the second."""
+    first, second = pair
+    rows = frame[frame["learner"].isin([first, second])].copy()
+    rows["learner"] = rows["learner"].map({first: MIXED, second: BASELINE})
+    return rows.reset_index(drop=True)
+
+
+def _replicates(frame: pd.DataFrame, replicate: str) -> tuple[pd.DataFrame, str]:
+    """The rows an ANOVA or Tukey test treats as replicates: tests, or the seed means
+    (mean over a seed's tests). ``"auto"`` takes seeds where any (object, learner) has
+    more than one seed."""
+    if replicate not in REPLICATES:
+        raise ValueError(f"unknown replicate {replicate!r}; expected one of {REPLICATES}")
+    if replicate == "auto":
+        seeds = frame.groupby(["object", "learner"])["seed"].nunique()
+        replicate = "seed" if len(seeds) and int(seeds.max()) > 1 else "test"
+    if replicate == "test":
+        return frame, replicate
+    means = (frame.groupby(["object", "learner", "seed"], observed=True)[list(MEASURES)]
+             .mean().reset_index())
+    means["object"] = means["object"].astype(str)
+    means["learner"] = means["learner"].astype(str)
+    return means, replicate
 
 
 def _check_measure(measure: str) -> None:
@@ -282,11 +414,15 @@ class AnovaTable:
         Rows in the order object, learner, object:learner, residual.
     note:
         Why F and p are NaN or the model is reduced; empty when nothing to say.
+    replicate:
+        What the model's replicates are: ``"seed"`` (one mean per training seed) or
+        ``"test"`` (one row per test).
     """
 
     measure: str
     terms: tuple[AnovaTerm, ...]
     note: str = ""
+    replicate: str = "test"
 
     def term(self, name: str) -> AnovaTerm:
         """The row of term ``name`` (e.g. ``"learner"``)."""
@@ -327,15 +463,18 @@ def _terms_without_residual(frame: pd.DataFrame) -> tuple[AnovaTerm, ...]:
     return tuple(AnovaTerm(t, dfs[t], nan, nan, nan) for t in order if t in dfs)
 
 
-def _checked_frame(results: Sequence[TestResult], measure: str, alpha: float) -> pd.DataFrame:
-    """The results as a frame, after checking the measure, ``alpha`` and the results."""
+def _checked_frame(results: Sequence[TestResult], measure: str, alpha: float,
+                   pair: Sequence[str] = LEARNERS) -> pd.DataFrame:
+    """The pair's results as a frame (roles MIXED, BASELINE), after checking the measure,
+    ``alpha`` and the results."""
     _check_measure(measure)
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"alpha must be in (0, 1), got {alpha}")
-    return check_results(results)
+    return _pair_view(check_results(results, pair), pair)
 
 
-def two_way_anova(results: Sequence[TestResult], measure: str) -> AnovaTable:
+def two_way_anova(results: Sequence[TestResult], measure: str,
+                  pair: Sequence[str] = LEARNERS, replicate: str = "auto") -> AnovaTable:
     """Two-way ANOVA with object and learner as factors and their interaction.
 
     Fits ``measure ~ C(object) * C(learner)`` by OLS and takes type-II sums of squares
@@ -349,6 +488,12 @@ def two_way_anova(results: Sequence[TestResult], measure: str) -> AnovaTable:
         Test results of both learners on the same objects.
     measure:
         ``"post_success"`` (count per test) or ``"robust_rate"``.
+    pair:
+        The two learners compared (first minus second).
+    replicate:
+        ``"seed"``: each training seed's mean over its tests is one replicate (tests of
+        one trained policy are not independent training runs); ``"test"``: every test is
+        one; ``"auto"``: seeds when there are several, else tests.
 
     Returns
     -------
@@ -362,13 +507,14 @@ def two_way_anova(results: Sequence[TestResult], measure: str) -> AnovaTable:
         On an unknown measure or results that ``check_results`` refuses.
     """
     _check_measure(measure)
-    frame = check_results(results)
+    frame, replicate = _replicates(_pair_view(check_results(results, pair), pair), replicate)
     model, degenerate = _fit_two_way(frame, measure)
     notes = [] if frame["object"].nunique() > 1 else ["a single object: one-way ANOVA"]
     if degenerate:
         notes.append(degenerate)
     if model.df_resid <= 0:
-        return AnovaTable(measure, _terms_without_residual(frame), note="; ".join(notes))
+        return AnovaTable(measure, _terms_without_residual(frame), note="; ".join(notes),
+                          replicate=replicate)
     with warnings.catch_warnings():
         # A perfect fit divides by a zero residual mean square; handled below.
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -389,7 +535,7 @@ def two_way_anova(results: Sequence[TestResult], measure: str) -> AnovaTable:
     note = "; ".join(notes)
     if note:
         logger.info("ANOVA of %s: %s", measure, note)
-    return AnovaTable(measure=measure, terms=tuple(terms), note=note)
+    return AnovaTable(measure=measure, terms=tuple(terms), note=note, replicate=replicate)
 
 
 @dataclass(frozen=True)
@@ -439,6 +585,8 @@ class TukeyResult:
         ``pairwise_tukeyhsd``): object differences then count as error, so it is weaker.
     per_object:
         One-way comparison per object, in the paper's object order.
+    replicate:
+        ``"seed"`` or ``"test"``, as in ``two_way_anova``.
     """
 
     measure: str
@@ -446,6 +594,7 @@ class TukeyResult:
     overall: TukeyComparison
     overall_one_way: TukeyComparison
     per_object: tuple[TukeyComparison, ...]
+    replicate: str = "test"
 
     def for_object(self, name: str) -> TukeyComparison:
         """The comparison on object ``name``."""
@@ -506,7 +655,8 @@ def _tukey_in_model(frame: pd.DataFrame, measure: str, alpha: float) -> TukeyCom
     )
 
 
-def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05) -> TukeyResult:
+def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05,
+              pair: Sequence[str] = LEARNERS, replicate: str = "auto") -> TukeyResult:
     """Post-hoc Tukey HSD between the learners, over all objects and per object.
 
     The comparison over all objects uses the error term of the two-way model, as a
@@ -522,6 +672,8 @@ def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05) 
         ``"post_success"`` or ``"robust_rate"``.
     alpha:
         Family-wise error rate, in (0, 1).
+    pair, replicate:
+        As in ``two_way_anova``.
 
     Returns
     -------
@@ -534,7 +686,7 @@ def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05) 
         On an unknown measure, ``alpha`` outside (0, 1), or results that
         ``check_results`` refuses.
     """
-    frame = _checked_frame(results, measure, alpha)
+    frame, replicate = _replicates(_checked_frame(results, measure, alpha, pair), replicate)
     per_object = tuple(
         _tukey(frame[frame["object"] == name], measure, alpha, name)
         for name in object_order(frame["object"])
@@ -545,6 +697,7 @@ def tukey_hsd(results: Sequence[TestResult], measure: str, alpha: float = 0.05) 
         overall=_tukey_in_model(frame, measure, alpha),
         overall_one_way=_tukey(frame, measure, alpha, ALL_OBJECTS),
         per_object=per_object,
+        replicate=replicate,
     )
 
 
@@ -643,9 +796,13 @@ def _welch(mixed: np.ndarray, baseline: np.ndarray) -> tuple[float, float, str]:
 
 
 def compare_learners(
-    results: Sequence[TestResult], measure: str, alpha: float = 0.05
+    results: Sequence[TestResult], measure: str, alpha: float = 0.05,
+    pair: Sequence[str] = LEARNERS,
 ) -> LearnerComparison:
     """Per object: each learner's mean over its tests and a Welch t-test between them.
+
+    With several training seeds the tests of every seed are pooled (seeds x tests
+    values per learner); ``seed_summary`` gives the interval over seeds.
 
     Parameters
     ----------
@@ -655,6 +812,9 @@ def compare_learners(
         ``"post_success"`` or ``"robust_rate"``.
     alpha:
         Significance level used by ``mixed_above`` and ``claim_holds``, in (0, 1).
+    pair:
+        The two learners compared; ``mean_mixed`` is the first's, ``mean_baseline`` the
+        second's.
 
     Returns
     -------
@@ -667,7 +827,7 @@ def compare_learners(
         On an unknown measure, ``alpha`` outside (0, 1), or results that
         ``check_results`` refuses.
     """
-    frame = _checked_frame(results, measure, alpha)
+    frame = _checked_frame(results, measure, alpha, pair)
     comparisons = []
     for name in object_order(frame["object"]):
         rows = frame[frame["object"] == name]
@@ -693,29 +853,39 @@ def compare_learners(
 
 @dataclass(frozen=True)
 class ClassificationRow:
-    """Forces of one true class on one object, and how many the classifier detected.
+    """Held forces of one reference class on one object, and how many the classifier
+    labelled as that class.
 
     Parameters
     ----------
     object:
         Object name.
     true_label:
-        ``"adversarial"`` or ``"collaborative"``.
+        The reference class, ``"adversarial"`` or ``"collaborative"``.
     detected:
         Forces of this class that the classifier labelled as this class.
     total:
         Forces of this class.
+    seed_fractions:
+        ``detected / total`` per training seed (seeds with no force of the class left
+        out), for the interval over seeds.
     """
 
     object: str
     true_label: str
     detected: int
     total: int
+    seed_fractions: tuple[float, ...] = ()
 
     @property
     def fraction(self) -> float:
         """``detected / total`` (NaN when there were no forces of this class)."""
         return self.detected / self.total if self.total else float("nan")
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """95 % t-interval of the mean of ``seed_fractions`` (NaN with < 2 seeds)."""
+        return mean_interval(self.seed_fractions)[1:]
 
 
 @dataclass(frozen=True)
@@ -726,9 +896,12 @@ class ClassificationTable:
     ----------
     rows:
         Per object (paper order) the adversarial row, then the collaborative row.
+    reference:
+        What the classifier was scored against: ``"intent"`` or ``"true_label"``.
     """
 
     rows: tuple[ClassificationRow, ...]
+    reference: str = "intent"
 
     @property
     def objects(self) -> tuple[str, ...]:
@@ -743,13 +916,23 @@ class ClassificationTable:
         raise ValueError(f"no classification row for {name!r}, {true_label!r}")
 
 
-def classification_table(records: Sequence[ForceRecord]) -> ClassificationTable:
-    """Detected / total per object and true force class (paper Table II).
+def classification_table(records: Sequence[ForceRecord], reference: str = "intent",
+                         learner: str = MIXED) -> ClassificationTable:
+    """Detected / total per object and reference class on the forces the object
+    survived (the paper's Table II, "ineffective adversarial forces" and the helps).
+
+    Snatched forces are left out: they are adversarial by rule (Algorithm 1, lines
+    16-17) and need no vote; ``snatch_table`` counts them.
 
     Parameters
     ----------
     records:
-        Labelled forces.
+        Forces applied during training.
+    reference:
+        ``"intent"``: the second agent's own label (the paper's experimenter's);
+        ``"true_label"``: the true change of robustness.
+    learner:
+        Whose labels are scored (the vote's: ``"mixed"``).
 
     Returns
     -------
@@ -760,14 +943,88 @@ def classification_table(records: Sequence[ForceRecord]) -> ClassificationTable:
     Raises
     ------
     ValueError
-        If ``records`` is empty.
+        If ``records`` is empty or ``reference`` unknown.
     """
     if len(records) == 0:
         raise ValueError("no force records given")
+    if reference not in REFERENCES:
+        raise ValueError(f"unknown reference {reference!r}; expected one of {REFERENCES}")
+    held = [r for r in records if r.learner == learner and not r.snatched
+            and r.reference(reference) is not None]
     rows = []
     for name in object_order(record.object for record in records):
         for label in FORCE_LABELS:
-            of_class = [r for r in records if r.object == name and r.true_label == label]
-            detected = sum(r.predicted_label == label for r in of_class)
-            rows.append(ClassificationRow(name, label, detected=detected, total=len(of_class)))
-    return ClassificationTable(rows=tuple(rows))
+            of_class = [r for r in held if r.object == name and r.reference(reference) == label]
+            detected = sum(r.label == label for r in of_class)
+            per_seed = []
+            for seed in sorted({r.seed for r in of_class}):
+                mine = [r for r in of_class if r.seed == seed]
+                per_seed.append(sum(r.label == label for r in mine) / len(mine))
+            rows.append(ClassificationRow(name, label, detected=detected, total=len(of_class),
+                                          seed_fractions=tuple(per_seed)))
+    return ClassificationTable(rows=tuple(rows), reference=reference)
+
+
+@dataclass(frozen=True)
+class SnatchRow:
+    """Forces of one intent on one object and how many snatched the object."""
+
+    object: str
+    intent: str
+    snatched: int
+    total: int
+
+    @property
+    def fraction(self) -> float:
+        """``snatched / total`` (NaN without forces)."""
+        return self.snatched / self.total if self.total else float("nan")
+
+
+def snatch_table(records: Sequence[ForceRecord], learner: str = MIXED) -> tuple[SnatchRow, ...]:
+    """Per object and intent of the second agent: snatched / applied forces."""
+    mine = [r for r in records if r.learner == learner]
+    rows = []
+    for name in object_order(r.object for r in mine):
+        for intent in (*FORCE_LABELS, UNKNOWN):
+            of_intent = [r for r in mine if r.object == name and r.intent == intent]
+            if of_intent:
+                rows.append(SnatchRow(name, intent, sum(r.snatched for r in of_intent),
+                                      len(of_intent)))
+    return tuple(rows)
+
+
+def mean_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and two-sided t-interval of the mean at ``level`` (NaN bounds for < 2
+    values; NaN everything for none)."""
+    data = np.asarray([v for v in values if not np.isnan(v)], dtype=float)
+    nan = float("nan")
+    if len(data) == 0:
+        return nan, nan, nan
+    mean = float(data.mean())
+    if len(data) < 2:
+        return mean, nan, nan
+    half = float(scipy_stats.t.ppf(0.5 + level / 2.0, len(data) - 1)
+                 * data.std(ddof=1) / np.sqrt(len(data)))
+    return mean, mean - half, mean + half
+
+
+def seed_summary(results: Sequence[TestResult], measure: str,
+                 level: float = 0.95) -> pd.DataFrame:
+    """Per object and learner: the mean of ``measure`` over training seeds (each seed's
+    mean over its tests) with its t-interval at ``level``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``object, learner, seeds, tests, mean, low, high`` in report order.
+    """
+    _check_measure(measure)
+    frame = results_frame(results)
+    rows = []
+    for (name, learner), cell in frame.groupby(["object", "learner"], observed=True, sort=False):
+        per_seed = cell.groupby("seed")[measure].mean().to_numpy(dtype=float)
+        mean, low, high = mean_interval(per_seed, level)
+        rows.append({"object": str(name), "learner": str(learner), "seeds": len(per_seed),
+                     "tests": len(cell), "mean": mean, "low": low, "high": high})
+    return pd.DataFrame(rows, columns=["object", "learner", "seeds", "tests", "mean", "low",
+                                       "high"])
