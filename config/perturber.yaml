@@ -6,7 +6,8 @@
     mode: random           # random | adversarial | collaborative | mixed | person | teleop
     p_help: 0.5            # mixed: probability of helping
     help_lever: 0.04       # person: helps with probability min(1, |lever arm| / help_lever)
-    help_band: [1.3, 2.3]  # collaborative/mixed/person: a help is U(low, high) x force_base x scale
+    # help_band: [low, high]  # collaborative/mixed/person: a help is U(low, high) x
+    #                         # force_base x scale; unset = learning.agents.DEFAULT_HELP_BAND
     seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)
     # F ~ force_base * scale * U(force_low, force_high). Unset, the three come from the
     # forces section of config/cell.yaml (3.5 N, 1.0, 2.9), so set them here only to

@@ -1,0 +1,70 @@
+"""Plain tests (no DDS) of the sim bridge's and perturber's pieces: the wrench of
+contract C2 from an agent's force to the bridge's application point, and the shipped
+parameter files against the nodes' settings."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import yaml
+from ros_harness import ROOT
+
+from mixadv_ros.graph import contract
+from mixadv_ros.graph.contract import stamp_from_key
+from mixadv_ros.learning.agents import AgentForce, Intent
+from mixadv_ros.nodes.perturber import PerturberConfig
+from mixadv_ros.nodes.sim_bridge import SimBridgeConfig, application_point
+
+
+def test_an_agents_push_off_the_centre_of_mass_reaches_the_bridge_on_its_line():
+    """AgentForce (force, offset) -> wrench_command (force, torque.z) -> the point the
+    bridge pushes at: on the push's line of action through com + offset."""
+    push = AgentForce.push(np.array([3.0, -4.0]), Intent.ADVERSARIAL,
+                           offset=np.array([0.02, 0.05]))
+    msg = contract.wrench_to_msg(push.force, stamp_from_key(7), torque_z=push.torque)
+    force, torque_z = contract.push_from_msg(msg)
+    assert force == pytest.approx([3.0, -4.0, 0.0]) and torque_z == pytest.approx(push.torque)
+    com = np.array([0.01, 0.0, 0.35])
+    point = application_point(com, force, torque_z)
+    through = com + np.array([0.02, 0.05, 0.0])
+    assert np.cross(point - through, force) == pytest.approx(np.zeros(3), abs=1e-12)
+
+
+@pytest.mark.parametrize("values, reason", [
+    ({"torque": (0.0, 0.0, 60.0), "force": (100.0, 0.0, 0.0)}, "0.6 m from the centre"),
+    ({"torque": (0.1, 0.0, 0.0), "force": (1.0, 0.0, 0.0)}, "torque.x and torque.y"),
+    ({"torque": (0.0, 0.0, 0.1), "force": (0.0, 0.0, 0.0)}, "force is zero"),
+    ({"torque": (0.0, 0.0, float("nan")), "force": (1.0, 0.0, 0.0)}, "non-finite"),
+])
+def test_push_from_msg_refuses_what_the_cell_cannot_apply(values, reason):
+    msg = contract.wrench_to_msg(np.array(values["force"]), stamp_from_key(1))
+    msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = values["torque"]
+    with pytest.raises(ValueError, match=reason):
+        contract.push_from_msg(msg)
+
+
+@pytest.mark.parametrize("name, settings", [("sim_bridge", SimBridgeConfig),
+                                            ("perturber", PerturberConfig)])
+def test_the_shipped_parameter_file_matches_the_settings(name, settings):
+    document = yaml.safe_load((ROOT / "config" / f"{name}.yaml").read_text())
+    (params,) = [v["ros__parameters"] for v in document.values()]
+    fields = {f.name for f in dataclasses.fields(settings)}
+    assert set(params) <= fields, set(params) - fields
+    built = settings(**{k: tuple(v) if isinstance(v, list) else v for k, v in params.items()})
+    defaults = settings()
+    assert all(getattr(built, k) == getattr(defaults, k) for k in params)  # the defaults
+
+
+def test_bad_settings_name_the_setting():
+    with pytest.raises(ValueError, match="max_unlearned_episodes"):
+        SimBridgeConfig(max_unlearned_episodes=-1)
+    with pytest.raises(ValueError, match="pace_timeout"):
+        SimBridgeConfig(pace_timeout=0.0)
+    with pytest.raises(ValueError, match="object: object 'missing'|object: unknown object"):
+        SimBridgeConfig(object="missing.xml")
+    with pytest.raises(ValueError, match="lever_arm_timeout"):
+        PerturberConfig(lever_arm_timeout=-1.0)
+    with pytest.raises(ValueError, match="help_band"):
+        PerturberConfig(help_band=(1.0,))
