@@ -15,6 +15,7 @@ from mixadv_ros.cell import (
     RobotCell,
     SceneParameters,
 )
+from mixadv_ros.cell.cell import force_vector
 
 CENTRED = ObjectPose(0.0, 0.0, 0.0, 0.0)
 ACROSS = math.pi / 2  # closing axis across a bar lying along x
@@ -211,3 +212,46 @@ def test_settings_file_loads_and_refuses_unknown_keys(tmp_path):
     bad.write_text("forces:\n  base: -2\n")
     with pytest.raises(ValueError, match="base must be positive"):
         load_cell_settings(bad)
+
+
+def test_force_vector_takes_any_horizontal_vector_or_a_direction():
+    assert np.array_equal(force_vector((6.0, 6.0)), [6.0, 6.0, 0.0])  # diagonal, as given
+    assert np.array_equal(force_vector([1.0, -2.0, 0.0]), [1.0, -2.0, 0.0])
+    assert np.array_equal(force_vector("inward", 3.0), [0.0, 3.0, 0.0])
+    with pytest.raises(ValueError, match="horizontal"):
+        force_vector((1.0, 0.0, 2.0))
+    with pytest.raises(ValueError, match="magnitude=None"):
+        force_vector((1.0, 0.0), 2.0)
+    with pytest.raises(ValueError, match="finite"):
+        force_vector((float("inf"), 0.0))
+    with pytest.raises(ValueError, match=r"\(fx, fy\)"):
+        force_vector((1.0, 2.0, 0.0, 0.0))
+
+
+def _held_bar_push(cell, force, offset=None):
+    """Grasp the centred bar at its middle and push; returns (outcome, yaw change)."""
+    cell.reset("bar", pose=CENTRED)
+    assert _grasp_world(cell, 0.0, 0.0, ACROSS).pre_success
+    com = cell.data.xipos[cell.load("bar").object_body].copy()
+    yaw = cell.object_pose().yaw
+    point = None if offset is None else com + np.array([offset[0], offset[1], 0.0])
+    outcome = cell.perturb(force, None, None, point)
+    return outcome, cell.object_pose().yaw - yaw
+
+
+def test_perturb_applies_a_diagonal_force_vector_as_given(cell):
+    outcome, _ = _held_bar_push(cell, (2.0, 2.0))
+    assert np.allclose(outcome.force, [2.0, 2.0, 0.0])  # not snapped to one of the four
+    assert outcome.held
+
+
+def test_a_push_at_a_point_off_the_centre_of_mass_turns_the_object(cell):
+    # Inward (+y) at x = +0.1 m from the centre of mass: torque +z, the bar turns
+    # counter-clockwise in the fingers; at x = -0.1 m clockwise; at the centre not at all.
+    _, at_com = _held_bar_push(cell, (0.0, 6.0))
+    _, right = _held_bar_push(cell, (0.0, 6.0), (0.1, 0.0))
+    _, left = _held_bar_push(cell, (0.0, 6.0), (-0.1, 0.0))
+    assert abs(at_com) < 0.005
+    assert right > 0.02 and left < -0.02, (right, left)
+    with pytest.raises(ValueError, match="three finite world coordinates"):
+        cell.perturb((1.0, 0.0), None, None, (0.0, float("nan"), 0.3))
