@@ -12,7 +12,7 @@ export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 5 )))
 export MUJOCO_GL ?= egl
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv run cell-demo test lint bench map experiment pretrain clean
+.PHONY: venv run cell-demo test lint bench map experiment pretrain study clean
 
 venv: $(STAMP)
 
@@ -42,8 +42,11 @@ bench: $(STAMP)  ## speed benchmarks (numbers go into the README); each figure f
 	@echo "== reproduce: $(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench"
 	@$(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench
 
-experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick)
-	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick)
+experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick) [SEEDS="0 1 2"]
+	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(CALIBRATED),--calibration config/experiment.yaml)
+
+study: $(STAMP)  ## the seeded study of issue 7 (calibrated tests, oracle ablations, p_help figure): make study [STUDY=calibrate|measure|run|report]
+	$(PY) -m mixadv_ros.experiment.study $(or $(STUDY),run) --out $(OUT)/study
 
 pretrain: $(STAMP)  ## the R^R prior of one object: make pretrain OBJECT=bar
 	$(PY) -m mixadv_ros.experiment.pretrain --object $(or $(OBJECT),bar) --out $(OUT)/prior_$(or $(OBJECT),bar).safetensors
