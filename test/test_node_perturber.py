@@ -215,9 +215,13 @@ def test_teleop_maps_cmd_vel_and_wrench_refuses_nan_and_huge(driver, perturber):
     key = driver.new_episode()
     driver.held(key)
     driver.spin_until(lambda: False, 0.1)
-    wrench = contract.wrench_to_msg(np.array([0.0, -4.0, 0.0]), stamp_from_key(0))
+    wrench = contract.wrench_to_msg(np.array([3.0, -4.0, 0.0]), stamp_from_key(0),
+                                    torque_z=0.1)
     driver.teleop_wrench_pub.publish(wrench)
-    assert driver.answer(key) == pytest.approx([0.0, -4.0, 0.0])  # re-stamped, outward
+    assert driver.spin_until(lambda: driver.answers(key), 3.0)
+    (msg,) = driver.answers(key)  # re-stamped, the diagonal push and its torque unchanged
+    assert contract.push_from_msg(msg)[0] == pytest.approx([3.0, -4.0, 0.0])
+    assert msg.wrench.torque.z == pytest.approx(0.1)
 
     key = driver.new_episode()
     driver.held(key)

@@ -19,7 +19,8 @@ offset x force about the centre of mass. The node loads neither MuJoCo nor torch
 ``episode/held``, to the force: ``geometry_msgs/Twist`` on ``cmd_vel`` or
 ``TwistStamped`` on ``cmd_vel_stamped`` (teleop_twist_keyboard publishes either) as
 ``teleop_gain * (linear.x, linear.y)`` N in world x (image right) and y (image top), or a
-``WrenchStamped`` on ``teleop/wrench`` as the force itself. The first non-zero valid
+``WrenchStamped`` on ``teleop/wrench`` as the push itself (its force in any horizontal
+direction and its ``torque.z``, passed through unchanged). The first non-zero valid
 input is published; non-finite values and forces above ``contract.MAX_WRENCH_FORCE`` are
 logged and dropped.
 """
@@ -283,14 +284,17 @@ class Perturber(Node):
         self._teleop_force(force, source)
 
     def _on_teleop_wrench(self, msg: WrenchStamped) -> None:
-        try:
-            force = contract.force_from_msg(msg)
+        f, t = msg.wrench.force, msg.wrench.torque
+        if (f.x, f.y, f.z, t.x, t.y, t.z) == (0.0,) * 6:
+            return  # nothing pushed
+        try:  # the person's push as given: any direction, torque.z for a push off the CoM
+            force, torque_z = contract.push_from_msg(msg)
         except ValueError as exc:
             self._drop_input(contract.TELEOP_WRENCH, str(exc))
             return
-        self._teleop_force(force, contract.TELEOP_WRENCH)
+        self._teleop_force(force, contract.TELEOP_WRENCH, torque_z)
 
-    def _teleop_force(self, force: np.ndarray, source: str) -> None:
+    def _teleop_force(self, force: np.ndarray, source: str, torque_z: float = 0.0) -> None:
         magnitude = math.hypot(force[0], force[1])
         if magnitude > contract.MAX_WRENCH_FORCE:
             self._drop_input(source, f"force {magnitude:.1f} N exceeds the limit of "
@@ -304,7 +308,8 @@ class Perturber(Node):
             return
         key = self._teleop_episode
         self._close_teleop_window()
-        self._publish(key, force, f"teleop ({source}): ({force[0]:.2f}, {force[1]:.2f}) N")
+        self._publish(key, force, f"teleop ({source}): ({force[0]:.2f}, {force[1]:.2f}) N, "
+                      f"torque.z {torque_z:.3f} N m", torque_z=torque_z)
 
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
