@@ -15,8 +15,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from mixadv_ros.graph import contract
-from mixadv_ros.graph.contract import episode_key, stamp_from_key
-from mixadv_ros.nodes.sim_bridge import EPISODE_LEARNED, LEARNED_QOS
+from mixadv_ros.graph.contract import EPISODE_LEARNED, LEARNED_QOS, episode_key, stamp_from_key
 
 NS = "/cell13"
 NS_PER_S = 1_000_000_000

@@ -43,6 +43,9 @@ CMD_VEL = "cmd_vel"
 CMD_VEL_STAMPED = "cmd_vel_stamped"  # TwistStamped beside the Twist of CMD_VEL
 GROUND_TRUTH_LEVER_ARM = "ground_truth/lever_arm"  # sim only: for the scripted roles
 TELEOP_WRENCH = "teleop/wrench"
+# Contract C3: the learner acknowledges each complete episode of a cell (stamp T,
+# frame_id "learned" or "dropped: <reason>"); a pacing sim bridge waits for it.
+EPISODE_LEARNED = "episode/learned"
 RESET_SERVICE = "reset"
 # --- global topics -----------------------------------------------------------------------
 WEIGHTS = "/weights"
@@ -62,6 +65,10 @@ LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 CAMERA_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST, depth=5,
                         durability=DurabilityPolicy.VOLATILE)
+# The learner's acknowledgements (contract C3): reliable, a late joiner gets none.
+LEARNED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE,
+                         history=HistoryPolicy.KEEP_LAST, depth=100)
 
 MAX_WRENCH_FORCE = 100.0  # N: larger commands are refused, not clipped
 

@@ -50,7 +50,6 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.timer import Timer
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -62,7 +61,9 @@ from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import (
     DIAGNOSTICS,
+    EPISODE_LEARNED,
     GROUND_TRUTH_LEVER_ARM,
+    LEARNED_QOS,
     episode_key,
     format_stamp,
     stamp_from_key,
@@ -79,11 +80,6 @@ RETRY_PERIOD = 0.1  # s between checks for an episode/state subscriber (or a lea
 FAILED_START_RETRY = 1.0  # s before retrying an episode whose reset failed
 RESET_REASON = "reset requested"
 JUMP_THRESHOLD = 30.0  # s: the node's clock going back by more than this is a restart
-# Contract C3: the learner's acknowledgement of each complete episode of this cell.
-EPISODE_LEARNED = "episode/learned"
-LEARNED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE,
-                         history=HistoryPolicy.KEEP_LAST, depth=100)
 LEARNABLE = ("grasp_failed", "withstood", "snatched")  # complete episodes (not aborted)
 
 
