@@ -15,7 +15,7 @@ from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import stamp_from_key
 from mixadv_ros.learning.agents import AgentForce, Intent
 from mixadv_ros.nodes.perturber import PerturberConfig
-from mixadv_ros.nodes.sim_bridge import SimBridgeConfig, application_point
+from mixadv_ros.nodes.sim_bridge import SimBridgeConfig, application_point, next_episode_key
 
 
 def test_an_agents_push_off_the_centre_of_mass_reaches_the_bridge_on_its_line():
@@ -68,3 +68,12 @@ def test_bad_settings_name_the_setting():
         PerturberConfig(lever_arm_timeout=-1.0)
     with pytest.raises(ValueError, match="help_band"):
         PerturberConfig(help_band=(1.0,))
+
+
+def test_episode_keys_are_unique_and_follow_a_clock_that_jumps_back():
+    second = 1_000_000_000
+    assert next_episode_key(100 * second, 50 * second) == 100 * second
+    assert next_episode_key(100 * second, 100 * second) == 100 * second + 1  # same tick
+    assert next_episode_key(100 * second - 5, 100 * second) == 100 * second + 1  # jitter
+    # A restarted simulation: the clock is 1000 s back; the keys follow it.
+    assert next_episode_key(second, 1001 * second) == second

@@ -152,6 +152,16 @@ class SimBridgeConfig:
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
 
+def next_episode_key(now_ns: int, last_key: int) -> int:
+    """The key (stamp, ns) of a new episode: the clock ``now_ns``, unique per episode
+    (``last_key + 1`` if the clock has not moved on), and following the clock when it
+    jumps back by more than ``JUMP_THRESHOLD`` (a restarted simulation) instead of
+    running ahead of it for good, where every receiver would refuse the stamps."""
+    if now_ns > last_key or last_key - now_ns > JUMP_THRESHOLD * NS:
+        return now_ns
+    return last_key + 1
+
+
 def application_point(com: np.ndarray, force: np.ndarray, torque_z: float) -> np.ndarray | None:
     """Where a push acts, from its force and torque about the centre of mass ``com``
     (contract C2): the point com + (F x tau) / |F|^2 of the line of action closest to
@@ -334,15 +344,8 @@ class SimBridge(Node):
             self._schedule_start(FAILED_START_RETRY)
 
     def _new_key(self) -> int:
-        """A key for a new episode: the node's clock, unique per episode, and following the
-        clock when it jumps back (a restarted simulation) instead of running ahead of it."""
-        now = self.get_clock().now().nanoseconds
-        if now > self._last_key or self._last_key - now > JUMP_THRESHOLD * NS:
-            key = now
-        else:
-            key = self._last_key + 1
-        self._last_key = key
-        return key
+        self._last_key = next_episode_key(self.get_clock().now().nanoseconds, self._last_key)
+        return self._last_key
 
     def _start_episode(self) -> int | None:
         """Reset the cell (one draw from the cell stream) and publish s; returns the
