@@ -318,8 +318,9 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
                 "checkpoint": str(checkpoint), "seed": config.seed,
                 "episodes_per_iteration": config.episodes_per_iteration,
                 "unclassified_iterations": config.unclassified_iterations,
-                # an episode that lost a message must not hold up the next for long
-                "assembly_timeout": 5.0}),
+                # Longer than a state may wait at the planner for its weights (below):
+                # an episode held back for an update is not incomplete.
+                "assembly_timeout": 60.0}),
             group.start("recorder", parameters={
                 "cells": cells, "output": str(bag), "camera_stream": False}),
         ]
@@ -336,6 +337,9 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
             group.start("grasp_planner", cell, {
                 "initial_weights": str(prior), "seed": config.seed + i,
                 "sync_weights": True,
+                # On a loaded machine an update can take longer than the default 5 s:
+                # wait for it rather than plan with the previous iteration's weights.
+                "sync_timeout": 20.0,
                 "episodes_per_iteration": -(-config.episodes_per_iteration // config.cells)})
             group.start("perturber", cell, {
                 "mode": config.agent, "p_help": config.p_help, "object": config.object,
