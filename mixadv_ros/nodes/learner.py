@@ -33,12 +33,14 @@ update); see ``learning.run``.
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from collections import Counter, deque
 from dataclasses import dataclass
 from pathlib import Path
 
+import rclpy.logging
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -186,6 +188,20 @@ class LearnerNodeConfig:
         return Path(self.checkpoint).expanduser()
 
 
+class _Log:
+    """The node's logger while its context is valid; once a signal has shut the context
+    down (the learning thread may still be finishing an update), a logger that is not the
+    node's, so rcl does not try to publish the lines on /rosout."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._stopping = rclpy.logging.get_logger(f"{node.get_name()}.stopping")
+
+    def __getattr__(self, level: str):
+        logger = self._node.get_logger() if self._node.context.ok() else self._stopping
+        return getattr(logger, level)
+
+
 def _describe_outcome(t: Transition) -> str:
     if not t.pre_success:
         return "grasp failed"
@@ -198,14 +214,15 @@ class LearnerNode(Node):
     def __init__(self) -> None:
         super().__init__("learner")
         self.settings = declare_settings(self, LearnerNodeConfig)
+        self.log = _Log(self)
         self.run = LearningRun(self.settings.run_config(),
-                               LearnerStore(self.settings.checkpoint_path), log=self.get_logger())
+                               LearnerStore(self.settings.checkpoint_path), log=self.log)
         state = "resumed" if self.run.resumed else "started"
         self.get_logger().info(
             f"{state} a {self.settings.kind} learner at iteration {self.run.iteration} with "
             f"{len(self.run.learner.data)} records ({self.run.pending} transitions pending), "
             f"checkpoint {self.settings.checkpoint_path}")
-        self.assembler = self.settings.assembler(self.get_logger(), self._on_drop)
+        self.assembler = self.settings.assembler(self.log, self._on_drop)
         self._weights_pub = self.create_publisher(UInt8MultiArray, contract.WEIGHTS,
                                                   contract.LATCHED_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
@@ -279,7 +296,7 @@ class LearnerNode(Node):
             try:
                 self._learn(item)
             except (OSError, ValueError) as error:  # e.g. a full disk: nothing more is learned
-                self.get_logger().fatal(f"cannot learn: {error}; stopping")
+                self.log.fatal(f"cannot learn: {error}; stopping")
                 self.context.try_shutdown()
                 return
 
@@ -288,14 +305,14 @@ class LearnerNode(Node):
         observation = self.run.observe(t)
         if observation is None:
             if not self._done_logged:
-                self.get_logger().info(f"max_iterations {self.settings.max_iterations} reached: "
+                self.log.info(f"max_iterations {self.settings.max_iterations} reached: "
                                        "no longer learning")
                 self._done_logged = True
             self._on_drop(assembled.cell, assembled.key, DONE)
             return
         decision = observation.decision
         label = decision.label.value if decision.label is not None else "no force"
-        self.get_logger().info(
+        self.log.info(
             f"{assembled.cell} episode {format_key(assembled.key)} "
             f"(transition {self.run.learner.stats.observed}): "
             f"{_describe_outcome(t)}, {label}, "
@@ -304,22 +321,24 @@ class LearnerNode(Node):
             self._learned += 1
             if observation.updated:
                 self._last_loss = observation.loss
-        if observation.updated:
-            self._publish(self._weights_pub, contract.weights_to_msg(self.run.weights_blob()))
-            self.get_logger().info(f"published the weights of iteration {self.run.iteration}")
+        if observation.updated and self._publish(
+                self._weights_pub, contract.weights_to_msg(self.run.weights_blob())):
+            self.log.info(f"published the weights of iteration {self.run.iteration}")
         self._acknowledge(assembled.cell, assembled.key, LEARNED)
         self._publish_diagnostics()
 
     # ----------------------------------------------------------------- output
-    def _publish(self, publisher, msg) -> None:
+    def _publish(self, publisher, msg) -> bool:
         """Publish unless the context is gone (a signal shut it down while learning)."""
         if not self.context.ok():
-            return
+            return False
         try:
             publisher.publish(msg)
         except Exception:
             if self.context.ok():
                 raise  # a real failure, not the shutdown race
+            return False
+        return True
 
     def _publish_diagnostics(self) -> None:
         stats, assembler = self.run.learner.stats, self.assembler.stats
@@ -355,9 +374,16 @@ class LearnerNode(Node):
             self._stopping = True
             left = len(self._queue)
             self._lock.notify_all()
-        self._worker.join()
+        try:
+            self._worker.join()
+        except KeyboardInterrupt:
+            # A second Ctrl-C: stop now. Every file write is atomic, so the files hold the
+            # state before the update in progress, which a resume redoes.
+            self.log.warning("second interrupt: stopping without finishing the "
+                                      "update in progress (it is redone on resume)")
+            os._exit(130)
         if left:
-            self.get_logger().info(f"stopped with {left} assembled transitions not learned "
+            self.log.info(f"stopped with {left} assembled transitions not learned "
                                    "(not acknowledged)")
 
 
