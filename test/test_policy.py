@@ -47,6 +47,25 @@ def test_table_colour_and_foreground_mask(scene: np.ndarray) -> None:
     np.testing.assert_array_equal(foreground_mask(shaded, tolerance=30), expected)
 
 
+def test_table_colour_and_mask_match_the_plain_formulas() -> None:
+    def plain_table_colour(image):
+        border = np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]])
+        colours, counts = np.unique(border, axis=0, return_counts=True)
+        return colours[np.argmax(counts)]  # the first of the most frequent on ties
+
+    rng = np.random.default_rng(0)
+    for k in range(40):
+        # Few levels: many ties between border colours; many levels: all distinct.
+        image = ((rng.integers(0, 4, (30, 33, 3)) * 60).astype(np.uint8) if k % 2 else
+                 rng.integers(0, 256, (21, 25, 3), dtype=np.uint8))
+        table = plain_table_colour(image)
+        np.testing.assert_array_equal(table_colour(image), table)
+        for tolerance in (0, 30, 255):
+            expected = np.abs(image.astype(np.int16) - table.astype(np.int16)).max(axis=2)
+            np.testing.assert_array_equal(foreground_mask(image, tolerance),
+                                          expected > tolerance)
+
+
 def test_dilate_grows_by_radius() -> None:
     mask = np.zeros((9, 9), dtype=bool)
     mask[4, 4] = True
