@@ -64,12 +64,10 @@ from mixadv_ros.learning.checkpoints import CheckpointError
 from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig
 
 DEFAULT_CHECKPOINT = "~/.ros/mixadv_ros/learner.safetensors"
-DIAGNOSTICS = "/diagnostics"
+DIAGNOSTICS = contract.DIAGNOSTICS
 #: ``<cell>/episode/learned``: one acknowledgement per complete episode (contract C3).
-EPISODE_LEARNED = "episode/learned"
-LEARNED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST, depth=100,
-                         durability=DurabilityPolicy.VOLATILE)
+EPISODE_LEARNED = contract.EPISODE_LEARNED
+LEARNED_QOS = contract.LEARNED_QOS
 # The reader side of the episode topics: deeper than the writers' 50 so that a burst
 # (e.g. both cells ending an episode while the executor runs a timer) never overwrites
 # an untaken message; depth does not enter QoS compatibility.
