@@ -28,8 +28,12 @@ run: $(STAMP)  ## the main job on its built-in default: the node graph trains, t
 cell-demo: $(STAMP)  ## the five objects from the top camera and one ground-truth map
 	$(PY) -m mixadv_ros.cell.demo --out $(OUT)/cell
 
-test: $(STAMP)  ## unit, physics, node and lint tests
+test: $(STAMP)  ## the whole suite (CI): unit, physics, node, process and lint tests
 	$(PY) -m pytest -q test
+
+.PHONY: test-fast
+test-fast: $(STAMP)  ## the unit tests only: no DDS, no processes (markers: test/conftest.py)
+	$(PY) -m pytest -q -m "not ros and not slow" test
 
 lint: $(STAMP)
 	$(PY) -m ruff check mixadv_ros test
