@@ -66,6 +66,18 @@ def test_table_colour_and_mask_match_the_plain_formulas() -> None:
                                           expected > tolerance)
 
 
+@pytest.mark.parametrize("radius", [1, 2, 3, 8, 13, 50])
+def test_dilate_equals_a_square_binary_dilation(radius: int) -> None:
+    from scipy.ndimage import binary_dilation
+
+    rng = np.random.default_rng(radius)
+    square = np.ones((2 * radius + 1, 2 * radius + 1), dtype=bool)
+    for _ in range(10):
+        mask = rng.random((int(rng.integers(1, 45)), int(rng.integers(1, 45)))) < 0.04
+        np.testing.assert_array_equal(dilate(mask, radius),
+                                      binary_dilation(mask, structure=square))
+
+
 def test_dilate_grows_by_radius() -> None:
     mask = np.zeros((9, 9), dtype=bool)
     mask[4, 4] = True
