@@ -24,3 +24,6 @@
     vote_samples: 17              # grasp samples of the force classification vote
     vote_sigma_px: 9.0            # px: sigma of the vote samples around the held config
     vote_min_gain: -1.0           # collaborative only if R(s++) > R(s+) + this; < 0: >=
+    vote_tolerance: -1.0          # collaborative if R(s++) >= R(s+) - this; < 0: none
+    vote_rescale: 1.0             # magnification of s+, s++ undone before the vote; 1: none
+    force_rule: vote              # the oracle rules need data no topic carries

@@ -3,6 +3,7 @@ episodes by a stand-in driver — new latched weights after every M episodes, eq
 an in-test Learner's, and an exact resume after SIGKILL."""
 
 import dataclasses
+import math
 import time
 
 import pytest
@@ -163,3 +164,27 @@ def test_config_file_sets_every_parameter_at_its_default():
     config = LearnerNodeConfig(**{k: tuple(v) if isinstance(v, list) else v
                                   for k, v in values.items()})
     assert config == LearnerNodeConfig()
+
+
+def test_settings_are_described_once_and_bad_values_are_refused_by_name():
+    from mixadv_ros.graph.runtime import node_help
+    from mixadv_ros.learning.algorithm import LearnerConfig
+
+    text = node_help("learner", LearnerNodeConfig)
+    for f in dataclasses.fields(LearnerNodeConfig):
+        assert f.metadata["description"] and f"  {f.name} (" in text, f.name
+    # Every option of Algorithm 1's classifier is a node setting, at LearnerConfig's default.
+    assert LearnerNodeConfig().learner_config() == LearnerConfig()
+    assert LearnerNodeConfig(vote_min_gain=0.02).learner_config().vote_min_gain == 0.02
+    assert LearnerNodeConfig(vote_tolerance=0.1).learner_config().vote_tolerance == 0.1
+    assert LearnerNodeConfig(vote_rescale=1.2).learner_config().vote_rescale == 1.2
+    for bad, name in (({"max_clock_skew": 0.0}, "max_clock_skew"),
+                      ({"max_queued_transitions": 0}, "max_queued_transitions"),
+                      ({"vote_min_gain": float("nan")}, "vote_min_gain"),
+                      ({"vote_min_gain": 0.1, "vote_tolerance": 0.1}, "vote_tolerance"),
+                      ({"force_rule": "intent_oracle"}, "force_rule"),
+                      ({"force_rule": "coin"}, "force_rule"),
+                      ({"vote_samples": 0}, "vote_samples")):
+        with pytest.raises(ValueError, match=name):
+            LearnerNodeConfig(**bad)
+    assert math.isinf(LearnerNodeConfig(max_clock_skew=math.inf).max_clock_skew)

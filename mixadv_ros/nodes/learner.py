@@ -59,7 +59,7 @@ from mixadv_ros.graph.transitions import (
     cell_topic,
     normalise_namespace,
 )
-from mixadv_ros.learning.algorithm import LEARNER_KINDS, LearnerConfig, Transition
+from mixadv_ros.learning.algorithm import FORCE_RULES, LEARNER_KINDS, LearnerConfig, Transition
 from mixadv_ros.learning.checkpoints import CheckpointError
 from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig
 
@@ -125,6 +125,17 @@ class LearnerNodeConfig:
     vote_min_gain: float = setting(-1.0, "a vote sample is collaborative only if "
                                    "R(s++) > R(s+) + this; negative: Algorithm 1's printed "
                                    "R(s++) >= R(s+)")
+    vote_tolerance: float = setting(-1.0, "a vote sample is collaborative if R(s++) >= "
+                                    "R(s+) - this (the CNN's noise on an unchanged grasp); "
+                                    "negative: none. Not with vote_min_gain")
+    vote_rescale: float = setting(1.0, "magnification of the lifted views s+, s++ against "
+                                  "s, undone before the vote ((H - grasp plane) / (H - grasp "
+                                  "plane - lift) for the cell's camera); 1 = the paper's "
+                                  "unscaled views")
+    force_rule: str = setting(LearnerConfig.force_rule, "rule for a force the object "
+                              "survived: vote (Algorithm 1). The oracle rules of the "
+                              "ablations need the agent's intent or the true label, which "
+                              "no episode topic carries, so the node refuses them")
 
     def __post_init__(self) -> None:
         cells = (self.cells,) if isinstance(self.cells, str) else tuple(self.cells)
@@ -158,6 +169,13 @@ class LearnerNodeConfig:
             raise ValueError("checkpoint must be a file path")
         if not isinstance(self.initial_weights, str):
             raise ValueError(f"initial_weights must be a path or '', got {self.initial_weights!r}")
+        check_finite("vote_tolerance", self.vote_tolerance)
+        check_finite("vote_rescale", self.vote_rescale)
+        if self.force_rule in FORCE_RULES and self.force_rule != "vote":
+            raise ValueError(f"force_rule {self.force_rule!r} needs what no episode topic "
+                             "carries (the agent's intent or the true label); the learner "
+                             "node runs 'vote'")
+        self.learner_config()  # LearnerConfig's own checks (e.g. an unknown force_rule)
 
     def learner_config(self) -> LearnerConfig:
         """The ``LearnerConfig`` of Algorithm 1."""
@@ -168,7 +186,9 @@ class LearnerNodeConfig:
             batch_size=self.batch_size, updates_per_iteration=self.updates_per_iteration,
             vote_samples=self.vote_samples, vote_sigma_px=float(self.vote_sigma_px),
             vote_min_gain=None if self.vote_min_gain < 0 else float(self.vote_min_gain),
-            augment=self.augment, seed=self.seed)
+            vote_tolerance=None if self.vote_tolerance < 0 else float(self.vote_tolerance),
+            vote_rescale=None if self.vote_rescale == 1 else float(self.vote_rescale),
+            force_rule=self.force_rule, augment=self.augment, seed=self.seed)
 
     def run_config(self) -> RunConfig:
         """What ``learning.run.LearningRun`` takes."""
