@@ -4,6 +4,7 @@ policy in that mode chooses, and its camera-to-grasp latency beside patch mode's
 
 from __future__ import annotations
 
+import signal
 import statistics
 import time
 
@@ -81,8 +82,18 @@ def test_sampled_dense_planner_matches_the_policy_and_is_faster(tmp_path) -> Non
                 expected = policy.act(episode.state, rng)
                 np.testing.assert_allclose([u, v, yaw], [expected.u, expected.v,
                                                          expected.theta], atol=1e-6)
+            # SIGTERM while the patch-mode planner is planning (its pass takes > 30 ms):
+            # the node ends with exit 0 and no traceback (issue 9: RCLError in _plan).
+            last, = make_episodes(1, seed=22)
+            pubs["sampled"][contract.EPISODE_STATE].publish(
+                contract.image_to_msg(last.state, stamp_from_key(last.key)))
+            time.sleep(0.03)
+            planners[0].send_signal(signal.SIGTERM)
+            assert planners[0].wait(20) == 0
     finally:
         stop(*planners)
+    for mode in MODES:
+        assert "Traceback" not in (tmp_path / f"{mode}.log").read_text(), mode
     # The first answers include the planners' warm-up (oneDNN kernel choice).
     medians = {mode: statistics.median(values[2:]) for mode, values in latency.items()}
     print(f"camera-to-grasp over DDS, median of {EPISODES - 2}: "
