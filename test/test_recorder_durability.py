@@ -120,6 +120,8 @@ def test_a_killed_recorder_keeps_all_but_about_the_last_second(tmp_path, storage
     assert (bag / "metadata.yaml").is_file() and result.repairs
     complete = _complete_episodes(_rosbags_rows(bag), episodes)
     kept = kept_seconds(complete)
+    print(f"{storage}: {len(complete)} of {len(sent)} episodes complete; the first "
+          f"{kept:.2f} s of {KILL_AFTER:g} s kept")  # shown with pytest -s
     assert kept >= KILL_AFTER - TARGET_LOSS, (kept, len(complete), len(sent))
     with Reader(bag) as reader:  # the metadata agrees with the storage
         state = cell_topic("/cell0", "episode/state")
