@@ -189,3 +189,18 @@ def test_reindex_command_repairs_a_killed_bag_and_refuses_a_non_bag(tmp_path):
                              capture_output=True, text=True, timeout=60)
     assert refused.returncode == 1
     assert refused.stderr.strip().count("\n") == 0 and "no .db3 or .mcap" in refused.stderr
+
+
+@pytest.mark.parametrize(("setting", "reason"), [
+    ("storage:=zip", "storage must be one of"),
+    ("flush_period:=0.0", "flush_period must be >= 0.05"),
+    (f"output:={ROOT}", "never overwritten"),
+])
+def test_a_bad_setting_is_refused_with_one_fatal_line(setting, reason):
+    result = subprocess.run(
+        [sys.executable, "-m", "mixadv_ros.nodes.recorder", "--ros-args", "-p", setting],
+        env=node_env(), cwd=ROOT, capture_output=True, text=True, timeout=60)
+    output = result.stdout + result.stderr
+    assert result.returncode == 1, output
+    assert "Traceback" not in output and reason in output, output
+    assert [line for line in output.splitlines() if "FATAL" in line] != []
