@@ -14,14 +14,15 @@ What survives a stop:
   already received (it spins until no message has arrived for ``DRAIN_QUIET`` s, at
   most ``DRAIN_LIMIT`` s; a second signal cuts that short), then closes the bag, which
   writes its ``metadata.yaml``.
-- SIGKILL (or a crash, or a power cut of the process): every ``flush_period`` s the
-  storage is made whole on disk — sqlite3 commits its transaction, mcap closes its
-  chunk (with its message indexes) and flushes the file. A killed bag therefore keeps
-  everything received up to about ``flush_period`` s before the kill, but has no
-  ``metadata.yaml`` (and an mcap file has no summary): ``reindex BAG``
-  (``mixadv_ros.tools.reindex``, no ros2cli needed) rebuilds both, after which the
-  ``rosbags`` reader and ``ros2 bag`` open the bag. Plain ``sqlite3`` reads the killed
-  ``.db3`` as it is (it rolls back the unfinished transaction).
+- SIGKILL (or a crash of the process): every ``flush_period`` s the storage is made
+  whole on disk — sqlite3 commits its transaction, mcap closes its chunk (with its
+  message indexes) and flushes the file. A killed bag therefore keeps everything
+  received up to about ``flush_period`` s before the kill, but has no
+  ``metadata.yaml`` (and an mcap file has no summary). ``reindex BAG``
+  (``mixadv_ros.tools.reindex``, no ros2cli needed) rebuilds both; the ``rosbags``
+  reader then opens the bag, and so can ``ros2 bag`` (the metadata is the one
+  ``rosbags``' writer writes on close). Plain ``sqlite3`` reads a killed ``.db3`` as it
+  is (it rolls back the unfinished transaction).
 
 ``python -m mixadv_ros.nodes.recorder --offline BAG --out CKPT [options]`` trains a
 learner from a bag instead (see ``mixadv_ros.tools.offline``).
