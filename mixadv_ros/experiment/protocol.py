@@ -299,11 +299,17 @@ class PhaseClock:
 
     @contextlib.contextmanager
     def phase(self, name: str) -> Iterator[None]:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         try:
             yield
         finally:
-            self.seconds[name] += time.perf_counter() - start
+            self._add(name, start, cpu)
+
+    def _add(self, name: str, start: float, cpu: float) -> None:
+        # Wall time, and this process's CPU time (``name:cpu``): on a shared machine the
+        # wall time grows with the others' load, the CPU time of a one-thread job not.
+        self.seconds[name] += time.perf_counter() - start
+        self.seconds[f"{name}:cpu"] += time.process_time() - cpu
 
     @contextlib.contextmanager
     def timing(self, owner: object, attribute: str, name: str) -> Iterator[None]:
@@ -312,11 +318,11 @@ class PhaseClock:
         own = attribute in vars(owner)
 
         def timed(*args, **kwargs):
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             try:
                 return original(*args, **kwargs)
             finally:
-                self.seconds[name] += time.perf_counter() - start
+                self._add(name, start, cpu)
 
         setattr(owner, attribute, timed)
         try:
@@ -459,8 +465,8 @@ class ExperimentRun:
         return [f for b in self.branches if b.setting == setting for f in b.forces]
 
     def phase_seconds(self, setting: str | None = None) -> dict[str, float]:
-        """Seconds per phase summed over jobs (CPU time of the workers, not wall time);
-        the priors count for every setting."""
+        """Seconds per phase summed over jobs (each job's wall time, and ``phase:cpu`` its
+        CPU time); the priors count for every setting."""
         total: dict[str, float] = defaultdict(float)
         jobs = [p.seconds for p in self.priors]
         jobs += [b.seconds for b in self.branches if setting in (None, b.setting)]
@@ -514,6 +520,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
         lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
                                 config.pretrain_updates, scale)
     clock.seconds["prior_episodes"] -= clock.seconds["prior_updates"]
+    clock.seconds["prior_episodes:cpu"] -= clock.seconds["prior_updates:cpu"]
     log.info("%s seed %d: prior on %d random grasps (%.0f %% lifted) in %.0f s", obj, seed,
              config.pretrain_episodes, 100 * lifted / config.pretrain_episodes,
              clock.seconds["prior_episodes"] + clock.seconds["prior_updates"])
@@ -797,10 +804,15 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
                         learners=setting.all_learners)
 
 
-def phase_table(run: ExperimentRun, setting: str | None = None) -> list[tuple[str, float]]:
-    """(description, seconds) rows of the time by phase (summed over jobs)."""
+def phase_table(run: ExperimentRun, setting: str | None = None
+                ) -> list[tuple[str, float, float]]:
+    """(description, wall seconds, CPU seconds) rows of the time by phase, summed over
+    jobs, and the run's wall time."""
     seconds = run.phase_seconds(setting)
-    return [(text, seconds[key]) for key, text in PHASES if key in seconds]
+    rows = [(text, seconds[key], seconds.get(f"{key}:cpu", float("nan")))
+            for key, text in PHASES if key in seconds]
+    return rows + [(f"wall time of the whole run ({run.workers} worker processes)",
+                    run.wall_seconds, float("nan"))]
 
 
 def run_object(obj: str, config: ExperimentConfig, out_dir: Path) -> ExperimentRun:

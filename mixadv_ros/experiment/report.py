@@ -474,12 +474,15 @@ def _targets_section(results: Sequence[TestResult], records: Sequence[ForceRecor
     return lines + [""]
 
 
-def _phase_section(phases: Sequence[tuple[str, float]]) -> list[str]:
+def _phase_section(phases: Sequence[tuple]) -> list[str]:
     if not phases:
         return []
-    rows = [[text, f"{seconds:.0f}"] for text, seconds in phases]
+    rows = [[row[0], f"{row[1]:.0f}", _fmt(row[2], 0) if len(row) > 2 else MISSING]
+            for row in phases]
     return ["## Time by phase (seconds, summed over the worker processes' jobs)", "",
-            *_md_table(["phase", "seconds"], rows)]
+            "CPU: the jobs' own CPU time (one thread each), which the machine's other "
+            "load does not inflate.", "",
+            *_md_table(["phase", "wall s", "CPU s"], rows)]
 
 
 def _paired_results(results: Sequence[TestResult], pair: Sequence[str]) -> list[TestResult]:
@@ -509,7 +512,7 @@ def _markdown(
     figures: Sequence[Path],
     alpha: float,
     learners: Sequence[str],
-    phases: Sequence[tuple[str, float]],
+    phases: Sequence[tuple],
 ) -> str:
     objects = object_order(frame["object"])
     episodes = ", ".join(str(e) for e in sorted(frame["episodes"].unique()))
@@ -739,7 +742,7 @@ def write_report(
     seeds: Mapping[str, int | str] | None = None,
     extra: Sequence[str] = (),
     alpha: float = 0.05,
-    phases: Sequence[tuple[str, float]] = (),
+    phases: Sequence[tuple] = (),
     learners: Sequence[str] | None = None,
 ) -> ReportFiles:
     """Write the CSV data, the markdown report and Figs. 5 and 6 to ``out_dir``.
@@ -763,7 +766,7 @@ def write_report(
     alpha:
         Significance level of the Tukey and per-object tests.
     phases:
-        (phase, seconds) rows of the time table.
+        (phase, wall seconds[, CPU seconds]) rows of the time table.
     learners:
         Learners of the tables, in order (default: those present, in report order;
         the prior is always added when present).
