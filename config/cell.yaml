@@ -8,8 +8,9 @@ cell:
   yaw_range: 0.7853981633974483  # +-45 deg
   lift_height: 0.30
   lift_target: 0.36
+  settle_time: 1.0      # s+ rendered 1 s after the lift: the object has come to rest
   force_duration: 0.4
-  post_force_time: 0.3
+  post_force_time: 1.0  # s++ rendered 1 s after the push, at the same rest as s+
   scene:
     timestep: 0.002
     grip_force: 15.0

@@ -142,9 +142,15 @@ class CellConfig:
     close_time: float = 0.2
     squeeze_time: float = 0.1
     lift_time: float = 0.6
-    settle_time: float = 0.15
+    # s+ is rendered settle_time after the lift and s++ post_force_time after the push:
+    # the object swings and pitches in the fingers after either, and the CNN's reward of
+    # an unchanged grasp (zero push) varies with that motion: sd of R(s+') - R(s+) per
+    # vote sample on the bar prior 0.060 at 0.15 s, 0.032 at 0.4 s, 0.021 at 0.8 s,
+    # 0.0066 at 1.5 s (90 episodes each). At 1.0 s the noise is a third of 0.15 s's, below
+    # the change a held attack makes; both images are taken at the same rest (symmetric).
+    settle_time: float = 1.0
     force_duration: float = 0.4  # authors: force applied for ~0.4 s
-    post_force_time: float = 0.3
+    post_force_time: float = 1.0
     control_substeps: int = 5  # physics steps between set-point updates
     render_gripper: bool = False  # draw the gripper in state images (it occludes the object)
 
