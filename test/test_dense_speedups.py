@@ -61,3 +61,28 @@ def test_bfloat16_stays_close_to_float32() -> None:
     assert float(difference) < 0.02
     with pytest.raises(ValueError, match="precision must be one of"):
         exact.update(1, precision="float16")
+
+
+def test_learning_imports_no_upper_layer() -> None:
+    # Issue 9: learning/benchmark.py imported experiment.protocol. Every module of
+    # learning/ must load without experiment, nodes, graph, tools or rclpy.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import mixadv_ros.learning as learning
+
+    modules = sorted(p.stem for p in Path(learning.__file__).parent.glob("*.py")
+                     if p.stem != "__init__")
+    assert "benchmark" in modules
+    script = (
+        "import importlib, sys\n"
+        f"for name in {modules!r}:\n"
+        "    importlib.import_module('mixadv_ros.learning.' + name)\n"
+        "upper = ('mixadv_ros.experiment', 'mixadv_ros.nodes', 'mixadv_ros.graph',\n"
+        "         'mixadv_ros.tools', 'rclpy')\n"
+        "print(sorted(m for m in sys.modules if m.startswith(upper)))\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]", result.stdout
