@@ -191,6 +191,16 @@ def test_sampled_dense_chooses_what_patch_mode_chooses_on_grid_centres(
     assert dense_rng.random() == patch_rng.random()
 
 
+def test_dense_candidates_on_an_empty_table_score_the_whole_grid(net: GraspNet) -> None:
+    table = np.full((100, 90, 3), TABLE, dtype=np.uint8)
+    table[40:60, 30:50] = (121, 111, 101)  # within the table tolerance: no object
+    grasp = GraspPolicy(net, GraspPolicyConfig(candidates="dense")).act(
+        table, np.random.default_rng(0))
+    scores = net.dense_scores(table)
+    angle, row, col = np.unravel_index(np.argmax(scores), scores.shape)
+    assert (grasp.u, grasp.v, grasp.angle_index) == (col * 8, row * 8, angle)
+
+
 def test_predict_reward_uses_nearest_angle_bin(net: GraspNet, scene: np.ndarray) -> None:
     policy = GraspPolicy(net)
     probabilities = net.predict(

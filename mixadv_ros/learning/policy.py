@@ -384,19 +384,20 @@ class GraspPolicy:
         return grasp
 
     def _best_dense(self, image: np.ndarray) -> Grasp:
-        scores = self.net.dense_scores(image)
         us, vs = self.net.dense_centres(*image.shape[:2])
-        allowed = np.ones(scores.shape[1:], dtype=bool)
         if self.config.sampling is SamplingMode.OBJECT:
             region = dilate(
                 foreground_mask(image, self.config.table_tolerance), self.config.object_margin_px
             )
             on_object = region[np.ix_(vs, us)]
             if on_object.any():
-                allowed = on_object
-            else:
-                _LOG.warning("no object pixels in the image: scoring the whole dense grid")
-        rows, cols = np.nonzero(allowed)
+                # One dense pass over the object's box only, not the whole image.
+                rows, cols = np.nonzero(on_object)
+                centres = np.stack([us[cols], vs[rows]], axis=1)
+                return self.select(centres, self.net.dense_scores_at(image, centres))
+            _LOG.warning("no object pixels in the image: scoring the whole dense grid")
+        scores = self.net.dense_scores(image)
+        rows, cols = np.nonzero(np.ones(scores.shape[1:], dtype=bool))
         centres = np.stack([us[cols], vs[rows]], axis=1)
         return self.select(centres, scores[:, rows, cols].T)
 
