@@ -11,6 +11,10 @@
   (max |output difference| and the loss trajectory of the same steps).
 
     python -m mixadv_ros.learning.benchmark --threads 1
+    python -m mixadv_ros.learning.benchmark --agreement out/prior_bar.safetensors --object bar
+
+``--agreement CHECKPOINT`` instead compares the grasps that patch mode and sampled_dense
+choose with those weights on rendered states (same random numbers per state).
 
 Ratios are the figures to compare across machines: absolute times move with the load.
 """
@@ -204,14 +208,61 @@ def run(threads: int, repeats: int) -> dict[str, object]:
     }
 
 
+def agreement(checkpoint: Path, obj: str, states: int) -> dict[str, float]:
+    """How the greedy grasps of ``sampled`` and ``sampled_dense`` differ on rendered
+    states of ``obj`` (seeds 0 .. states-1, the same random numbers for both modes)."""
+    from mixadv_ros.cell.cell import RobotCell
+    from mixadv_ros.learning.checkpoints import load_checkpoint
+
+    net = load_checkpoint(checkpoint).build_net().eval()
+    off = ExplorationRule.OFF
+    patch = GraspPolicy(net, GraspPolicyConfig(exploration=off))
+    dense = GraspPolicy(net, GraspPolicyConfig(exploration=off,
+                                               candidates=CandidateMode.SAMPLED_DENSE))
+    distance, same_angle, p_patch, p_dense = [], [], [], []
+    cell = RobotCell(render=True)
+    try:
+        for seed in range(states):
+            image = cell.reset(obj, seed=seed)
+            a = patch.act(image, np.random.default_rng(seed))
+            b = dense.act(image, np.random.default_rng(seed))
+            distance.append(float(np.hypot(a.u - b.u, a.v - b.v)))
+            same_angle.append(a.angle_index == b.angle_index)
+            p_patch.append(a.probability)
+            p_dense.append(b.probability)
+    finally:
+        cell.close()
+    d = np.array(distance)
+    return {"states": states, "median_centre_distance_px": float(np.median(d)),
+            "within_6px": float(np.mean(d <= 6)), "same_angle": float(np.mean(same_angle)),
+            "mean_probability_patch": float(np.mean(p_patch)),
+            "mean_probability_sampled_dense": float(np.mean(p_dense))}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=1,
                         help="torch intra-op threads (the nodes and the protocol use 1)")
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
+    parser.add_argument("--agreement", type=Path, default=None, metavar="CHECKPOINT",
+                        help="compare patch and sampled_dense choices with these weights")
+    parser.add_argument("--object", default="bar", help="object of --agreement")
+    parser.add_argument("--states", type=int, default=30, help="states of --agreement")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.agreement is not None:
+        torch.set_num_threads(args.threads)
+        found = agreement(args.agreement, args.object, args.states)
+        log.info("sampled vs sampled_dense on %d %s states: centres %.1f px apart (median), "
+                 "within 6 px %.0f %%, same angle %.0f %%, mean p %.3f vs %.3f   "
+                 "[python -m mixadv_ros.learning.benchmark --agreement %s --object %s "
+                 "--states %d]", found["states"], args.object,
+                 found["median_centre_distance_px"], 100 * found["within_6px"],
+                 100 * found["same_angle"], found["mean_probability_patch"],
+                 found["mean_probability_sampled_dense"], args.agreement, args.object,
+                 args.states)
+        return 0
     results = run(args.threads, args.repeats)
     command = (f"python -m mixadv_ros.learning.benchmark --threads {args.threads} "
                f"--repeats {args.repeats}")
