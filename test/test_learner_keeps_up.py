@@ -88,4 +88,8 @@ def test_a_learner_that_falls_behind_counts_and_acknowledges_each_drop(tmp_path,
     assert diagnostics["episodes_learned"] == diagnostics["observed"] == str(
         len(texts) - len(dropped))
     behind_lines = [line for line in log.splitlines() if "transitions behind" in line]
-    assert len(behind_lines) <= 3, behind_lines  # once, then summaries every 10 s
+    assert len(behind_lines) <= 4, behind_lines  # once, then summaries every 10 s
+    behind = dropped.count(f"dropped: {BEHIND}")
+    summarised = sum(int(line.split("] ")[-1].split(": ", 1)[1].split(" more")[0])
+                     for line in behind_lines if " more like this" in line)
+    assert 1 + summarised == behind, behind_lines  # every drop logged or counted

@@ -362,3 +362,8 @@ def test_repeated_warnings_are_logged_once_then_summarised(caplog):
     assert lines[0] == "/cell0 episode 0.000000000: dropped, stale"
     assert len(lines) == 3 and "99 more like this" in lines[2]
     assert "last: /cell0 episode 99.000000000" in lines[2]
+    warnings.warn("/cell0 episode 12.0: dropped, stale")  # the flood goes on: counted
+    warnings.warn("/cell0 episode 13.0: dropped, stale")
+    warnings.flush(force=True)  # at a stop, nothing stays uncounted
+    lines = [r.getMessage() for r in caplog.records if r.name == "test"]
+    assert len(lines) == 4 and lines[3].startswith("2 more like this")

@@ -235,11 +235,12 @@ class RepeatedWarnings:
             self._since[kind] = (first, count + 1, message)
         self.flush(now)
 
-    def flush(self, now: float | None = None) -> None:
-        """Log the summaries whose interval is over."""
+    def flush(self, now: float | None = None, force: bool = False) -> None:
+        """Log the summaries whose interval is over (all of them with ``force``, e.g. when
+        the node stops)."""
         now = self.clock() if now is None else now
         for kind, (first, count, last) in list(self._since.items()):
-            if now - first < self.interval:
+            if now - first < self.interval and not (force and count):
                 continue
             if count:
                 self.log.warning(f"{count} more like this in {now - first:.0f} s ({kind}); "

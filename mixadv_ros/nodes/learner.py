@@ -400,6 +400,7 @@ class LearnerNode(Node):
             self.log.warning("second interrupt: stopping without finishing the "
                                       "update in progress (it is redone on resume)")
             os._exit(130)
+        self.assembler.warnings.flush(force=True)  # the counts of repeated drops so far
         if left:
             self.log.info(f"stopped with {left} assembled transitions not learned "
                                    "(not acknowledged)")
