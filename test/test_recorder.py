@@ -98,8 +98,8 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
         assert connections["/cell0/episode/state"].ext.offered_qos_profiles[0] == bag_qos(
             contract.EPISODE_QOS)
         counts = {topic: c.msgcount for topic, c in connections.items()}
-    assert counts["/cell0/episode/state"] == EPISODES
-    assert counts["/cell0/grasp_command"] == EPISODES
+    assert counts["/cell0/episode/state"] == EPISODES, counts
+    assert counts["/cell0/grasp_command"] == EPISODES, counts
     assert counts["/cell0/camera/image_raw"] >= 1  # best effort: most frames
     assert counts["/cell0/cmd_vel"] == 1 and counts["/cell0/teleop/wrench"] == 1
     assert counts["/weights"] >= 3  # iterations 0, 1, 2

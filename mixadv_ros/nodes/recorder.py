@@ -11,9 +11,9 @@ the type its publisher offers, once one is discovered.
 What survives a stop:
 
 - SIGINT or SIGTERM: the node first takes and writes every message the middleware had
-  already received (it spins until no message has arrived for ``DRAIN_QUIET`` s, at
-  most ``DRAIN_LIMIT`` s; a second signal cuts that short), then closes the bag, which
-  writes its ``metadata.yaml``.
+  already received (it spins until no message has arrived for ``DRAIN_QUIET`` s and
+  ``DRAIN_IDLE_SPINS`` waits in a row, at most ``DRAIN_LIMIT`` s; a second signal cuts
+  that short), then closes the bag, which writes its ``metadata.yaml``.
 - SIGKILL (or a crash of the process): every ``flush_period`` s the storage is made
   whole on disk — sqlite3 commits its transaction, mcap closes its chunk (with its
   message indexes) and flushes the file. A killed bag therefore keeps everything
@@ -93,6 +93,8 @@ STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
 RECORD_DEPTH = 1000
 #: After SIGINT/SIGTERM: drain until no message arrived for this long (s) ...
 DRAIN_QUIET = 0.3
+#: ... and no message came in this many waits in a row ...
+DRAIN_IDLE_SPINS = 5
 #: ... but for no longer than this (s).
 DRAIN_LIMIT = 10.0
 
@@ -330,12 +332,17 @@ class RecorderNode(Node):
         try:
             deadline = time.monotonic() + limit
             last_arrival = time.monotonic()
+            idle_spins = 0
             while not self._cut_drain_short and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
                 now_total = sum(self.counts.values())
                 if now_total != total:
-                    total, last_arrival = now_total, time.monotonic()
-                elif time.monotonic() - last_arrival >= quiet:
+                    total, last_arrival, idle_spins = now_total, time.monotonic(), 0
+                    continue
+                idle_spins += 1
+                # Quiet by the clock and by several waits that found no message: on a
+                # starved machine the clock alone can pass while messages still queue.
+                if idle_spins >= DRAIN_IDLE_SPINS and time.monotonic() - last_arrival >= quiet:
                     break
         finally:
             executor.remove_node(self)
