@@ -13,6 +13,16 @@ from mixadv_ros.tools import graph_benchmark
 from mixadv_ros.tools.processes import peak_rss_bytes
 
 
+def test_episodes_after_a_failed_grasp_of_their_cell_are_exploring():
+    from mixadv_ros.tools.monitor import Terminal
+
+    failed, held = "episode/grasp_failed", "episode/withstood"
+    terminals = [Terminal(5, "/cell0", failed, 1), Terminal(6, "/cell1", held, 1),
+                 Terminal(7, "/cell0", held, 2), Terminal(8, "/cell1", failed, 2),
+                 Terminal(9, "/cell0", held, 3), Terminal(10, "/cell1", held, 3)]
+    assert graph_benchmark.exploring_episodes(terminals) == {("/cell0", 2), ("/cell1", 3)}
+
+
 def test_peak_rss_reads_vmhwm_of_a_live_process_and_none_of_a_gone_one():
     child = subprocess.Popen([sys.executable, "-c",
                               "b = bytearray(200_000_000); import time; time.sleep(30)"])
@@ -41,7 +51,7 @@ def test_figures_name_each_measurement_and_the_rss_target():
                        "peak_rss_total_bytes": 1.3e9},
     }
     lines = dict(graph_benchmark.figures(results))
-    assert lines["graph camera-to-grasp, 1 cell (median / p95)"] == \
+    assert lines["graph camera-to-grasp, 1 cell, CNN (median / p95)"] == \
         "12.5 ms / 30.0 ms (n 40)"
     assert lines["episodes learned per episode run, 1 cell at full rate (30 s)"].startswith(
         "0.75 (30 of 40 complete episodes")
@@ -58,7 +68,9 @@ def test_graph_benchmark_prints_latency_learned_per_run_and_rss_with_its_command
     assert done.returncode == 0, done.stderr[-3000:]
     assert f"reproduce: python -m mixadv_ros.tools.graph_benchmark {' '.join(args)}" \
         in done.stdout
-    for figure in ("graph camera-to-grasp, 1 cell (median / p95)",
+    # A fresh net fails most grasps, so most grasps are the exploration rule's: either
+    # latency line (CNN or random after a failure) may be the one printed.
+    for figure in ("graph camera-to-grasp, 1 cell, ",
                    "episodes learned per episode run, 1 cell at full rate (8 s)",
                    "peak RSS /learner", "peak RSS /cell0/sim_bridge",
                    "peak RSS /cell0/grasp_planner", "peak RSS /cell0/perturber",
@@ -67,9 +79,13 @@ def test_graph_benchmark_prints_latency_learned_per_run_and_rss_with_its_command
     results = json.loads((out / "graph_benchmark.json").read_text())
     free = results["graph_free"]
     assert free["learnable"] > 0 and 0 < free["learned"] <= free["learnable"]
-    assert free["bridge"]["episodes"] >= free["learnable"]
+    assert free["terminals"]["episodes"] >= free["learnable"]
+    assert free["bridge_diagnostics"]["episodes"] <= free["terminals"]["episodes"] + 1
     assert set(free["peak_rss_bytes"]) == {"/learner", "/cell0/sim_bridge",
                                            "/cell0/grasp_planner", "/cell0/perturber"}
     assert all(v > 10_000_000 for v in free["peak_rss_bytes"].values())
-    c = results["graph_1cell"]["camera_to_grasp"]
-    assert c["n"] >= 1 and 0 < c["median_ms"] <= c["p95_ms"]
+    one = results["graph_1cell"]
+    c, e = one["camera_to_grasp"], one["camera_to_grasp_exploring"]
+    assert c["n"] + e["n"] + one["camera_to_grasp_held_for_weights"]["n"] >= 1
+    for q in (c, e):
+        assert q["n"] == 0 or 0 < q["median_ms"] <= q["p95_ms"]

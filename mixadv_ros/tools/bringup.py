@@ -45,14 +45,6 @@ from mixadv_ros.tools.processes import pick_domain_id, running_nodes
 log = logging.getLogger("bringup")
 
 
-def _default_agent() -> str:
-    """The person-like mixed agent of the paper's user study (contract C1), or the
-    ``mixed`` agent where this checkout does not have it yet."""
-    from mixadv_ros.learning.agents import AGENT_KINDS
-
-    return "person" if "person" in AGENT_KINDS else "mixed"
-
-
 @dataclass(frozen=True)
 class BringupConfig:
     """What ``make run`` runs; every field is a command-line option."""
@@ -64,8 +56,9 @@ class BringupConfig:
         "help": "minutes of training through the graph, per learner"})
     cells: int = field(default=1, metadata={
         "help": "namespaced cells (/cell0, /cell1, ...) feeding the one learner"})
-    agent: str = field(default_factory=_default_agent, metadata={
-        "help": "the perturber's mode during training (default: person, where it exists)"})
+    agent: str = field(default="person", metadata={
+        "help": "the perturber's mode during training: the person-like mixed agent of the "
+                "paper's user study (helps fragile grasps, challenges robust ones)"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
     episodes_per_iteration: int = field(default=10, metadata={
         "help": "M: episodes per update of W"})

@@ -22,7 +22,9 @@ a. **Episodes per second through the graph** — ``sim_bridge`` + ``grasp_planne
    ``ratio_graph_to_in_process`` = graph / in-process, one cell (target >= 0.9).
 b. **Camera-to-grasp latency**: the monitor's receive time of ``episode/state`` to its
    receive time of the ``grasp_command`` with the same stamp (DDS reception timestamps,
-   one clock), median and p95 over the timed episodes. Episodes whose state the planner
+   one clock), median and p95 over the timed episodes whose grasp the CNN chose. The
+   episodes right after a failed grasp (the paper's rule grasps at random there, no CNN
+   pass) are reported apart, as ``camera_to_grasp_exploring``. Episodes whose state the planner
    held back for new weights (a swap at that cell between the two) are reported apart,
    as ``camera_to_grasp_held_for_weights``: that wait is the learner's update.
 c. **Weights publish-to-swap latency** (``weights_to_swap``): the monitor's receive time
@@ -296,6 +298,19 @@ def _bring_up(monitor: GraphMonitor, group, config: GraphBenchmarkConfig,
     return startup
 
 
+def exploring_episodes(terminals) -> set[tuple[str, int]]:
+    """(cell, key) of the episodes that follow a failed grasp of their cell: under the
+    paper's exploration rule (``after_failure``) the planner grasps at random there, with
+    no CNN pass, so their camera-to-grasp time is reported apart."""
+    previous: dict[str, str] = {}
+    found = set()
+    for t in sorted(terminals, key=lambda t: (t.cell, t.key)):
+        if previous.get(t.cell) == "episode/grasp_failed":
+            found.add((t.cell, t.key))
+        previous[t.cell] = t.topic
+    return found
+
+
 def peak_rss(group) -> dict[str, int | None]:
     """VmHWM (bytes) of every running node process of ``group``, by node name."""
     from mixadv_ros.tools.processes import peak_rss_bytes
@@ -333,7 +348,8 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
     end_ns = next(t for t, taken in monitor.learner_progress if taken >= learnable)
     seconds = (end_ns - start_ns) / 1e9
     timed_keys = {(t.cell, t.key) for t in timed}
-    latencies, held_back = [], []
+    explored = exploring_episodes(monitor.terminals)
+    latencies, held_back, exploring = [], [], []
     for k in timed_keys:
         if k in monitor.grasp_rx and k in monitor.state_rx:
             state_ns, grasp_ns = monitor.state_rx[k], monitor.grasp_rx[k]
@@ -341,7 +357,9 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
             # the new weights (sync_weights), which is the learner's time, not its own.
             waited = any(cell == k[0] and state_ns < t < grasp_ns
                          for (cell, _), t in monitor.swap_rx.items())
-            (held_back if waited else latencies).append(grasp_ns - state_ns)
+            # After a failed grasp the paper's rule grasps at random: no CNN pass.
+            chosen = held_back if waited else exploring if k in explored else latencies
+            chosen.append(grasp_ns - state_ns)
     swaps, from_publish = [], []
     for (_, iteration), swapped in monitor.swap_rx.items():
         if iteration >= 1 and iteration in monitor.weights_rx:
@@ -369,6 +387,7 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
         "per_cell": per_cell,
         "camera_to_grasp": quantiles_ms(latencies),
         "camera_to_grasp_held_for_weights": quantiles_ms(held_back),
+        "camera_to_grasp_exploring": quantiles_ms(exploring),
         "weights_to_swap": quantiles_ms(swaps),
         "weights_publish_to_swap": quantiles_ms(from_publish),
         "weights_iterations_seen": sorted(i for i in monitor.weights_rx if i >= 1),
@@ -384,10 +403,12 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
     """One cell at its full rate (no ``sync_weights``, no pacing) for ``free_seconds``:
     how many of the episodes the cell ran the learner learned from, and the peak RSS of
     every node process."""
+    from mixadv_ros.graph import contract
     from mixadv_ros.tools.processes import running_nodes
 
     namespaces = ("/cell0",)
-    with GraphMonitor(namespaces, domain_id, name="graph_benchmark_free") as monitor, \
+    with GraphMonitor(namespaces, domain_id, timing=True,
+                      name="graph_benchmark_free") as monitor, \
             running_nodes(domain_id, log_dir) as group:
         _start_graph(group, config, checkpoint, state, namespaces, sync_weights=False)
         startup = _bring_up(monitor, group, config, namespaces)
@@ -395,10 +416,15 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
         monitor.spin_until(lambda: time.monotonic() >= deadline, "end of the free run",
                            config.free_seconds + 10.0, group)
         bridges = [n for n in group.nodes if n.node == "sim_bridge"]
-        monitor.spin(1.5)  # the bridge's last diagnostics (published every second)
-        ran = monitor.cell_counts("/cell0")
         rss = peak_rss(group)  # the bridge's too, before it stops
         group.stop(bridges)  # no new episodes; the learner works off what it has
+        monitor.spin(1.0)  # the last terminals on their way
+        # What the cell ran: every terminal message received (the bridge's 1 Hz
+        # diagnostics lag behind, and it ran on until it was stopped).
+        ran = {"episodes": len(monitor.terminals), **{
+            topic.rsplit("/", 1)[-1]: sum(t.topic == topic for t in monitor.terminals)
+            for topic in contract.TERMINAL_TOPICS}}
+        bridge = monitor.cell_counts("/cell0")
         last, settle = monitor.learner_taken(), time.monotonic() + config.stall_timeout
         while time.monotonic() < settle:
             monitor.spin(3.0)
@@ -414,7 +440,8 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
     learnable = ran["grasp_failed"] + ran["withstood"] + ran["snatched"]  # complete ones
     learned = acks["learned"] if sum(acks.values()) else _as_int(learner.get("observed"))
     return {
-        "seconds": config.free_seconds, "episodes_run": ran["episodes"], "bridge": ran,
+        "seconds": config.free_seconds, "episodes_run": ran["episodes"], "terminals": ran,
+        "bridge_diagnostics": bridge,
         "learnable": learnable, "learned": learned,
         "learned_source": "episode/learned acks" if sum(acks.values())
         else "learner diagnostics 'observed'",
@@ -521,8 +548,12 @@ def figures(results: dict) -> list[tuple[str, str]]:
     if one:
         c = one["camera_to_grasp"]
         if c["n"]:
-            lines.append(("graph camera-to-grasp, 1 cell (median / p95)",
+            lines.append(("graph camera-to-grasp, 1 cell, CNN (median / p95)",
                           f"{c['median_ms']:.1f} ms / {c['p95_ms']:.1f} ms (n {c['n']})"))
+        e = one.get("camera_to_grasp_exploring", {"n": 0})
+        if e["n"]:
+            lines.append(("graph camera-to-grasp, 1 cell, random after a failure",
+                          f"{e['median_ms']:.1f} ms / {e['p95_ms']:.1f} ms (n {e['n']})"))
         lines.append(("graph episodes/s, 1 cell, sync_weights (played and learned)",
                       f"{one['episodes_per_s']:.2f}"))
     if "in_process" in results and one:
