@@ -54,7 +54,7 @@ def test_bad_agent_settings():
         make_agent("friendly")
 
 
-def test_role_forces_are_exact_vectors_at_the_centre_of_mass():
+def test_role_forces_are_exact_vectors():
     from mixadv_ros.learning.agents import PersonAgent
 
     rng = np.random.default_rng(3)
@@ -63,6 +63,7 @@ def test_role_forces_are_exact_vectors_at_the_centre_of_mass():
     for _ in range(20):
         attack = AdversarialAgent(FORCES).act(rng, arm, 1.0)
         assert abs(attack.force[:2] @ unit) < 1e-9  # all of it twists the object
+        assert attack.offset @ unit > 0  # ... at a point beyond the centre of mass
         assert np.linalg.norm(attack.force) == pytest.approx(attack.magnitude)
         helps = CollaborativeAgent(FORCES).act(rng, arm, 1.0)
         assert helps.force[:2] @ unit == pytest.approx(-helps.magnitude)  # no torque
@@ -94,3 +95,32 @@ def test_agent_force_checks_its_vector():
         AgentForce(Direction.LEFT, 1.0, Intent.UNKNOWN, np.array([1.0, 0.0, 1.0]))
     push = AgentForce.push(np.array([0.0, -3.0]), Intent.ADVERSARIAL, np.array([0.01, 0.0]))
     assert push.direction is Direction.OUTWARD and push.torque == pytest.approx(-0.03)
+
+
+def test_the_attack_pushes_beyond_the_centre_of_mass_along_the_lever_arm():
+    from mixadv_ros.learning.agents import DEFAULT_TWIST_OFFSET
+
+    rng = np.random.default_rng(5)
+    arm = np.array([0.03, -0.04])
+    unit = arm / np.linalg.norm(arm)
+    # The adversarial role of every agent that has one (the person, with a help lever
+    # of 1 km, always attacks).
+    for agent in (AdversarialAgent(FORCES), MixedAgent(0.0, FORCES),
+                  make_agent("person", FORCES, help_lever=1000.0)):
+        attack = agent.act(rng, arm, 1.0)
+        assert attack.intent is Intent.ADVERSARIAL
+        assert attack.offset == pytest.approx(DEFAULT_TWIST_OFFSET * unit)
+        assert abs(attack.force[:2] @ attack.offset) < 1e-9  # offset perpendicular to F:
+        # torque.z (offset x force) gives the bridge back the same point (contract C2)
+        assert abs(attack.torque) == pytest.approx(DEFAULT_TWIST_OFFSET * attack.magnitude)
+    at_com = AdversarialAgent(FORCES, twist_offset=0.0).act(rng, arm, 1.0)
+    assert at_com.offset is None and at_com.torque == 0.0
+    centred = AdversarialAgent(FORCES).act(rng, None, 1.0)  # no lever arm: random axis
+    assert np.linalg.norm(centred.offset) == pytest.approx(DEFAULT_TWIST_OFFSET)
+    random_push = RandomAgent(FORCES).act(rng, arm, 1.0)  # the paper's test forces
+    assert random_push.offset is None
+    for bad in (-0.01, float("nan")):
+        with pytest.raises(ValueError, match="twist_offset"):
+            AdversarialAgent(FORCES, bad)
+        with pytest.raises(ValueError, match="twist_offset"):
+            make_agent("person", FORCES, twist_offset=bad)

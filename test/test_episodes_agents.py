@@ -51,3 +51,29 @@ def test_an_attack_on_a_fragile_bar_grasp_snatches_or_twists_it_in_most_episodes
     outcomes = _outcomes(AdversarialAgent(ForceRange()), range(8))
     harmed = [snatched or shift > 3.0 for snatched, _, shift in outcomes]
     assert sum(harmed) >= 6
+
+
+def _centred_attacks(twist_offset: float, seeds: range) -> list[float | None]:
+    """Lever arm change (m) of an attack on a bar grasp 0-2 cm from the centre of mass
+    per seeded episode; None when it snatched the bar."""
+    cell = RobotCell(render=False)
+    out: list[float | None] = []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        assert _fragile_bar_grasp(cell, 0.02 * rng.random(), rng.uniform(-0.7, 0.7))
+        lever = float(np.linalg.norm(cell.lever_arm()))
+        attack = AdversarialAgent(ForceRange(), twist_offset).act(rng, cell.lever_arm(), SCALE)
+        held = apply_force(cell, attack).held
+        out.append(float(np.linalg.norm(cell.lever_arm())) - lever if held else None)
+    cell.close()
+    return out
+
+
+def test_an_attack_on_a_centred_bar_grasp_keeps_it_held_but_twists_it_off_the_centre():
+    # The twist (a push beyond the centre of mass) leaves the bar in the fingers with the
+    # grasp > 1 cm further from the centre of mass; the earlier push at the centre of mass
+    # snatched most of these grasps and left the held ones where they were.
+    twisted = _centred_attacks(0.06, range(8))
+    assert sum(c is not None and c > 0.01 for c in twisted) >= 6, twisted
+    at_com = _centred_attacks(0.0, range(8))
+    assert sum(c is not None and c > 0.01 for c in at_com) <= 2, at_com

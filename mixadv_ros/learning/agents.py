@@ -5,9 +5,15 @@
 their names say in the cell's physics (measured with ``python -m
 mixadv_ros.experiment.probe agents``):
 
-* ``AdversarialAgent`` tries to snatch: it pushes the centre of mass perpendicular to the
-  lever arm (the largest torque about the grasp), in the upper half of the force range.
-  A held object is twisted in the fingers, away from the grasp: a less robust grasp.
+* ``AdversarialAgent`` twists the object in the fingers: it pushes perpendicular to the
+  lever arm at a point of the object beyond the centre of mass, ``twist_offset`` (6 cm)
+  further along the lever arm (offset = twist_offset x unit lever arm), in the upper half
+  of the force range. The push at the centre of mass it used before snatched most objects
+  and left the held ones as robust as before (bar: true robustness change of held attacks
+  +0.04, t_shape 0.000); the off-centre push snatches about a third and leaves the held
+  grasps less robust (bar -0.08, t_shape -0.04; measured with the cell's 1 s timing).
+  Because the offset is perpendicular to the force, the wrench contract's torque.z
+  (offset x force) gives the bridge back the same application point.
 * ``CollaborativeAgent`` helps: it pushes the centre of mass straight towards the grasp
   (no torque about it), so that the object slides in the fingers and the grasp ends up
   nearer the centre of mass, the more robust configuration. Finger friction holds the
@@ -132,25 +138,43 @@ class RandomAgent:
         return AgentForce(direction, magnitude, Intent.UNKNOWN)
 
 
+#: Attacker's application point: this far beyond the centre of mass along the lever arm
+#: (m). Chosen from the held bar/t_shape grasps' true robustness change (2 to 10 cm
+#: measured; at 10 cm the point lies beyond the bar's end for grasps 4 cm off centre).
+DEFAULT_TWIST_OFFSET = 0.06
+
+
 @dataclass(frozen=True)
 class AdversarialAgent:
-    """Tries to snatch: pushes the centre of mass perpendicular to the lever arm (largest
-    torque about the grasp; either sense), magnitude in the upper half of the range."""
+    """Twists the grasp: pushes perpendicular to the lever arm (either sense) at the point
+    ``twist_offset`` beyond the centre of mass along the lever arm (torque about the grasp
+    = F x (|lever arm| + twist_offset)), magnitude in the upper half of the range.
+    ``twist_offset = 0`` is the earlier push at the centre of mass.
+
+    With the lever arm unknown or zero (a grasp at the centre of mass) the arm's axis is
+    drawn at random, so the attack still twists."""
 
     forces: ForceRange = ForceRange()
+    twist_offset: float = DEFAULT_TWIST_OFFSET
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.twist_offset) and self.twist_offset >= 0):
+            raise ValueError(f"twist_offset must be a length >= 0 (m), got {self.twist_offset}")
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
         f_min, f_max = self.forces.bounds(scale)
         magnitude = float(rng.uniform(0.5 * (f_min + f_max), f_max))
         arm = _arm(lever_arm)
-        if arm is None:  # the grasp is at the centre of mass: no lever to twist
-            direction = list(Direction)[int(rng.integers(4))]
-            return AgentForce(direction, magnitude, Intent.ADVERSARIAL)
-        unit = arm[0]
+        if arm is None:  # the grasp is at the centre of mass: twist about a random axis
+            angle = float(rng.uniform(0.0, 2.0 * math.pi))
+            unit = np.array([math.cos(angle), math.sin(angle)])
+        else:
+            unit = arm[0]
         sense = 1.0 if rng.random() < 0.5 else -1.0
         perpendicular = sense * np.array([-unit[1], unit[0]])
-        return AgentForce.push(magnitude * perpendicular, Intent.ADVERSARIAL)
+        offset = None if self.twist_offset == 0 else self.twist_offset * unit
+        return AgentForce.push(magnitude * perpendicular, Intent.ADVERSARIAL, offset)
 
 
 #: Helper's push, in multiples of the base force x the object's force scale: the band
@@ -192,16 +216,18 @@ class MixedAgent:
     p_help: float = 0.5
     forces: ForceRange = ForceRange()
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
+    twist_offset: float = DEFAULT_TWIST_OFFSET
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
+        AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
         if rng.random() < self.p_help:
             return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
-        return AdversarialAgent(self.forces).act(rng, lever_arm, scale)
+        return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
 
 
 #: Person: lever arm (m) from which it always helps (issue 7's person-like helper).
@@ -217,10 +243,12 @@ class PersonAgent:
     help_lever: float = DEFAULT_HELP_LEVER
     forces: ForceRange = ForceRange()
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
+    twist_offset: float = DEFAULT_TWIST_OFFSET
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.help_lever) and self.help_lever > 0):
             raise ValueError(f"help_lever must be a positive length (m), got {self.help_lever}")
+        AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
 
     def help_probability(self, lever_arm: np.ndarray | None) -> float:
         """min(1, |lever arm| / help_lever); 0 when the lever arm is unknown."""
@@ -232,7 +260,7 @@ class PersonAgent:
             scale: float) -> AgentForce:
         if rng.random() < self.help_probability(lever_arm):
             return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
-        return AdversarialAgent(self.forces).act(rng, lever_arm, scale)
+        return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
 
 
 AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed", "person")
@@ -240,8 +268,13 @@ AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed", "person")
 
 def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
                help_lever: float = DEFAULT_HELP_LEVER,
-               help_band: tuple[float, float] = DEFAULT_HELP_BAND) -> SecondAgent:
+               help_band: tuple[float, float] = DEFAULT_HELP_BAND,
+               twist_offset: float = DEFAULT_TWIST_OFFSET) -> SecondAgent:
     """Build a second agent by name: random, adversarial, collaborative, mixed or person.
+
+    ``twist_offset`` (m) is the adversarial role's application point beyond the centre of
+    mass along the lever arm (adversarial, mixed, person); the random agent (the paper's
+    test forces) always pushes at the centre of mass.
 
     Raises
     ------
@@ -252,11 +285,11 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
     if kind == "random":
         return RandomAgent(forces)
     if kind == "adversarial":
-        return AdversarialAgent(forces)
+        return AdversarialAgent(forces, twist_offset)
     if kind == "collaborative":
         return CollaborativeAgent(forces, help_band)
     if kind == "mixed":
-        return MixedAgent(p_help, forces, help_band)
+        return MixedAgent(p_help, forces, help_band, twist_offset)
     if kind == "person":
-        return PersonAgent(help_lever, forces, help_band)
+        return PersonAgent(help_lever, forces, help_band, twist_offset)
     raise ValueError(f"unknown second agent {kind!r}: expected one of {AGENT_KINDS}")
