@@ -57,7 +57,9 @@ def test_every_parameter_is_documented_with_its_default(config, section):
 
 def test_the_bridge_table_names_force_duration_and_the_pacing_and_skew_parameters():
     text = _section("Sim bridge parameters")
-    assert f"| `force_duration` (not a parameter) | `{CellConfig().force_duration}` |" in text
+    cell = CellConfig()
+    assert f"| `force_duration` (not a parameter) | `{cell.force_duration}` |" in text
+    assert f"then `post_force_time` ({cell.post_force_time} s)" in text
     for name in ("max_clock_skew", "pace_to_learner", "max_unlearned_episodes",
                  "pace_timeout"):
         assert f"| `{name}` |" in text
