@@ -204,3 +204,35 @@ def test_a_bad_setting_is_refused_with_one_fatal_line(setting, reason):
     assert result.returncode == 1, output
     assert "Traceback" not in output and reason in output, output
     assert [line for line in output.splitlines() if "FATAL" in line] != []
+
+
+def test_a_topic_that_goes_on_publishing_does_not_hold_the_stop_up(tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+
+    from mixadv_ros.graph import contract
+
+    bag, recorder = _start(tmp_path, "sqlite3")
+    topic = cell_topic("/cell0", contract.TELEOP_WRENCH)
+    try:
+        with driver_node() as (node, executor):
+            publisher = node.create_publisher(WrenchStamped, topic, contract.EPISODE_QOS)
+            assert spin_until(executor, lambda: publisher.get_subscription_count() >= 1, 30.0)
+            spin_until(executor, lambda: False, 1.5)
+            for _ in range(40):
+                publisher.publish(WrenchStamped())
+            assert publisher.wait_for_all_acked(Duration(seconds=20))
+            recorder.send_signal(signal.SIGINT)
+            signalled = time.monotonic()
+            sent_after = 0
+            while recorder.poll() is None and time.monotonic() - signalled < 15.0:
+                publisher.publish(WrenchStamped())  # 100 Hz, on and on
+                sent_after += 1
+                spin_until(executor, lambda: False, 0.01)
+            stopped_after = time.monotonic() - signalled
+    finally:
+        stop(recorder)
+    assert recorder.returncode == 0
+    assert stopped_after < 5.0, stopped_after  # not the drain's 10 s limit
+    with Reader(bag) as reader:
+        (connection,) = [c for c in reader.connections if c.topic == topic]
+        assert 40 <= connection.msgcount <= 40 + sent_after

@@ -11,9 +11,10 @@ the type its publisher offers, once one is discovered.
 What survives a stop:
 
 - SIGINT or SIGTERM: the node first takes and writes every message the middleware had
-  already received (it spins until no message has arrived for ``DRAIN_QUIET`` s and
-  ``DRAIN_IDLE_SPINS`` waits in a row, at most ``DRAIN_LIMIT`` s; a second signal cuts
-  that short), then closes the bag, which writes its ``metadata.yaml``.
+  received before the signal (each reader queue is taken until it is empty or reaches a
+  message received after the signal, in the order of arrival; at most ``DRAIN_LIMIT`` s,
+  and a second signal cuts it short), then closes the bag, which writes its
+  ``metadata.yaml``. Topics that go on publishing do not hold the stop up.
 - SIGKILL (or a crash of the process): every ``flush_period`` s the storage is made
   whole on disk — sqlite3 commits its transaction, mcap closes its chunk (with its
   message indexes) and flushes the file. A killed bag therefore keeps everything
@@ -34,11 +35,11 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
@@ -47,6 +48,7 @@ from rclpy.qos import (
     QoSProfile,
     ReliabilityPolicy,
 )
+from rclpy.subscription import Subscription
 from rosbags.interfaces import (
     Connection,
     Qos,
@@ -91,11 +93,7 @@ STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
 #: signal) is held, not overwritten, in the reader queue. The bag still stores the
 #: contract's QoS as the offered profile.
 RECORD_DEPTH = 1000
-#: After SIGINT/SIGTERM: drain until no message arrived for this long (s) ...
-DRAIN_QUIET = 0.3
-#: ... and no message came in this many waits in a row ...
-DRAIN_IDLE_SPINS = 5
-#: ... but for no longer than this (s).
+#: After SIGINT/SIGTERM: the longest the node takes to write what it had received (s).
 DRAIN_LIMIT = 10.0
 
 
@@ -256,6 +254,7 @@ class RecorderNode(Node):
         self._bag = DurableBagWriter(self.path, s.storage, s.flush_period)
         self._last_stamp = 0
         self.counts: dict[str, int] = {}
+        self._recorded: list[tuple[Subscription, Callable[[bytes], None]]] = []
         topics = {cell_topic(cell, relative): spec for cell in self.cells
                   for relative, spec in CELL_TOPICS.items()
                   if s.camera_stream or relative != contract.CAMERA_IMAGE}
@@ -267,8 +266,8 @@ class RecorderNode(Node):
         # Flushes also happen on writes; the timer covers a quiet bag.
         self.create_timer(min(0.25, s.flush_period / 2), self._bag.flush_due)
         self._stopping = False
+        self._stop_ns: int | None = None
         self._cut_drain_short = False
-        self._draining = False
         self._stop = self.create_guard_condition(self._on_stop)
         if threading.current_thread() is threading.main_thread():
             # Replaces rclpy's handlers, which shut the context down at once and so
@@ -291,7 +290,9 @@ class RecorderNode(Node):
             self._bag.write(connection, stamp, data)
             self.counts[topic] += 1
 
-        self.create_subscription(msg_type, topic, write, record_qos(qos), raw=True)
+        self._recorded.append(
+            (self.create_subscription(msg_type, topic, write, record_qos(qos), raw=True),
+             write))
 
     def _discover(self) -> None:
         if not self._cmd_vel:
@@ -311,43 +312,42 @@ class RecorderNode(Node):
             self._cut_drain_short = True
             return
         self._stopping = True
+        self._stop_ns = time.time_ns()  # the middleware's receive stamps are system time
         self.get_logger().info(f"{signal.Signals(signum).name}: draining, then closing "
                                f"{self.path}")
         self._stop.trigger()
 
     def _on_stop(self) -> None:
-        if self._stopping and not self._draining:
+        if self._stopping:
             # run_node treats it as Ctrl-C and calls close(), which drains.
             raise KeyboardInterrupt
 
-    def drain(self, quiet: float = DRAIN_QUIET, limit: float = DRAIN_LIMIT) -> int:
-        """Take and write every message the middleware holds for this node: spin until
-        none has arrived for ``quiet`` s (at most ``limit`` s). Returns how many."""
+    def drain(self, limit: float = DRAIN_LIMIT) -> int:
+        """Take and write every message the middleware received before the stop signal
+        (before now, without one): each subscription's reader queue is taken until it is
+        empty or yields a message received after the signal; the messages are written
+        in the order they were received. At most ``limit`` s. Returns how many."""
         if not self.context.ok():
             return 0
-        self._draining = True
-        before = total = sum(self.counts.values())
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self)
-        try:
-            deadline = time.monotonic() + limit
-            last_arrival = time.monotonic()
-            idle_spins = 0
+        since = self._stop_ns or time.time_ns()
+        deadline = time.monotonic() + limit
+        pending: list[tuple[int, int, bytes, Callable[[bytes], None]]] = []
+        for order, (subscription, write) in enumerate(self._recorded):
             while not self._cut_drain_short and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.05)
-                now_total = sum(self.counts.values())
-                if now_total != total:
-                    total, last_arrival, idle_spins = now_total, time.monotonic(), 0
-                    continue
-                idle_spins += 1
-                # Quiet by the clock and by several waits that found no message: on a
-                # starved machine the clock alone can pass while messages still queue.
-                if idle_spins >= DRAIN_IDLE_SPINS and time.monotonic() - last_arrival >= quiet:
+                # What the executor does to take one message (rclpy has no public take).
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, True)
+                if taken is None:
                     break
-        finally:
-            executor.remove_node(self)
-            executor.shutdown()
-        return total - before
+                data, info = taken
+                received = int(info.get("received_timestamp", 0) or 0)
+                pending.append((received, order, data, write))
+                if received > since:  # the queue has caught up with the signal
+                    break
+        pending.sort(key=lambda item: (item[0], item[1]))
+        for _, _, data, write in pending:
+            write(data)
+        return len(pending)
 
     def close(self) -> None:
         """Drain what was received, then close the bag (writes its metadata)."""
