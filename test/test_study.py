@@ -15,7 +15,14 @@ from mixadv_ros.experiment.protocol import (
     load_test_force_scales,
 )
 from mixadv_ros.experiment.stats import TestResult
-from mixadv_ros.experiment.study import STUDY, calibrate, crossing, study_settings, write_study
+from mixadv_ros.experiment.study import (
+    STUDY,
+    calibrate,
+    calibration_from_log,
+    crossing,
+    study_settings,
+    write_study,
+)
 from mixadv_ros.learning.grasp_net import GraspNetConfig
 
 
@@ -87,3 +94,16 @@ def test_write_study_draws_robust_rate_against_p_help_with_intervals(tmp_path):
     del run.branches[0]
     assert {t.seed for t in run.results("main") if t.learner == "baseline"} == {1, 2}
     assert not math.isnan(mixed.loc[0.9, "high"])
+
+
+def test_calibration_is_read_back_from_a_runs_log(tmp_path):
+    log = tmp_path / "log.txt"
+    lines = [f"2026 bar: test force scale {1.6 * m:.2f} -> prior robust rate 0.5 (40 / {p})"
+             for m, p in zip((1.0, 1.5, 2.0, 2.5, 3.0, 3.5), (42, 50, 60, 70, 80, 90),
+                             strict=True)]
+    lines.append("2026 bottle: test force scale 2.00 -> prior robust rate 0.9 (9 / 10)")
+    log.write_text("\n".join(lines) + "\n")
+    frame = calibration_from_log(log, STUDY)
+    assert set(frame["object"]) == {"bar"}  # bottle's grid is incomplete
+    assert list(frame["test_force_scale"]) == pytest.approx([1.6, 2.4, 3.2, 4.0, 4.8, 5.6])
+    assert frame["robust_rate"].iloc[0] == pytest.approx(40 / 42)

@@ -27,6 +27,8 @@ import logging
 import math
 import multiprocessing as mp
 import os
+import re
+import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -145,6 +147,41 @@ def calibrate(config: ExperimentConfig, out_dir: Path, objects: Sequence[str],
                     for row in rs]
     frame = pd.DataFrame(rows)
     frame.to_csv(out_dir / "calibration.csv", index=False)
+    write_calibration(frame, config, target, write, command)
+    return frame
+
+
+_LOG_LINE = re.compile(r"(\S+): test force scale ([0-9.]+) -> prior robust rate \S+ "
+                       r"\((\d+) / (\d+)\)")
+
+
+def calibration_from_log(path: Path, config: ExperimentConfig,
+                         grid: Sequence[float] = CALIBRATION_GRID) -> pd.DataFrame:
+    """The measurements of a calibration run, read back from its log (one line per
+    object and scale: post / pre successes), for objects whose whole grid is logged.
+    The scale is recomputed exactly from the object's force scale and the grid."""
+    rows: dict[str, list[dict]] = {}
+    for line in Path(path).read_text(encoding="utf-8", errors="replace").splitlines():
+        match = _LOG_LINE.search(line)
+        if not match:
+            continue
+        obj, logged, post, pre = match.group(1), float(match.group(2)), *map(
+            int, match.groups()[2:])
+        base = resolve_object(obj).force_scale
+        multiple = min(grid, key=lambda m: abs(base * m - logged))
+        rows.setdefault(obj, []).append({
+            "object": obj, "multiple": multiple, "test_force_scale": base * multiple,
+            "pre_success": pre, "post_success": post,
+            "episodes": config.tests * config.test_episodes,
+            "robust_rate": post / pre if pre else float("nan")})
+    complete = [r for obj_rows in rows.values() if len(obj_rows) == len(grid) for r in obj_rows]
+    return pd.DataFrame(complete)
+
+
+def write_calibration(frame: pd.DataFrame, config: ExperimentConfig, target: float,
+                      write: Path | None, command: str) -> dict[str, float]:
+    """The test force scale per object at which the prior falls to ``target``, written
+    with the measurements and the command as comments."""
     chosen = {obj: round(crossing(list(cell["test_force_scale"]), list(cell["robust_rate"]),
                                   target), 3)
               for obj, cell in frame.groupby("object", sort=False)}
@@ -167,7 +204,7 @@ def calibrate(config: ExperimentConfig, out_dir: Path, objects: Sequence[str],
         lines += [f"  {obj}: {scale}" for obj, scale in chosen.items()]
         write.write_text("\n".join(lines) + "\n", encoding="utf-8")
         log.info("wrote %s: %s", write, chosen)
-    return frame
+    return chosen
 
 
 # --------------------------------------------------------------------------- p_help
@@ -254,6 +291,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--calibration", type=Path, default=CALIBRATION_FILE)
     parser.add_argument("--target", type=float, default=CALIBRATION_TARGET)
     parser.add_argument("--learner", default=MIXED, help="measure: the branch's learner")
+    parser.add_argument("--from-log", type=Path, default=None,
+                        help="calibrate: read the measurements from a calibration run's log")
+    parser.add_argument("--progress", type=Path, nargs="*", default=None,
+                        help="report: progress.json files of runs to merge (runs over "
+                             "disjoint objects; default: OUT/progress.json)")
     for name in ("iterations", "unclassified_iterations", "tests", "test_episodes",
                  "pretrain_episodes", "pretrain_updates", "label_trials"):
         parser.add_argument(f"--{name.replace('_', '-')}", type=int, default=None)
@@ -261,9 +303,16 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     config = _config(args)
     if args.command == "calibrate":
-        command = "python -m mixadv_ros.experiment.study " + " ".join(argv or os.sys.argv[1:])
-        calibrate(config, args.out / "calibration", args.objects, args.workers, args.target,
-                  write=args.calibration, command=command)
+        command = "python -m mixadv_ros.experiment.study " + " ".join(argv or sys.argv[1:])
+        if args.from_log is not None:
+            frame = calibration_from_log(args.from_log, config)
+            frame = frame[frame["object"].isin(args.objects)]
+            (args.out / "calibration").mkdir(parents=True, exist_ok=True)
+            frame.to_csv(args.out / "calibration" / "calibration.csv", index=False)
+            write_calibration(frame, config, args.target, args.calibration, command)
+        else:
+            calibrate(config, args.out / "calibration", args.objects, args.workers,
+                      args.target, write=args.calibration, command=command)
         return 0
     if args.calibration.exists():
         config = dataclasses.replace(config, test_force_scales=load_test_force_scales(
@@ -285,7 +334,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "run":
         run = run_experiment(config, args.out, args.workers, settings, report=False)
     else:
-        run = read_progress(args.out / "progress.json", config, settings)
+        paths = args.progress or [args.out / "progress.json"]
+        runs = [read_progress(path, config, settings) for path in paths]
+        run = runs[0]
+        for other in runs[1:]:
+            run.priors += other.priors
+            run.branches += other.branches
+            run.wall_seconds = max(run.wall_seconds, other.wall_seconds)
     write_study(run, args.out)
     log.info("study reports -> %s", args.out)
     return 0
