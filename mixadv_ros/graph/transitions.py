@@ -561,7 +561,7 @@ def _stamp(key: int) -> str:
 _CHECKS: dict[type, Callable[[Any], object]] = {
     Image: contract.image_from_msg,
     PoseStamped: contract.pose_from_msg,
-    WrenchStamped: contract.force_from_msg,
+    WrenchStamped: contract.push_from_msg,  # C2: torque.z = a push off the centre of mass
 }
 
 
@@ -600,7 +600,7 @@ def _build(episode: _Episode, camera: _Camera, index: int,
     state, grasp = images[contract.EPISODE_STATE], poses[contract.EPISODE_GRASP]
     if episode.terminal == contract.EPISODE_GRASP_FAILED:
         return Transition(index, state, grasp, False)
-    contract.force_from_msg(episode.parts[contract.EPISODE_WRENCH])
+    contract.push_from_msg(episode.parts[contract.EPISODE_WRENCH])
     snatched = episode.terminal == contract.EPISODE_SNATCHED
     return Transition(
         index, state, grasp, True,
