@@ -84,7 +84,7 @@ class Driver:
             f"no wrench_command for episode {format_stamp(stamp_from_key(key))}"
         (msg,) = self.answers(key)
         assert msg.header.frame_id == "world"
-        return contract.force_from_msg(msg)
+        return contract.push_from_msg(msg)[0]  # the attack carries a torque (C2)
 
     def no_new_answer(self, key: int, wait: float) -> None:
         """Nothing (more) is answered for ``key`` within ``wait`` s."""
