@@ -26,3 +26,16 @@ def test_probe_writes_tables_and_a_row_per_force(tmp_path):
     for r in held:
         assert r["v0_label"] in ("collaborative", "adversarial")
         assert 0 <= int(r[f"v{len(VARIANTS) - 1}_votes"]) <= 17
+
+
+def test_probe_without_the_null_push_has_no_noise_table(tmp_path):
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    out = tmp_path / "probe"
+    assert main(["--weights", str(weights), "--object", "bar", "--episodes", "12",
+                 "--agents", "adversarial", "--label-trials", "0", "--no-null-push",
+                 "--out", str(out)]) == 0
+    text = (out / "probe.md").read_text()
+    assert "Agents" in text and "Noise of an unchanged grasp" not in text
+    assert list(csv.DictReader(open(out / "forces.csv")))

@@ -73,8 +73,15 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
-          seed: int, out: Path, forces: ForceRange | None = None) -> Path:
-    """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``."""
+          seed: int, out: Path, forces: ForceRange | None = None,
+          null_push: bool = True) -> Path:
+    """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``.
+
+    With ``null_push`` every episode first holds the object still for one force duration
+    (a zero push) to measure the CNN's noise on an unchanged grasp; the agent's force
+    then acts on a grasp that has hung longer than in the protocol, so the agents table
+    is the protocol's only with ``null_push=False`` (no noise table then).
+    """
     forces = forces or ForceRange()
     checkpoint = load_checkpoint(weights)
     net = GraspNet(checkpoint.config)
@@ -112,13 +119,14 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             lifted_rows.append((r_table, r_lift, r_lift_scaled))
             # The CNN's own noise on an unchanged grasp: hold still (a zero push of the
             # same duration) and compare s+ with the new view, sample by sample.
-            still = cell.perturb(np.zeros(2))
-            if not still.held:
-                continue
-            null_rng = np.random.default_rng(seed * 7919 + k)
-            for key, m in (("paper", None), ("rescaled", magnification)):
-                null_deltas[key].extend(_sample_deltas(
-                    predict, lifted, still.image, held, still.held_after, null_rng, m))
+            if null_push:
+                still = cell.perturb(np.zeros(2))
+                if not still.held:
+                    continue
+                null_rng = np.random.default_rng(seed * 7919 + k)
+                for key, m in (("paper", None), ("rescaled", magnification)):
+                    null_deltas[key].extend(_sample_deltas(
+                        predict, lifted, still.image, held, still.held_after, null_rng, m))
             force = made[kind].act(rng, cell.lever_arm(), scale)
             lever = float(np.hypot(*cell.lever_arm()))
             perturbed = apply_force(cell, force)
@@ -174,7 +182,8 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
         writer.writerows(rows)
     report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
                      np.array(lifted_rows), seconds)
-    report += _tolerance_report(rows, null_deltas)
+    if null_push:
+        report += _tolerance_report(rows, null_deltas)
     (out / "probe.md").write_text(report)
     cell.close()
     return out / "probe.md"
@@ -317,13 +326,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--label-trials", type=int, default=6)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/probe"))
+    parser.add_argument("--no-null-push", dest="null_push", action="store_false",
+                        help="skip the zero push before each agent's force (no noise table; "
+                        "the agents then act as in the protocol)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
     torch.set_num_threads(1)
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
-                 args.seed, args.out)
+                 args.seed, args.out, null_push=args.null_push)
     print(path.read_text())
     return 0
 
