@@ -59,7 +59,7 @@ log = logging.getLogger(__name__)
 #: iterations of which 25 shared, 5 x 98 tests) to fit 3 seeds x 5 objects x 4 learners
 #: plus the p_help sweep into the time available on 2 cores; the report says so.
 STUDY = ExperimentConfig(
-    pretrain_episodes=400, pretrain_updates=300, iterations=30, unclassified_iterations=10,
+    pretrain_episodes=400, pretrain_updates=300, iterations=20, unclassified_iterations=8,
     episodes_per_iteration=10, updates_per_iteration=12, tests=2, test_episodes=49,
     label_trials=4, num_patches=128, map_trials=0, agent="person", seeds=(0, 1, 2),
 )
@@ -71,7 +71,7 @@ CALIBRATION_GRID = (1.0, 1.5, 2.0, 2.5, 3.0, 3.5)
 CALIBRATION_TARGET = 0.70
 P_HELP = (0.0, 0.5, 0.9)
 P_HELP_OBJECTS = ("t_shape", "bar")
-ABLATION_OBJECTS = PAPER_OBJECTS
+ABLATION_OBJECTS = P_HELP_OBJECTS
 ABLATION_LEARNERS = ("mixed_intent", "mixed_truth")
 
 
