@@ -42,6 +42,7 @@ def test_figures_name_each_measurement_and_the_rss_target():
     rss = {"/learner": 500e6, "/cell0/sim_bridge": 300e6, "/cell0/grasp_planner": 300e6,
            "/cell0/perturber": 200e6}
     results = {
+        "config": {"candidates": "sampled_dense"},
         "graph_1cell": {"camera_to_grasp": {"median_ms": 12.5, "p95_ms": 30.0, "n": 40},
                         "episodes_per_s": 2.0, "peak_rss_bytes": rss,
                         "peak_rss_total_bytes": 1.3e9},
@@ -51,7 +52,7 @@ def test_figures_name_each_measurement_and_the_rss_target():
                        "peak_rss_total_bytes": 1.3e9},
     }
     lines = dict(graph_benchmark.figures(results))
-    assert lines["graph camera-to-grasp, 1 cell, CNN (median / p95)"] == \
+    assert lines["graph camera-to-grasp, 1 cell, CNN, sampled_dense (median / p95)"] == \
         "12.5 ms / 30.0 ms (n 40)"
     assert lines["episodes learned per episode run, 1 cell at full rate (30 s)"].startswith(
         "0.75 (30 of 40 complete episodes")

@@ -88,6 +88,10 @@ class GraphBenchmarkConfig:
         "help": "second agent: random, adversarial, collaborative or mixed"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
     num_patches: int = field(default=128, metadata={"help": "Ng: patches per grasp"})
+    candidates: str = field(default="sampled", metadata={
+        "help": "the planners' candidates: sampled (the paper's Ng patches one by one), "
+                "sampled_dense (the same Ng centres on the net's grid, one dense pass) or "
+                "dense (the planner node's parameter of that name)"})
     episodes_per_iteration: int = field(default=10, metadata={
         "help": "M: transitions per update of W"})
     updates_per_iteration: int = field(default=12, metadata={
@@ -128,6 +132,9 @@ class GraphBenchmarkConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
+        if self.candidates not in ("sampled", "sampled_dense", "dense"):
+            raise ValueError(f"candidates must be sampled, sampled_dense or dense, got "
+                             f"{self.candidates!r}")
         if self.agent not in AGENT_KINDS:
             raise ValueError(f"agent must be one of {AGENT_KINDS}, got {self.agent!r}")
         if not 0.0 <= self.p_help <= 1.0:
@@ -268,7 +275,7 @@ def _start_graph(group, config: GraphBenchmarkConfig, checkpoint: Path, state: P
     for k, cell in enumerate(namespaces):
         seed = config.seed + k
         group.start("grasp_planner", cell, {
-            "seed": seed, "num_patches": config.num_patches,
+            "seed": seed, "num_patches": config.num_patches, "candidates": config.candidates,
             "initial_weights": str(checkpoint), "sync_weights": sync_weights,
             # Each cell's share of M, rounded up: the cells together never wait
             # for more than the learner's next iteration (no deadlock).
@@ -548,7 +555,8 @@ def figures(results: dict) -> list[tuple[str, str]]:
     if one:
         c = one["camera_to_grasp"]
         if c["n"]:
-            lines.append(("graph camera-to-grasp, 1 cell, CNN (median / p95)",
+            lines.append((f"graph camera-to-grasp, 1 cell, CNN, {results['config']['candidates']}"
+                          " (median / p95)",
                           f"{c['median_ms']:.1f} ms / {c['p95_ms']:.1f} ms (n {c['n']})"))
         e = one.get("camera_to_grasp_exploring", {"n": 0})
         if e["n"]:
