@@ -57,7 +57,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import CameraInfo, Image
@@ -67,8 +67,10 @@ from mixadv_ros.cell.camera import TopCamera
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import episode_key
 from mixadv_ros.graph.stamps import EpisodeStampGate, StampVerdict
-from mixadv_ros.learning.algorithm import Transition
-from mixadv_ros.learning.policy import GraspPose
+
+if TYPE_CHECKING:  # at run time imported where a transition is built: the recorder and
+    # other users of the topic tables must not load torch (learning.algorithm imports it)
+    from mixadv_ros.learning.algorithm import Transition
 
 _LOG = logging.getLogger(__name__)
 
@@ -579,6 +581,9 @@ def _build(episode: _Episode, camera: _Camera, index: int,
            stats: AssemblerStats | None = None) -> Transition:
     """Convert the parts (pixels from world poses, images of the camera's size); held
     configurations outside the image are clipped to it (see the module docstring)."""
+    from mixadv_ros.learning.algorithm import Transition  # torch: only where one is built
+    from mixadv_ros.learning.policy import GraspPose
+
     model = camera.model
     size = (camera.info.height, camera.info.width)
     images = {p: contract.image_from_msg(episode.parts[p], size)

@@ -226,12 +226,12 @@ class LearnerStore:
 
     # --------------------------------------------------------------- file format
     def _write(self, path: Path, learner: Learner, seed: int, first: int, observed: int) -> None:
-        patches, angles, targets = learner.data.arrays()
+        patches, angles, targets = _records(learner.data, first)
         stats = learner.stats
         tensors = {
-            "patches": torch.from_numpy(np.ascontiguousarray(patches[first:])),
-            "angles": torch.from_numpy(np.ascontiguousarray(angles[first:])),
-            "targets": torch.from_numpy(np.ascontiguousarray(targets[first:])),
+            "patches": torch.from_numpy(patches),
+            "angles": torch.from_numpy(angles),
+            "targets": torch.from_numpy(targets),
             "losses": torch.tensor(stats.losses, dtype=torch.float64),
             "torch_rng": learner.torch_generator.get_state(),
         }
@@ -272,6 +272,17 @@ class LearnerStore:
         if not np.isfinite(state.targets).all():
             raise CheckpointError(f"{path}: non-finite training targets")
         return state
+
+
+def _records(data: ReplayData, first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of records ``first:`` of the data set. The pending file is rewritten after
+    every transition and holds only the records since the last update: copying just
+    those (not the whole data set, as ``ReplayData.arrays()`` does) keeps that write's
+    memory and time independent of how much has been learned."""
+    n = len(data)
+    # ReplayData keeps its records in the first len(data) rows of these growing arrays.
+    return (data._patches[first:n].copy(), data._angles[first:n].copy(),
+            data._targets[first:n].copy())
 
 
 def _empty_state(learner: Learner, iteration: int, seed: int) -> _StateFile:

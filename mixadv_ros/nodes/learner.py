@@ -32,6 +32,8 @@ update); see ``learning.run``.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 import os
 import threading
@@ -77,6 +79,48 @@ RECEPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 LEARNED = "learned"
 BEHIND = "learner behind (max_queued_transitions)"
 DONE = "max_iterations reached"
+
+# glibc malloc settings of the learner process (mallopt's parameter numbers, malloc.h).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_ARENA_MAX = -1, -3, -8
+#: Heap arenas: the executor, the learning thread and the DDS threads would otherwise get
+#: one each (up to 8 per core), each keeping its own freed memory.
+MALLOC_ARENA_MAX = 2
+#: Blocks from this size up (images 285 x 285 x 3 = 244 kB, the update's activations)
+#: get their own mapping, returned to the system when freed. Setting it also stops
+#: glibc from raising the threshold after each large free (up to 32 MB), after which
+#: every image and batch would land in the heaps and fragment them as episodes go by.
+MALLOC_MMAP_THRESHOLD = 128 * 1024
+MALLOC_TRIM_THRESHOLD = 1024 * 1024  # free heap top kept before it is given back
+
+
+@functools.cache
+def _libc() -> ctypes.CDLL | None:
+    try:
+        libc = ctypes.CDLL("libc.so.6")  # glibc's soname on Linux
+    except OSError:
+        return None
+    return libc if hasattr(libc, "mallopt") and hasattr(libc, "malloc_trim") else None
+
+
+def lean_malloc() -> bool:
+    """Set the learner's glibc malloc options (see ``MALLOC_ARENA_MAX`` and
+    ``MALLOC_MMAP_THRESHOLD``); call before the node's threads start. Returns False
+    where the C library is not glibc (nothing changed). What is learned is unchanged:
+    only where freed memory goes."""
+    libc = _libc()
+    if libc is None:
+        return False
+    return all(libc.mallopt(option, value) == 1 for option, value in (
+        (_M_ARENA_MAX, MALLOC_ARENA_MAX), (_M_MMAP_THRESHOLD, MALLOC_MMAP_THRESHOLD),
+        (_M_TRIM_THRESHOLD, MALLOC_TRIM_THRESHOLD)))
+
+
+def release_free_memory() -> None:
+    """Give the heaps' free pages back to the system (``malloc_trim``), e.g. after an
+    update freed its batches; no-op without glibc."""
+    libc = _libc()
+    if libc is not None:
+        libc.malloc_trim(0)
 
 
 @dataclass(frozen=True)
@@ -342,6 +386,8 @@ class LearnerNode(Node):
         if observation.updated and self._publish(
                 self._weights_pub, contract.weights_to_msg(self.run.weights_blob())):
             self.log.info(f"published the weights of iteration {self.run.iteration}")
+        if observation.updated:
+            release_free_memory()  # the update's batches and the data file's bytes
         self._acknowledge(assembled.cell, assembled.key, LEARNED)
         self._publish_diagnostics()
 
@@ -409,6 +455,7 @@ class LearnerNode(Node):
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros learner``."""
     torch.set_num_threads(1)  # several nodes share a few cores
+    lean_malloc()  # before rclpy's and the learning thread start
     return run_node("learner", LearnerNode, args, (*REFUSED, CheckpointError),
                     settings=LearnerNodeConfig, summary=__doc__.split("\n\n")[0])
 

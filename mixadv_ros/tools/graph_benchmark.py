@@ -42,6 +42,10 @@ e. **Free run** (``--free-seconds``): one cell at its full rate (no ``sync_weigh
    (from the acknowledgements, or the learner's diagnostics ``observed`` while a learner
    sends none), and the peak RSS (``VmHWM`` in ``/proc/<pid>/status``) of each of the 4
    node processes and of all of them (target <= 1.2 GB).
+f. **Paced run** (``--paced-seconds``): the same cell at full rate, but its bridge waits
+   for the learner's acknowledgements (``pace_to_learner:=true``, contract C3): the
+   episodes learned per episode run (from the acks; 1.00 when pacing works) and the
+   cell's rate when the learner sets the pace.
 
 All counts come from the one monitor, ``mixadv_ros.tools.monitor`` (``/diagnostics`` and
 the acknowledgements), never from log lines. At the end the headline figures are printed,
@@ -110,6 +114,10 @@ class GraphBenchmarkConfig:
         "help": "s of the free run: one cell at full rate (no sync_weights, no pacing), "
                 "for episodes learned per episode run and the peak RSS of the nodes; "
                 "0 = skip"})
+    paced_seconds: float = field(default=30.0, metadata={
+        "help": "s of the paced run: one cell at full rate whose bridge waits for the "
+                "learner's acknowledgements (pace_to_learner), for episodes learned per "
+                "episode run and the cell's paced rate; 0 = skip"})
     scale: bool = field(default=True, metadata={"help": "also run two cells (measurement d)"})
     sync_weights: bool = field(default=True, metadata={
         "help": "planners wait for the learner's weights of each iteration (the graph then "
@@ -141,8 +149,9 @@ class GraphBenchmarkConfig:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         if not (self.startup_timeout > 0 and self.stall_timeout > 0):
             raise ValueError("startup_timeout and stall_timeout must be > 0 s")
-        if not self.free_seconds >= 0:
-            raise ValueError(f"free_seconds must be >= 0, got {self.free_seconds}")
+        for name in ("free_seconds", "paced_seconds"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.domain_id > 232:
             raise ValueError(f"domain_id must be in 1..232, got {self.domain_id}")
         resolve_object(self.object)
@@ -262,8 +271,9 @@ def _node_names(cells: tuple[str, ...]) -> list[str]:
 
 
 def _start_graph(group, config: GraphBenchmarkConfig, checkpoint: Path, state: Path,
-                 namespaces: tuple[str, ...], sync_weights: bool):
-    """Start the learner and every cell's nodes (bridges with autostart off)."""
+                 namespaces: tuple[str, ...], sync_weights: bool, paced: bool = False):
+    """Start the learner and every cell's nodes (bridges with autostart off; ``paced``:
+    bridges with ``pace_to_learner``)."""
     learner = learner_settings(config, checkpoint, state, namespaces)
     learner_node = group.start("learner", "", {
         "cells": list(learner.cells), "kind": learner.kind,
@@ -284,7 +294,8 @@ def _start_graph(group, config: GraphBenchmarkConfig, checkpoint: Path, state: P
             "mode": config.agent, "p_help": config.p_help, "seed": seed,
             "object": config.object})
         group.start("sim_bridge", cell, {
-            "object": config.object, "seed": seed, "autostart": False})
+            "object": config.object, "seed": seed, "autostart": False,
+            "pace_to_learner": paced})
     return learner_node
 
 
@@ -405,23 +416,51 @@ def run_graph(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, cells
     }
 
 
+def learned_per_episode_run(terminals: dict[str, int], acks: dict[str, int],
+                            observed: str | None = None) -> dict:
+    """Episodes learned per complete episode run, from the learner's acknowledgements.
+
+    Parameters
+    ----------
+    terminals
+        Terminal messages the cell sent, by topic's last part (``grasp_failed``,
+        ``withstood``, ``snatched``, ``aborted``); the first three are complete episodes.
+    acks
+        The learner's ``episode/learned`` acknowledgements of that cell: ``learned`` and
+        ``dropped`` counts.
+    observed
+        The learner's diagnostics ``observed``, used only while it sends no acks.
+    """
+    learnable = sum(terminals.get(name, 0) for name in ("grasp_failed", "withstood", "snatched"))
+    from_acks = sum(acks.values()) > 0
+    learned = acks.get("learned", 0) if from_acks else _as_int(observed)
+    return {"learnable": learnable, "learned": learned,
+            "learned_source": "episode/learned acks" if from_acks
+            else "learner diagnostics 'observed'",
+            "learned_per_episode_run": learned / max(1, learnable)}
+
+
 def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain_id: int,
-             log_dir: Path) -> dict:
-    """One cell at its full rate (no ``sync_weights``, no pacing) for ``free_seconds``:
-    how many of the episodes the cell ran the learner learned from, and the peak RSS of
-    every node process."""
+             log_dir: Path, paced: bool = False) -> dict:
+    """One cell at its full rate (no ``sync_weights``) for ``free_seconds``, or with its
+    bridge paced to the learner (``pace_to_learner``) for ``paced_seconds``: how many of
+    the episodes the cell ran the learner learned from, and the peak RSS of every node
+    process."""
     from mixadv_ros.graph import contract
     from mixadv_ros.tools.processes import running_nodes
 
     namespaces = ("/cell0",)
+    seconds = config.paced_seconds if paced else config.free_seconds
     with GraphMonitor(namespaces, domain_id, timing=True,
-                      name="graph_benchmark_free") as monitor, \
-            running_nodes(domain_id, log_dir) as group:
-        _start_graph(group, config, checkpoint, state, namespaces, sync_weights=False)
+                      name="graph_benchmark_paced" if paced else "graph_benchmark_free"
+                      ) as monitor, running_nodes(domain_id, log_dir) as group:
+        _start_graph(group, config, checkpoint, state, namespaces, sync_weights=False,
+                     paced=paced)
         startup = _bring_up(monitor, group, config, namespaces)
-        deadline = time.monotonic() + config.free_seconds
-        monitor.spin_until(lambda: time.monotonic() >= deadline, "end of the free run",
-                           config.free_seconds + 10.0, group)
+        deadline = time.monotonic() + seconds
+        monitor.spin_until(lambda: time.monotonic() >= deadline,
+                           f"end of the {'paced' if paced else 'free'} run",
+                           seconds + 10.0, group)
         bridges = [n for n in group.nodes if n.node == "sim_bridge"]
         rss = peak_rss(group)  # the bridge's too, before it stops
         group.stop(bridges)  # no new episodes; the learner works off what it has
@@ -444,16 +483,11 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
         acks = dict(monitor.acks["/cell0"])
         reasons = dict(monitor.drop_reasons)
         codes = group.stop()
-    learnable = ran["grasp_failed"] + ran["withstood"] + ran["snatched"]  # complete ones
-    learned = acks["learned"] if sum(acks.values()) else _as_int(learner.get("observed"))
     return {
-        "seconds": config.free_seconds, "episodes_run": ran["episodes"], "terminals": ran,
+        "seconds": seconds, "paced": paced, "episodes_run": ran["episodes"], "terminals": ran,
         "bridge_diagnostics": bridge,
-        "learnable": learnable, "learned": learned,
-        "learned_source": "episode/learned acks" if sum(acks.values())
-        else "learner diagnostics 'observed'",
-        "learned_per_episode_run": learned / max(1, learnable),
-        "cell_episodes_per_s": ran["episodes"] / config.free_seconds,
+        **learned_per_episode_run(ran, acks, learner.get("observed")),
+        "cell_episodes_per_s": ran["episodes"] / seconds,
         "learner_diagnostics": learner, "acks": acks, "drop_reasons": reasons,
         "peak_rss_bytes": rss, "peak_rss_total_bytes": sum(v or 0 for v in rss.values()),
         "startup_s": startup, "exit_codes": codes, "logs": str(log_dir),
@@ -523,6 +557,14 @@ def run(config: GraphBenchmarkConfig, out: Path, command: str = "") -> dict:
             log.info("free run: %d episodes run (%.2f/s), %d learned (%s): %.2f learned per "
                      "episode run", r["episodes_run"], r["cell_episodes_per_s"], r["learned"],
                      r["learned_source"], r["learned_per_episode_run"])
+        if config.paced_seconds > 0:
+            log.info("paced run: one cell paced to the learner for %g s", config.paced_seconds)
+            r = results["graph_paced"] = run_free(
+                config, checkpoint, tmp_dir / "paced" / "learner.safetensors", domain_id,
+                out / "graph_logs" / "graph_paced", paced=True)
+            log.info("paced run: %d episodes run (%.2f/s), %d learned (%s): %.2f learned per "
+                     "episode run", r["episodes_run"], r["cell_episodes_per_s"], r["learned"],
+                     r["learned_source"], r["learned_per_episode_run"])
 
     if config.in_process:
         ratio = (results["graph_1cell"]["episodes_per_s"]
@@ -576,7 +618,15 @@ def figures(results: dict) -> list[tuple[str, str]]:
                       f"{free['learned_per_episode_run']:.2f} ({free['learned']} of "
                       f"{free['learnable']} complete episodes; {free['cell_episodes_per_s']:.2f}"
                       f" episodes/s; {free['learned_source']})"))
-    rss_run = free or one
+    paced = results.get("graph_paced")
+    if paced:
+        lines.append((f"episodes learned per episode run, 1 cell paced to the learner "
+                      f"({paced['seconds']:g} s)",
+                      f"{paced['learned_per_episode_run']:.2f} ({paced['learned']} of "
+                      f"{paced['learnable']} complete episodes; {paced['learned_source']})"))
+        lines.append(("cell episodes/s, 1 cell paced to the learner (pace_to_learner)",
+                      f"{paced['cell_episodes_per_s']:.2f}"))
+    rss_run = free or paced or one
     if rss_run:
         for name, value in sorted(rss_run["peak_rss_bytes"].items()):
             lines.append((f"peak RSS {name}",

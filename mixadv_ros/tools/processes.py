@@ -27,6 +27,9 @@ import mixadv_ros
 
 PACKAGE_ROOT = Path(mixadv_ros.__file__).resolve().parents[1]  # holds mixadv_ros/
 MIN_DOMAIN_ID, MAX_DOMAIN_ID = 5, 95  # a domain of our own: never 0, the default
+#: glibc malloc options of every node process (the peak RSS of the graph; issue 8).
+MALLOC_ENV = {"MALLOC_ARENA_MAX": "2", "MALLOC_MMAP_THRESHOLD_": str(128 * 1024),
+              "MALLOC_TRIM_THRESHOLD_": str(1024 * 1024)}
 
 
 def pick_domain_id() -> int:
@@ -61,7 +64,8 @@ def peak_rss_bytes(pid: int) -> int | None:
 
 def node_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
     """The environment of a node process: ``base`` (default: this process's) with DDS on
-    loopback in ``domain_id``, headless MuJoCo and this package importable."""
+    loopback in ``domain_id``, headless MuJoCo, this package importable and lean glibc
+    malloc options (``MALLOC_ENV``, unless ``base`` sets them)."""
     if not 1 <= domain_id <= 232:
         raise ValueError(f"domain_id must be in 1..232 (never 0, the shared default), "
                          f"got {domain_id}")
@@ -70,6 +74,11 @@ def node_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str,
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("MUJOCO_GL", "egl")
     env["PYTHONUNBUFFERED"] = "1"
+    # glibc malloc: at most 2 heap arenas per process (the executor's and the DDS threads
+    # would get one each, every one keeping its freed images), big blocks mapped apart
+    # and returned when freed; a setting of the caller's own is kept.
+    for name, value in MALLOC_ENV.items():
+        env.setdefault(name, value)
     paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     if str(PACKAGE_ROOT) not in paths:
         env["PYTHONPATH"] = os.pathsep.join([str(PACKAGE_ROOT), *paths])
