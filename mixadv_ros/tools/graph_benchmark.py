@@ -2,7 +2,7 @@
 
     python -m mixadv_ros.tools.graph_benchmark --episodes 80 --out out/bench
 
-Four measurements, written to ``<out>/graph_benchmark.json`` (and logged), with every
+The measurements, written to ``<out>/graph_benchmark.json`` (and logged), with every
 node's output under ``<out>/graph_logs/<configuration>/``:
 
 a. **Episodes per second through the graph** — ``sim_bridge`` + ``grasp_planner`` +
