@@ -69,7 +69,7 @@ def test_centred_grasp_lifts_the_bar(cell):
     outcome = _grasp_world(cell, 0.0, 0.0, ACROSS)
     assert outcome.pre_success and outcome.failure is None
     assert outcome.lift > cell.config.lift_height
-    held = outcome.held
+    held = outcome.held_configuration
     u, v = cell.camera.world_to_pixel(0.0, 0.0, cell.config.grasp_plane)
     on_table = cell.held_grasp_on_table()
     assert (on_table.u, on_table.v) == pytest.approx((u, v), abs=3.0)
@@ -80,7 +80,7 @@ def test_grasp_beside_the_object_fails(cell):
     cell.reset("bar", pose=CENTRED)
     outcome = _grasp_world(cell, 0.0, 0.12, ACROSS)
     assert not outcome.pre_success and outcome.failure is GraspFailure.MISSED
-    assert outcome.held is None
+    assert outcome.held_configuration is None
     with pytest.raises(RuntimeError, match="held object"):
         cell.perturb("left", 5.0)
 
@@ -94,11 +94,11 @@ def test_strong_force_snatches_and_weak_force_does_not(cell):
     cell.reset("bar", pose=CENTRED)
     assert _grasp_world(cell, 0.06, 0.0, ACROSS).pre_success
     weak = cell.perturb(Direction.INWARD, 1.0)
-    assert weak.held and weak.held_after is not None
+    assert weak.withstood and weak.held_configuration is not None
     cell.reset("bar", pose=CENTRED)
     assert _grasp_world(cell, 0.06, 0.0, ACROSS).pre_success
     strong = cell.perturb(Direction.INWARD, 40.0)
-    assert not strong.held and strong.held_after is None
+    assert not strong.withstood and strong.held_configuration is None
     assert np.allclose(strong.force, [0.0, 40.0, 0.0])
     assert cell.object_pose().z < 0.1  # it fell back towards the table
 
@@ -112,7 +112,7 @@ def test_off_centre_grasp_is_less_robust_than_a_centred_one(cell):
         for direction in Direction:
             cell.reset("bar", pose=CENTRED)
             assert _grasp_world(cell, offset, 0.0, ACROSS).pre_success
-            wins += cell.perturb(direction, 9.0).held
+            wins += cell.perturb(direction, 9.0).withstood
         held[offset] = wins
     assert held[0.0] == 4 and held[0.09] <= 2, held
 
@@ -165,7 +165,7 @@ def test_bad_forces_raise_value_error(cell):
         cell.perturb("left", float("nan"))
     with pytest.raises(ValueError, match="unknown force direction"):
         cell.perturb("upward", 1.0)
-    assert cell.perturb("left", 1.0).held  # the bad calls changed nothing
+    assert cell.perturb("left", 1.0).withstood  # the bad calls changed nothing
 
 
 def test_unknown_and_malformed_objects(cell, tmp_path):
@@ -242,7 +242,7 @@ def _held_bar_push(cell, force, offset=None):
 def test_perturb_applies_a_diagonal_force_vector_as_given(cell):
     outcome, _ = _held_bar_push(cell, (2.0, 2.0))
     assert np.allclose(outcome.force, [2.0, 2.0, 0.0])  # not snapped to one of the four
-    assert outcome.held
+    assert outcome.withstood
 
 
 def test_a_push_at_a_point_off_the_centre_of_mass_turns_the_object(cell):

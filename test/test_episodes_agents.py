@@ -32,7 +32,7 @@ def _outcomes(agent, seeds: range) -> list[tuple[bool, float, float]]:
         lever = float(np.linalg.norm(cell.lever_arm()))
         before = cell.held_grasp_on_table()
         result = apply_force(cell, agent.act(rng, cell.lever_arm(), SCALE))
-        if not result.held:
+        if not result.withstood:
             out.append((True, math.nan, math.nan))
             continue
         shift, _ = in_hand_motion(before, cell.held_grasp_on_table())
@@ -63,7 +63,7 @@ def _centred_attacks(twist_offset: float, seeds: range) -> list[float | None]:
         assert _fragile_bar_grasp(cell, 0.02 * rng.random(), rng.uniform(-0.7, 0.7))
         lever = float(np.linalg.norm(cell.lever_arm()))
         attack = AdversarialAgent(ForceRange(), twist_offset).act(rng, cell.lever_arm(), SCALE)
-        held = apply_force(cell, attack).held
+        held = apply_force(cell, attack).withstood
         out.append(float(np.linalg.norm(cell.lever_arm())) - lever if held else None)
     cell.close()
     return out

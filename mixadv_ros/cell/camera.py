@@ -20,9 +20,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+
+class GraspPose(NamedTuple):
+    """A top-down grasp configuration in the state image: centre (u, v) in px (u right,
+    v down), finger-closing-axis angle theta in rad in [0, pi). The one (u, v, theta) type
+    of the package: the robot action a^R, the held configuration a^{R+} in s+ and s++."""
+
+    u: float
+    v: float
+    theta: float
 
 @dataclass(frozen=True)
 class TopCamera:

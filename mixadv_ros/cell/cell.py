@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from mixadv_ros.cell.camera import TopCamera
+from mixadv_ros.cell.camera import GraspPose, TopCamera
 from mixadv_ros.cell.forces import Direction  # defined without MuJoCo; re-exported
 from mixadv_ros.cell.objects import ObjectSpec, resolve_object
 from mixadv_ros.cell.scene import GRIPPER_GEOM_GROUP, CellModel, SceneParameters, build_cell_model
@@ -80,16 +80,6 @@ class SimulationError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class GraspConfiguration:
-    """A grasp in image coordinates: centre (u, v) in pixels, closing-axis angle theta
-    in radians in [0, pi) (see ``mixadv_ros.cell.camera`` for the conventions)."""
-
-    u: float
-    v: float
-    theta: float
-
-
-@dataclass(frozen=True)
 class ObjectPose:
     """Planar pose of the object's body frame on the table: metres and radians."""
 
@@ -106,7 +96,7 @@ class GraspOutcome:
     pre_success: bool
     failure: GraspFailure | None
     image: np.ndarray | None  # s+ (None when rendering is off)
-    held: GraspConfiguration | None  # configuration the gripper holds, in s+
+    held_configuration: GraspPose | None  # a^{R+}: what the gripper holds, in s+
     lift: float  # how far the object was raised, metres
 
 
@@ -114,9 +104,9 @@ class GraspOutcome:
 class PerturbOutcome:
     """Result of ``RobotCell.perturb``: whether the grasp withstood the force, and s++."""
 
-    held: bool
+    withstood: bool  # post-success: the object is still held after the force
     image: np.ndarray | None  # s++ (None when rendering is off)
-    held_after: GraspConfiguration | None  # configuration held in s++ (None if dropped)
+    held_configuration: GraspPose | None  # a^{R+} in s++ (None if snatched)
     force: np.ndarray  # the applied force vector in world coordinates, N
 
 
@@ -439,7 +429,7 @@ class RobotCell:
         return PerturbOutcome(self._holding, self._render(), held_after, vector)
 
     # ---------------------------------------------------------- observations
-    def held_configuration(self) -> GraspConfiguration | None:
+    def held_configuration(self) -> GraspPose | None:
         """a^{R+}_s: the grasp the gripper now holds, in image coordinates (the
         projection of the grasp centre at its current height, and the hand's yaw), or
         ``None`` if nothing is held."""
@@ -448,9 +438,9 @@ class RobotCell:
         cell, data = self._cell, self._data
         x, y, z = data.site_xpos[cell.grasp_site]
         u, v = self.camera.world_to_pixel(x, y, z + self.config.grasp_plane)
-        return GraspConfiguration(u, v, float(data.qpos[cell.hand_qpos[3]]) % math.pi)
+        return GraspPose(u, v, float(data.qpos[cell.hand_qpos[3]]) % math.pi)
 
-    def held_grasp_on_table(self) -> GraspConfiguration | None:
+    def held_grasp_on_table(self) -> GraspPose | None:
         """The held grasp, expressed as the grasp on the object at its reset pose that
         has the same gripper-to-object relation (ground truth for evaluation)."""
         if not self._holding:
@@ -466,7 +456,7 @@ class RobotCell:
         x = p0.x + c0 * local[0] - s0 * local[1]
         y = p0.y + s0 * local[0] + c0 * local[1]
         u, v = self.camera.world_to_pixel(x, y, self.config.grasp_plane)
-        return GraspConfiguration(u, v, (hand_yaw - object_yaw + p0.yaw) % math.pi)
+        return GraspPose(u, v, (hand_yaw - object_yaw + p0.yaw) % math.pi)
 
     def lever_arm(self) -> np.ndarray | None:
         """Ground truth: the object's centre of mass minus the grasp centre, world x and

@@ -93,7 +93,7 @@ def score_grasp(cell: RobotCell, obj: str, pose: ObjectPose, u: float, v: float,
     if not outcome.pre_success:
         return SCORE_FAILED
     direction, magnitude = forces.sample(rng, force_scale)
-    return SCORE_HELD if cell.perturb(direction, magnitude).held else SCORE_SNATCHED
+    return SCORE_HELD if cell.perturb(direction, magnitude).withstood else SCORE_SNATCHED
 
 
 # Worker state: one cell per process, built once by the pool initialiser.

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mixadv_ros.cell.cell import GraspConfiguration, PerturbOutcome, RobotCell, SimulationError
+from mixadv_ros.cell.cell import GraspPose, PerturbOutcome, RobotCell, SimulationError
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.learning.agents import AgentForce, Intent, SecondAgent
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.force_classifier import ForceLabel
-from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose
+from mixadv_ros.learning.policy import Grasp, GraspPolicy
 from mixadv_ros.seeding import EpisodeStreams, role_seeds  # noqa: F401 (re-exported)
 
 
@@ -34,8 +34,8 @@ class EpisodeResult:
     # object at its reset pose (RobotCell.held_grasp_on_table), before and after; the
     # displacement of its centre in state-image pixels and its rotation in rad (signed,
     # wrapped to (-pi/2, pi/2]). None when no force was applied or the object was snatched.
-    held_on_table_before: GraspConfiguration | None = None
-    held_on_table_after: GraspConfiguration | None = None
+    held_on_table_before: GraspPose | None = None
+    held_on_table_after: GraspPose | None = None
     displacement_px: float | None = None
     rotation_rad: float | None = None
 
@@ -45,12 +45,8 @@ class EpisodeResult:
         return None if self.force is None else self.force.intent
 
 
-def _pose(config: GraspConfiguration | None) -> GraspPose | None:
-    return None if config is None else GraspPose(config.u, config.v, config.theta)
-
-
 def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
-                             grasp: GraspConfiguration, forces: ForceRange, scale: float,
+                             grasp: GraspPose, forces: ForceRange, scale: float,
                              trials: int, seed: int) -> float:
     """Ground-truth robustness of a grasp on the object at the episode's reset pose: the
     paper's score (0 / 0.5 / 1) averaged over ``trials`` random forces. The same seed
@@ -66,14 +62,14 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     return total / trials
 
 
-def in_hand_motion(before: GraspConfiguration, after: GraspConfiguration
+def in_hand_motion(before: GraspPose, after: GraspPose
                    ) -> tuple[float, float]:
     """(displacement px, signed rotation rad in [-pi/2, pi/2)) between two grasps."""
     turn = (after.theta - before.theta + math.pi / 2) % math.pi - math.pi / 2
     return math.hypot(after.u - before.u, after.v - before.v), turn
 
 
-def _moved(before: GraspConfiguration, after: GraspConfiguration,
+def _moved(before: GraspPose, after: GraspPose,
            position_px: float = 0.5, angle_rad: float = math.radians(0.5)) -> bool:
     """Whether the held configuration changed by more than half a pixel or half a degree."""
     shift, turn = in_hand_motion(before, after)
@@ -134,7 +130,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     if not outcome.pre_success:
         return EpisodeResult(Transition(episode, image, pose, False), grasp, None, None, None)
     if not apply_force:
-        t = Transition(episode, image, pose, True, outcome.image, _pose(outcome.held))
+        t = Transition(episode, image, pose, True, outcome.image, outcome.held_configuration)
         return EpisodeResult(t, grasp, None, None, None)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
@@ -147,7 +143,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     before = after = None
     label = None
     if judge is not None and label_trials > 0:
-        if not perturbed.held:
+        if not perturbed.withstood:
             label = ForceLabel.ADVERSARIAL
         elif not _moved(held_on_table, held_on_table_after):
             # The object did not move in the fingers: the configuration, hence its true
@@ -163,8 +159,8 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
                                              scale, label_trials, seed)
             label = ForceLabel.COLLABORATIVE if after >= before else ForceLabel.ADVERSARIAL
     t = Transition(
-        episode, image, pose, True, outcome.image, _pose(outcome.held), True,
-        perturbed.image, _pose(perturbed.held_after), not perturbed.held, label,
+        episode, image, pose, True, outcome.image, outcome.held_configuration, True,
+        perturbed.image, perturbed.held_configuration, not perturbed.withstood, label,
         force.intent,
     )
     return EpisodeResult(t, grasp, force, before, after, held_on_table,

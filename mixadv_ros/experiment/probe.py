@@ -107,7 +107,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             outcome = cell.grasp(grasp.u, grasp.v, grasp.theta)
             if not outcome.pre_success:
                 continue
-            held, on_table = outcome.held, cell.held_grasp_on_table()
+            held, on_table = outcome.held_configuration, cell.held_grasp_on_table()
             lifted = outcome.image
             r_table = float(predict(image, np.array([on_table.u]), np.array([on_table.v]),
                                     np.array([on_table.theta]))[0])
@@ -121,12 +121,12 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             # same duration) and compare s+ with the new view, sample by sample.
             if null_push:
                 still = cell.perturb(np.zeros(2))
-                if not still.held:
+                if not still.withstood:
                     continue
                 null_rng = np.random.default_rng(seed * 7919 + k)
                 for key, m in (("paper", None), ("rescaled", magnification)):
                     null_deltas[key].extend(_sample_deltas(
-                        predict, lifted, still.image, held, still.held_after, null_rng, m))
+                        predict, lifted, still.image, held, still.held_configuration, null_rng, m))
             force = made[kind].act(rng, cell.lever_arm(), scale)
             lever = float(np.hypot(*cell.lever_arm()))
             perturbed = apply_force(cell, force)
@@ -134,9 +134,9 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             continue
         row = {"episode": k, "agent": kind, "intent": force.intent.value,
                "force_n": round(force.magnitude, 3), "lever_arm_m": round(lever, 4),
-               "snatched": not perturbed.held, "r_table": r_table, "r_lift": r_lift,
+               "snatched": not perturbed.withstood, "r_table": r_table, "r_lift": r_lift,
                "r_lift_rescaled": r_lift_scaled}
-        if perturbed.held:
+        if perturbed.withstood:
             after_table = cell.held_grasp_on_table()
             shift, turn = in_hand_motion(on_table, after_table)
             row.update(displacement_px=shift, rotation_rad=turn,
@@ -155,16 +155,16 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
                                    else "adversarial"))
             vote_rng = np.random.default_rng(seed * 1000 + k)
             row["deltas_paper"] = _sample_deltas(predict, lifted, perturbed.image, held,
-                                                 perturbed.held_after, vote_rng, None)
+                                                 perturbed.held_configuration, vote_rng, None)
             vote_rng = np.random.default_rng(seed * 1000 + k)
             row["deltas_rescaled"] = _sample_deltas(predict, lifted, perturbed.image, held,
-                                                    perturbed.held_after, vote_rng,
+                                                    perturbed.held_configuration, vote_rng,
                                                     magnification)
             for i, variant in enumerate(VARIANTS):
                 result = classify_force(
                     lifted, perturbed.image, (held.u, held.v, held.theta),
-                    (perturbed.held_after.u, perturbed.held_after.v,
-                     perturbed.held_after.theta), predict, False,
+                    (perturbed.held_configuration.u, perturbed.held_configuration.v,
+                     perturbed.held_configuration.theta), predict, False,
                     np.random.default_rng(seed * 1000 + k), variant.num_samples,
                     variant.sigma_px, min_gain=variant.min_gain,
                     rescale=magnification if variant.rescale else None)

@@ -34,8 +34,9 @@ DEFAULT_SIGMA_PX = 9.0
 DEFAULT_SIGMA_THETA = 0.0
 
 
-#: The grasp configuration a^{R+} the gripper holds: (u, v, theta) in image coordinates.
-HeldGrasp = GraspPose | Grasp | tuple[float, float, float]
+#: The grasp configuration a^{R+} the gripper holds: a GraspPose (u, v, theta) in image
+#: coordinates (any (u, v, theta) tuple is one), or the policy's Grasp (its ``pose``).
+HeldGrasp = GraspPose | Grasp
 
 
 class ForceLabel(Enum):

@@ -16,10 +16,10 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple
 
 import numpy as np
 
+from mixadv_ros.cell.camera import GraspPose  # noqa: F401 (the package's one (u, v, theta))
 from mixadv_ros.learning.grasp_net import (
     GraspNet,
     check_image,
@@ -60,14 +60,6 @@ class ExplorationRule(Enum):
     OFF = "off"  # always greedy (evaluation)
     AFTER_FAILURE = "after_failure"  # the paper's rule: random after a failed pick-up
     EPSILON = "epsilon"  # random with probability epsilon, regardless of the last outcome
-
-
-class GraspPose(NamedTuple):
-    """A grasp configuration in the image: centre (u, v) in px, finger-axis angle in rad."""
-
-    u: float
-    v: float
-    theta: float
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from mixadv_ros.cell.cell import GraspConfiguration, RobotCell, SimulationError
+from mixadv_ros.cell.cell import GraspPose, RobotCell, SimulationError
 from mixadv_ros.cell.objects import load_object_spec, resolve_object
 from mixadv_ros.cell.settings import load_cell_settings
 from mixadv_ros.graph import contract
@@ -444,7 +444,7 @@ class SimBridge(Node):
         self._drop(command, stamp, why)
         return False
 
-    def _grasp_pose(self, config: GraspConfiguration, stamp) -> PoseStamped:
+    def _grasp_pose(self, config: GraspPose, stamp) -> PoseStamped:
         """The grasp point held now: the grasp centre (between the pad tips) raised to
         the objects' mid-height, and the hand's yaw."""
         x, y, z = self.cell.data.site_xpos[self._grasp_site]
@@ -478,7 +478,7 @@ class SimBridge(Node):
         lever.header.stamp, lever.header.frame_id = stamp, contract.WORLD_FRAME
         lever.vector.x, lever.vector.y = float(arm[0]), float(arm[1])
         self._lever_pub.publish(lever)
-        self._held_pub.publish(self._grasp_pose(outcome.held, stamp))
+        self._held_pub.publish(self._grasp_pose(outcome.held_configuration, stamp))
         self._phase = Phase.WAIT_FORCE
         self._arm_deadline("force_timeout")
 
@@ -505,8 +505,8 @@ class SimBridge(Node):
         self._image_pub.publish(contract.image_to_msg(outcome.image,
                                                       self.get_clock().now().to_msg()))
         self._after_pub.publish(contract.image_to_msg(outcome.image, stamp))
-        if outcome.held:
-            self._held_after_pub.publish(self._grasp_pose(outcome.held_after, stamp))
+        if outcome.withstood:
+            self._held_after_pub.publish(self._grasp_pose(outcome.held_configuration, stamp))
             self._finish(contract.EPISODE_WITHSTOOD)
         else:
             self._finish(contract.EPISODE_SNATCHED)
