@@ -107,6 +107,21 @@ def test_fork_is_independent_of_its_parent():
     assert all(torch.equal(a, b) for a, b in zip(before, parent.net.parameters(), strict=True))
 
 
+def test_fork_copies_the_optimizer_state_instead_of_sharing_it():
+    # Branches forked from one parent in two worker processes used to step the parent's
+    # Adam state (shared memory) together: the second branch's numbers depended on timing.
+    parent = _learner("baseline")
+    parent.observe(Transition(0, IMAGE, GRASP, False))
+    parent.update(2)
+    state = parent.optimizer.state_dict()["state"]
+    before = {i: {k: v.clone() for k, v in s.items()} for i, s in state.items()}
+    child = parent.fork("mixed")
+    child.update(3)
+    after = parent.optimizer.state_dict()["state"]
+    assert all(torch.equal(before[i][k], after[i][k]) for i in before for k in before[i])
+    assert float(child.optimizer.state_dict()["state"][0]["step"]) == 5
+
+
 def test_inconsistent_transitions_are_refused():
     with pytest.raises(ValueError, match="snatched without a successful grasp"):
         Transition(0, IMAGE, GRASP, False, snatched=True)
@@ -129,3 +144,13 @@ def test_a_force_that_changes_nothing_is_ineffective_adversarial_unless_ties_cou
     assert decision.label is ForceLabel.ADVERSARIAL and decision.reward.total == 1
     with pytest.raises(ValueError, match="vote_min_gain"):
         LearnerConfig(vote_min_gain=-0.1)
+
+
+def test_update_precision_is_a_learner_setting():
+    import pytest as _pytest
+
+    from mixadv_ros.learning.algorithm import LearnerConfig
+    assert LearnerConfig().update_precision == "float32"
+    assert LearnerConfig(update_precision="bfloat16").update_precision == "bfloat16"
+    with _pytest.raises(ValueError, match="update_precision"):
+        LearnerConfig(update_precision="float16")

@@ -128,8 +128,14 @@ class LearnerConfig:
     force_rule: str = "vote"
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
+    # Arithmetic of the training steps (UPDATE_PRECISIONS): "float32", the arithmetic of
+    # the reported runs, or "bfloat16" autocast (AMX; ~2x cheaper, outputs within 1e-4).
+    update_precision: str = "float32"
 
     def __post_init__(self) -> None:
+        if self.update_precision not in UPDATE_PRECISIONS:
+            raise ValueError(f"update_precision must be one of {UPDATE_PRECISIONS}, got "
+                             f"{self.update_precision!r}")
         if self.kind not in LEARNER_KINDS:
             raise ValueError(f"unknown learner kind {self.kind!r}: expected {LEARNER_KINDS}")
         for name in ("learning_rate", "batch_size", "updates_per_iteration", "vote_samples"):
@@ -251,7 +257,10 @@ class Learner:
 
         net = copy.deepcopy(self.net)
         child = Learner(net, dataclasses.replace(self.config, kind=kind))
-        child.optimizer.load_state_dict(self.optimizer.state_dict())
+        # A copy of the state: load_state_dict keeps the given tensors (Adam's step,
+        # exp_avg, exp_avg_sq), and a parent sent to worker processes holds them in
+        # shared memory, so forks running side by side would step one Adam state.
+        child.optimizer.load_state_dict(copy.deepcopy(self.optimizer.state_dict()))
         child.iteration = self.iteration
         child.data = copy.deepcopy(self.data)
         child.stats = copy.deepcopy(self.stats)
@@ -330,12 +339,14 @@ class Learner:
         self.data.add(patch, angle, reward_to_target(reward.total))
         self.stats.recorded += 1
 
-    def update(self, steps: int | None = None, *, precision: str = "float32") -> float:
+    def update(self, steps: int | None = None, *, precision: str | None = None) -> float:
         """Train W on the recorded data (line 22); returns the mean loss. Ends an iteration.
 
-        ``precision`` is one of :data:`UPDATE_PRECISIONS`; "float32" (the default) is
-        the arithmetic of the reported runs. The same seed gives the same weights.
+        ``precision`` is one of :data:`UPDATE_PRECISIONS` (default: the config's
+        ``update_precision``); "float32" is the arithmetic of the reported runs. The same
+        seed gives the same weights.
         """
+        precision = self.config.update_precision if precision is None else precision
         if precision not in UPDATE_PRECISIONS:
             raise ValueError(f"precision must be one of {UPDATE_PRECISIONS}, got {precision!r}")
         steps = self.config.updates_per_iteration if steps is None else steps
