@@ -213,29 +213,6 @@ def push_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE,
     return np.array([f.x, f.y, 0.0]), float(t.z)
 
 
-def force_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE) -> np.ndarray:
-    """``WrenchStamped`` -> horizontal force (fx, fy, 0) in N.
-
-    Raises
-    ------
-    ValueError
-        For a frame other than ``world``, non-finite values, a vertical force or a
-        torque (the cell only applies horizontal forces), or a force above ``max_force``.
-    """
-    if msg.header.frame_id != WORLD_FRAME:
-        raise ValueError(f"wrench frame is {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
-    f, t = msg.wrench.force, msg.wrench.torque
-    values = (f.x, f.y, f.z, t.x, t.y, t.z)
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"wrench has non-finite values: {values}")
-    if abs(f.z) > 1e-6 or any(abs(v) > 1e-6 for v in (t.x, t.y, t.z)):
-        raise ValueError("wrench must be a horizontal force (force.z and torque must be 0)")
-    magnitude = math.hypot(f.x, f.y)
-    if magnitude > max_force:
-        raise ValueError(f"wrench force {magnitude:.1f} N exceeds the limit of {max_force} N")
-    return np.array([f.x, f.y, 0.0])
-
-
 # --- camera model ----------------------------------------------------------------------------
 def camera_info_msg(camera: TopCamera, stamp: Time) -> CameraInfo:
     """``CameraInfo`` of the top camera (plumb-bob model without distortion)."""
