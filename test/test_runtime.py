@@ -70,8 +70,9 @@ def test_signal_during_a_callback_ends_cleanly(signum: int) -> None:
             process.kill()
     assert process.returncode == 0, output
     assert "Traceback" not in output and "closed" in output, output
+    assert "RCLError" not in output, output  # an expected shutdown error is not shown
     if signum == signal.SIGTERM:  # SIGINT may also arrive as a KeyboardInterrupt
-        assert "stopped while a callback was running (RCLError" in output, output
+        assert "stopped by the shutdown request while ROS was busy" in output, output
 
 
 def test_a_fault_while_running_is_raised() -> None:

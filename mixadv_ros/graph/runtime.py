@@ -77,8 +77,11 @@ def run_node(name: str, make_node: Callable[[], Node], args: list[str] | None = 
         if rclpy.ok():
             raise
         # Not the node's own logger: its /rosout publisher has died with the context.
-        rclpy.logging.get_logger(f"{name}.runtime").info(
-            f"stopped while a callback was running ({type(error).__name__}: {error})")
+        # The error is only the context going away under a running callback or wait set
+        # (rclpy raises RCLError or similar); it is expected and not worth its text.
+        runtime_log = rclpy.logging.get_logger(f"{name}.runtime")
+        runtime_log.info("stopped by the shutdown request while ROS was busy; clean stop")
+        runtime_log.debug(f"shutdown interrupted: {type(error).__name__}: {error}")
     finally:
         closed = _close(node, log)
         rclpy.try_shutdown()
