@@ -80,8 +80,11 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
 
 
 def test_the_same_seed_gives_the_same_numbers_in_one_or_two_worker_processes(tmp_path):
+    # M = 5: with TINY's 3 the branches of seed 0 meet no force (nothing lifted), and the
+    # forces (the mixed learner's vote) are what two branches running side by side differ in.
     config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, test_prior=False,
-                                 pretrain_episodes=60, pretrain_updates=30)
+                                 pretrain_episodes=60, pretrain_updates=30,
+                                 episodes_per_iteration=5)
     settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
     first = run_experiment(config, tmp_path / "a", workers=1, settings=settings, report=False)
     second = run_experiment(config, tmp_path / "b", workers=2, settings=settings, report=False)

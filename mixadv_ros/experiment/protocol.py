@@ -632,14 +632,20 @@ def _init_worker() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
 
 
+def _run_job(fn, arguments: bytes):
+    """Run a job on its arguments, pickled (plain pickle) in the main process when the job
+    was submitted, whichever executor runs it: every job gets its own copy of the stage
+    as it was then. (A process pool's own pickler would send tensors as shared memory,
+    so jobs of one stage running side by side would write into one another's state.)"""
+    return fn(*pickle.loads(arguments))
+
+
 class _InlineExecutor:
     """``ProcessPoolExecutor``'s submit in this process (``workers == 1``)."""
 
     def submit(self, fn, *args) -> Future:
         future: Future = Future()
-        # Round-trip the arguments through pickle, as a worker process would, so that
-        # one and two workers run exactly the same code on the same data.
-        future.set_result(fn(*pickle.loads(pickle.dumps(args))))
+        future.set_result(fn(*args))
         return future
 
     def shutdown(self) -> None:
@@ -690,7 +696,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
         while ready or in_flight:
             while ready and len(in_flight) < workers:
                 _, _, fn, args, tag = heapq.heappop(ready)
-                in_flight[executor.submit(fn, *args)] = tag
+                in_flight[executor.submit(_run_job, fn, pickle.dumps(args))] = tag
             done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
             for future in done:
                 tag = in_flight.pop(future)
