@@ -294,8 +294,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--from-log", type=Path, default=None,
                         help="calibrate: read the measurements from a calibration run's log")
     parser.add_argument("--progress", type=Path, nargs="*", default=None,
-                        help="report: progress.json files of runs to merge (runs over "
-                             "disjoint objects; default: OUT/progress.json)")
+                        help="report: progress.json files of runs to merge (a job found "
+                             "in several is kept once; default: OUT/progress.json)")
     for name in ("iterations", "unclassified_iterations", "tests", "test_episodes",
                  "pretrain_episodes", "pretrain_updates", "label_trials"):
         parser.add_argument(f"--{name.replace('_', '-')}", type=int, default=None)
@@ -338,8 +338,12 @@ def main(argv: list[str] | None = None) -> int:
         runs = [read_progress(path, config, settings) for path in paths]
         run = runs[0]
         for other in runs[1:]:
-            run.priors += other.priors
-            run.branches += other.branches
+            # Runs may overlap (the same job run twice gives the same numbers): keep one.
+            have = {(p.object, p.seed) for p in run.priors}
+            run.priors += [p for p in other.priors if (p.object, p.seed) not in have]
+            done = {(b.setting, b.object, b.seed, b.learner) for b in run.branches}
+            run.branches += [b for b in other.branches
+                             if (b.setting, b.object, b.seed, b.learner) not in done]
             run.wall_seconds = max(run.wall_seconds, other.wall_seconds)
     write_study(run, args.out)
     log.info("study reports -> %s", args.out)
