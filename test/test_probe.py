@@ -39,3 +39,20 @@ def test_probe_without_the_null_push_has_no_noise_table(tmp_path):
     text = (out / "probe.md").read_text()
     assert "Agents" in text and "Noise of an unchanged grasp" not in text
     assert list(csv.DictReader(open(out / "forces.csv")))
+
+
+def test_settle_noise_measures_the_vote_on_an_unchanged_grasp(tmp_path, capsys):
+    from mixadv_ros.experiment.probe import settle_noise
+
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    rows = settle_noise(weights, "bar", [0.15, 1.0], episodes=12, seed=1)
+    assert [r["settle_time"] for r in rows] == [0.15, 1.0]
+    for row in rows:
+        assert row["lifted"] > 0  # random grasps on the bar lift some of the time
+        assert row["sd"] >= 0 and 0 <= row["share_ge"] <= 1
+    # The object keeps moving in the fingers: a longer wait changes the image less.
+    assert rows[1]["pixel_change"] < rows[0]["pixel_change"]
+    assert main(["--weights", str(weights), "--episodes", "3", "--settle-noise", "0.5"]) == 0
+    assert "sd of R(s+') - R(s+)" in capsys.readouterr().out

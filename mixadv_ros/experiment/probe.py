@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import logging
 import math
 import time
@@ -315,6 +316,51 @@ def _report(weights, obj, episodes, label_trials, seed, magnification, rows, lif
     return "\n".join(lines)
 
 
+def settle_noise(weights: Path, obj: str, settle_times: list[float], episodes: int,
+                 seed: int = 0) -> list[dict]:
+    """The vote's noise on an unchanged grasp against the wait before s+.
+
+    For each ``settle_time`` (s, the wait after the lift before s+; s+' is taken after a
+    zero push of ``force_duration`` and a wait of the same length): ``episodes`` grasps
+    (two of three greedy, one random on the object), and for every lifted one the 17 vote
+    samples' R(s+') - R(s+). Returns one row per settle time: lifted count, mean absolute
+    pixel change between s+ and s+', sd of the per-sample change, share >= 0.
+    """
+    checkpoint = load_checkpoint(weights)
+    net = checkpoint.build_net().eval()
+    policy = GraspPolicy(net, GraspPolicyConfig(num_patches=64))
+    rows = []
+    for settle in settle_times:
+        config = dataclasses.replace(CellConfig(), settle_time=settle, post_force_time=settle)
+        cell = RobotCell(config, render=True)
+        rng = np.random.default_rng(seed)
+        deltas: list[float] = []
+        pixels: list[float] = []
+        for k in range(episodes):
+            image = cell.reset(obj, seed=int(rng.integers(2**31)))
+            grasp = policy.act(image, rng, previous_failed=k % 3 == 0)
+            try:
+                lifted = cell.grasp(grasp.u, grasp.v, grasp.theta)
+                if not lifted.pre_success:
+                    continue
+                still = cell.perturb(np.zeros(2))
+            except SimulationError:
+                continue
+            if not still.withstood:
+                continue
+            pixels.append(float(np.abs(lifted.image.astype(int) - still.image.astype(int)).mean()))
+            deltas += _sample_deltas(policy.predict_rewards, lifted.image, still.image,
+                                     lifted.held_configuration, still.held_configuration,
+                                     np.random.default_rng(seed * 1000 + k), None)
+        cell.close()
+        d = np.array(deltas)
+        rows.append({"settle_time": settle, "lifted": len(pixels),
+                     "pixel_change": float(np.mean(pixels)) if pixels else float("nan"),
+                     "sd": float(d.std()) if len(d) else float("nan"),
+                     "share_ge": float(np.mean(d >= 0)) if len(d) else float("nan")})
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line of the probe."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -329,11 +375,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-null-push", dest="null_push", action="store_false",
                         help="skip the zero push before each agent's force (no noise table; "
                         "the agents then act as in the protocol)")
+    parser.add_argument("--settle-noise", type=float, nargs="+", default=None, metavar="S",
+                        help="instead of the probe: the vote's noise on an unchanged grasp "
+                        "for these waits (s) before s+ and after the push")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
     torch.set_num_threads(1)
+    if args.settle_noise:
+        if any(not (s > 0) for s in args.settle_noise):
+            parser.error("--settle-noise takes waits > 0 s")
+        print("| wait before s+ and after the push (s) | lifted | mean abs pixel change | "
+              "sd of R(s+') - R(s+) | share >= 0 |\n|---|---|---|---|---|")
+        for row in settle_noise(args.weights, args.object, args.settle_noise, args.episodes,
+                                args.seed):
+            print(f"| {row['settle_time']:g} | {row['lifted']} | {row['pixel_change']:.3f} | "
+                  f"{row['sd']:.4f} | {row['share_ge']:.2f} |")
+        return 0
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
                  args.seed, args.out, null_push=args.null_push)
     print(path.read_text())
