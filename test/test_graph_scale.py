@@ -52,9 +52,13 @@ def test_two_cells_feed_one_learner_that_publishes_weights_learned_from_both(tmp
         assert iteration >= 2, f"too many aborted episodes to learn from: {monitor.terminals}"
 
         # Each bridge's diagnostics count what the monitor saw of its cell...
+        # (a bridge publishes its diagnostics once a second, so wait until its last one
+        # counts the last terminal too)
         monitor.spin_until(lambda: all(
-            monitor.cell_counts(c)["episodes"] == EPISODES_PER_CELL for c in CELLS),
-            "the bridges' diagnostics", 10.0, group)
+            monitor.cell_counts(c)["episodes"] == EPISODES_PER_CELL
+            and all(monitor.cell_counts(c)[t.rsplit("/", 1)[-1]]
+                    == list(terminals(c).values()).count(t) for t in contract.TERMINAL_TOPICS)
+            for c in CELLS), "the bridges' diagnostics", 20.0, group)
         for cell in CELLS:
             counts = monitor.cell_counts(cell)
             seen = list(terminals(cell).values())

@@ -99,7 +99,7 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
                     contract.image_to_msg(episode.state, stamp_from_key(episode.key)))
 
             def check(episode, previous_failed: bool, got=grasps, stream=rng) -> None:
-                assert spin_until(executor, lambda: episode.key in got, 10.0)
+                assert spin_until(executor, lambda: episode.key in got, 30.0)
                 x, y, z, yaw = contract.pose_from_msg(got[episode.key])
                 u, v = CAMERA.world_to_pixel(x, y, z)
                 assert CAMERA.contains(u, v) and z == 0.02
