@@ -189,6 +189,24 @@ def normalise_namespace(namespace: str) -> str:
     return "/" + stripped
 
 
+def cell_namespaces(cells: str | tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The ``cells`` setting of a node that listens to several cells: one namespace or a
+    list, normalised (``normalise_namespace``).
+
+    Raises
+    ------
+    ValueError
+        For no cell, an invalid namespace or the same cell twice.
+    """
+    cells = (cells,) if isinstance(cells, str) else tuple(cells)
+    if not cells:
+        raise ValueError("cells must name at least one cell namespace")
+    normalised = tuple(normalise_namespace(c) for c in cells)
+    if len(set(normalised)) != len(normalised):
+        raise ValueError(f"cells has duplicates: {list(normalised)}")
+    return normalised
+
+
 def cell_topic(cell: str, relative: str) -> str:
     """The absolute topic of ``relative`` in ``cell`` (``/cell0`` + ``episode/state``)."""
     cell = normalise_namespace(cell)

@@ -58,8 +58,8 @@ from mixadv_ros.graph.transitions import (
     CAMERA_TYPES,
     AssembledTransition,
     TransitionAssembler,
+    cell_namespaces,
     cell_topic,
-    normalise_namespace,
 )
 from mixadv_ros.learning.algorithm import FORCE_RULES, LEARNER_KINDS, LearnerConfig, Transition
 from mixadv_ros.learning.checkpoints import CheckpointError
@@ -182,12 +182,7 @@ class LearnerNodeConfig:
                               "no episode topic carries, so the node refuses them")
 
     def __post_init__(self) -> None:
-        cells = (self.cells,) if isinstance(self.cells, str) else tuple(self.cells)
-        if not cells:
-            raise ValueError("cells must name at least one cell namespace")
-        object.__setattr__(self, "cells", tuple(normalise_namespace(c) for c in cells))
-        if len(set(self.cells)) != len(self.cells):
-            raise ValueError(f"cells has duplicates: {list(self.cells)}")
+        object.__setattr__(self, "cells", cell_namespaces(self.cells))
         if self.kind not in LEARNER_KINDS:
             raise ValueError(f"kind must be one of {LEARNER_KINDS}, got {self.kind!r}")
         for name, minimum in (("episodes_per_iteration", 1), ("unclassified_iterations", 0),

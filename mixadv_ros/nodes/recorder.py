@@ -69,8 +69,8 @@ from mixadv_ros.graph.runtime import run_node
 from mixadv_ros.graph.transitions import (
     ASSEMBLER_TOPICS,
     CAMERA_TYPES,
+    cell_namespaces,
     cell_topic,
-    normalise_namespace,
 )
 
 #: Topics of a cell that are recorded, with type and QoS (cmd_vel is discovered).
@@ -111,12 +111,7 @@ class RecorderConfig:
              "is lost when the recorder is killed with SIGKILL")
 
     def __post_init__(self) -> None:
-        cells = (self.cells,) if isinstance(self.cells, str) else tuple(self.cells)
-        if not cells:
-            raise ValueError("cells must name at least one cell namespace")
-        object.__setattr__(self, "cells", tuple(normalise_namespace(c) for c in cells))
-        if len(set(self.cells)) != len(self.cells):
-            raise ValueError(f"cells has duplicates: {list(self.cells)}")
+        object.__setattr__(self, "cells", cell_namespaces(self.cells))
         if self.storage not in STORAGES:
             raise ValueError(f"storage must be one of {sorted(STORAGES)}, got {self.storage!r}")
         if self.output and Path(self.output).expanduser().exists():
