@@ -104,20 +104,6 @@ class BringupConfig:
         return tuple(k.strip() for k in self.learners.split(",") if k.strip())
 
 
-def check_prior(path: Path) -> None:
-    """Refuse a ``--prior`` that is not a checkpoint before anything starts.
-
-    Raises
-    ------
-    CheckpointError
-        Missing, truncated, not safetensors (a pickle is never unpickled), foreign or
-        non-finite; the message names the file and the problem.
-    """
-    from mixadv_ros.learning.checkpoints import load_checkpoint
-
-    load_checkpoint(path)
-
-
 # ------------------------------------------------------------------------- evaluation
 def evaluate_checkpoint(path: Path, config: BringupConfig, label: str):
     """The paper's tests on the weights in ``path`` (in-process, no updates)."""
@@ -360,6 +346,7 @@ def _spin_watching(monitor: GraphMonitor, group, deadline: float, log_dir: Path)
 
 def run(config: BringupConfig) -> int:
     from mixadv_ros.experiment.pretrain import pretrain
+    from mixadv_ros.learning.checkpoints import load_checkpoint
 
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
@@ -368,7 +355,7 @@ def run(config: BringupConfig) -> int:
     started = time.monotonic()
     prior = Path(config.prior).expanduser() if config.prior else out / "prior.safetensors"
     if config.prior:
-        check_prior(prior)
+        load_checkpoint(prior)  # refused before anything starts
     else:
         log.info("the R^R prior: %d random grasps, %d updates", config.prior_episodes,
                  config.prior_updates)
@@ -411,13 +398,13 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    from mixadv_ros.learning.checkpoints import CheckpointError
+    from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint
 
     try:
         config = BringupConfig(**{f.name: getattr(args, f.name)
                                   for f in dataclasses.fields(BringupConfig)})
         if config.prior:
-            check_prior(Path(config.prior).expanduser())
+            load_checkpoint(Path(config.prior).expanduser())  # refused before anything starts
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201

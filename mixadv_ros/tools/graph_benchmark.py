@@ -638,20 +638,6 @@ def figures(results: dict) -> list[tuple[str, str]]:
     return lines
 
 
-def check_weights(path: str) -> None:
-    """Refuse ``--initial-weights`` that are not a checkpoint before anything starts.
-
-    Raises
-    ------
-    CheckpointError
-        Missing, truncated, not safetensors (a pickle is never unpickled), foreign or
-        non-finite; the message names the file and the problem.
-    """
-    from mixadv_ros.learning.checkpoints import load_checkpoint
-
-    load_checkpoint(Path(path).expanduser())
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         description=__doc__.splitlines()[0],
@@ -682,10 +668,11 @@ def main(argv: list[str] | None = None) -> int:
         log.error("graph_benchmark: %s", error)
         return 2
     if config.initial_weights:
-        from mixadv_ros.learning.checkpoints import CheckpointError
+        from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint
 
         try:
-            check_weights(config.initial_weights)
+            # refused before anything starts
+            load_checkpoint(Path(config.initial_weights).expanduser())
         except CheckpointError as error:
             # One line, as the nodes answer bad weights; never a traceback.
             print(f"graph_benchmark: error: --initial-weights: {error}",  # noqa: T201
