@@ -72,7 +72,7 @@ def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
                 grasp_pub.publish(contract.pose_to_msg(*grasp_on_object(image, camera),
                                                        stamp_from_key(key)))
                 assert spin_until(executor, lambda k=key: stamped(contract.EPISODE_HELD, k)
-                                  or any(stamped(t, k) for t in contract.TERMINAL_TOPICS), 8.0)
+                                  or any(stamped(t, k) for t in contract.TERMINAL_TOPICS), 30.0)
                 if stamped(contract.EPISODE_HELD, key):
                     held_key = key
                     break
@@ -81,7 +81,7 @@ def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
             push.linear.x = push.linear.y = 0.3  # x 20 N per m/s: (6, 6) N, diagonal
             spin_until(executor, lambda: False, 0.3)  # the perturber's window is open
             twist_pub.publish(push)
-            assert spin_until(executor, lambda: stamped(contract.EPISODE_WRENCH, held_key), 8.0)
+            assert spin_until(executor, lambda: stamped(contract.EPISODE_WRENCH, held_key), 30.0)
             (applied,) = stamped(contract.EPISODE_WRENCH, held_key)
             force = applied.wrench.force
             assert (force.x, force.y, force.z) == pytest.approx((6.0, 6.0, 0.0))

@@ -30,10 +30,16 @@ PATCHES = 32
 NS = 1_000_000_000
 # Episode stamps near this machine's clock: the planner refuses stamps more than
 # max_clock_skew (300 s) away from it.
-NOW = time.time_ns() // NS * NS
 
 
-def _episodes(count: int, seed: int, first_key: int = NOW - 20 * NS):
+def _now() -> int:
+    """This moment's whole second in ns (read when a test runs, not when the module is
+    imported: the planner refuses stamps more than max_clock_skew from its clock)."""
+    return time.time_ns() // NS * NS
+
+
+def _episodes(count: int, seed: int, first_key: int | None = None):
+    first_key = _now() - 20 * NS if first_key is None else first_key
     return make_episodes(count, seed=seed, first_key=first_key)
 
 
@@ -167,13 +173,13 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
 
             # Issue 9: one state stamped 100,000 s in the future (or past) is refused and
             # does not make the real states after it look stale.
-            future, = _episodes(1, seed=8, first_key=NOW + 100_000 * NS)
+            future, = _episodes(1, seed=8, first_key=_now() + 100_000 * NS)
             send(future)
             wait_diagnostics("states_dropped", "2")
             real, = _episodes(1, seed=9, first_key=episodes[5].key + NS)
             plan(real, False)
             end(real, contract.EPISODE_GRASP_FAILED)
-            past, = _episodes(1, seed=10, first_key=NOW - 100_000 * NS)
+            past, = _episodes(1, seed=10, first_key=_now() - 100_000 * NS)
             send(past)
             wait_diagnostics("states_dropped", "3")
             # The cell restarted with its clock 60 s back: followed, not dropped as stale.
