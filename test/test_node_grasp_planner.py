@@ -46,10 +46,10 @@ def _episodes(count: int, seed: int, first_key: int | None = None):
 def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
     log = tmp_path / "planner.log"
     bad_log = tmp_path / "bad.log"
-    planner = launch("grasp_planner", "/cell0", {"seed": SEED, "num_patches": PATCHES,
+    planner = launch("grasp_planner", "/ptest0", {"seed": SEED, "num_patches": PATCHES,
                                                   "debug_image": True, "terminal_wait": 0.5},
                      log)
-    synced = launch("grasp_planner", "/cell1", {"seed": SEED, "num_patches": PATCHES,
+    synced = launch("grasp_planner", "/ptest1", {"seed": SEED, "num_patches": PATCHES,
                                                 "sync_weights": True,
                                                 "episodes_per_iteration": 1}, tmp_path / "s.log")
     refused = launch("grasp_planner", "/bad", {"exploration": "sometimes"}, bad_log)
@@ -70,24 +70,24 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
                     contract.EPISODE_QOS)
                 return pubs, grasps
 
-            pubs, grasps = cell_io("/cell0")
-            sync_pubs, sync_grasps = cell_io("/cell1")
+            pubs, grasps = cell_io("/ptest0")
+            sync_pubs, sync_grasps = cell_io("/ptest1")
             weights = node.create_publisher(UInt8MultiArray, contract.WEIGHTS,
                                             contract.LATCHED_QOS)
             debug: list[Image] = []
             diagnostics: dict[str, str] = {}
-            node.create_subscription(Image, "/cell0/grasp_planner/debug_image", debug.append,
+            node.create_subscription(Image, "/ptest0/grasp_planner/debug_image", debug.append,
                                      contract.CAMERA_QOS)
 
             def on_diagnostics(msg: DiagnosticArray) -> None:
                 for status in msg.status:
-                    if status.name == "/cell0/grasp_planner":
+                    if status.name == "/ptest0/grasp_planner":
                         diagnostics.update({kv.key: kv.value for kv in status.values})
 
             node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
             assert spin_until(executor, lambda: bool(diagnostics) and all(
                 node.count_publishers(f"{cell}/grasp_command") >= 1
-                for cell in ("/cell0", "/cell1")) and all(
+                for cell in ("/ptest0", "/ptest1")) and all(
                 p[contract.EPISODE_STATE].get_subscription_count() >= 1
                 for p in (pubs, sync_pubs)) and weights.get_subscription_count() >= 2, 30.0)
             for topic, msg in camera_messages():
@@ -188,7 +188,7 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
             wait_diagnostics("clock_jumps", "1")
             end(restarted, contract.EPISODE_WITHSTOOD)
 
-            client = node.create_client(SetParameters, "/cell0/grasp_planner/set_parameters")
+            client = node.create_client(SetParameters, "/ptest0/grasp_planner/set_parameters")
             assert client.wait_for_service(timeout_sec=5.0)
             future = client.call_async(SetParameters.Request(
                 parameters=[Parameter("num_patches", value=0).to_parameter_msg()]))
@@ -203,7 +203,8 @@ def test_planner_plans_like_the_policy_and_survives_bad_input(tmp_path):
     assert "refused weights" in text and "truncated" in text
     assert "foreign weights" in text and "non-finite" in text
     assert "encoding 'mono8'" in text and "keeping the current weights" in text
-    assert re.search(r"stamp \+99\d{3}\.\d s from this node's clock", text)
+    # ~1e5 s ahead, rounded to 0.1 s: +99999.x, or +100000.0 within 50 ms of a whole second
+    assert re.search(r"stamp \+(99\d{3}|100000)\.\d s from this node's clock", text)
     assert re.search(r"stamp -100\d{3}\.\d s from this node's clock", text)
     assert "clock jumped back" in text
     assert "Traceback" not in text
