@@ -6,4 +6,4 @@
     output: ""
     storage: sqlite3              # sqlite3 | mcap
     camera_stream: true
-    flush_period: 0.5             # s; a SIGKILL loses about this much, then `reindex BAG`
+    flush_period: 0.25            # s; a SIGKILL loses about this much, then `reindex BAG`

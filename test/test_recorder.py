@@ -58,7 +58,7 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
                 p.get_subscription_count() >= 1 for p in extra.values()), 30.0)
             # A writer that sees the reader does not mean the reader sees the writer yet:
             # give discovery a moment on both sides, or the recorder may miss a burst.
-            spin_until(executor, lambda: False, 1.5)
+            spin_until(executor, lambda: False, 3.0)
             driver.publish_camera()
             for episode in episodes:
                 stamp = stamp_from_key(episode.key)

@@ -107,7 +107,7 @@ class RecorderConfig:
     storage: str = setting("sqlite3", "sqlite3 or mcap")
     camera_stream: bool = setting(True, "also record camera/image_raw (every rendered frame)")
     flush_period: float = setting(
-        0.5, "s between sqlite3 commits / closed mcap chunks: at most about this much "
+        0.25, "s between sqlite3 commits / closed mcap chunks: at most about this much "
              "is lost when the recorder is killed with SIGKILL")
 
     def __post_init__(self) -> None:
