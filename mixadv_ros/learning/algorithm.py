@@ -199,8 +199,9 @@ def _grown(array: np.ndarray, capacity: int) -> np.ndarray:
     return out
 
 
-#: Arithmetic of a training step: "float32" (exact), or "bfloat16" autocast (the CPUs'
-#: AMX units; about 1.3x faster again, outputs within ~1e-2 of float32).
+#: Arithmetic of a training step: "float32" (the reported runs), or "bfloat16" autocast
+#: (the CPUs' AMX units; measured 1.5x cheaper than float32 per step, probabilities
+#: within 1e-4 of float32: python -m mixadv_ros.learning.benchmark).
 UPDATE_PRECISIONS = ("float32", "bfloat16")
 
 
