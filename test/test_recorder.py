@@ -1,8 +1,12 @@
 """The recorder node writes every contract topic of a cell and /weights to a rosbag2 with
 their QoS; training offline from that bag gives the live learner's weights."""
 
+import contextlib
+import re
+import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
@@ -25,6 +29,7 @@ from mixadv_ros.tools.offline import train_from_bag
 
 M = 3
 EPISODES = 2 * M
+MATCHED = re.compile(r"\]: (/\S+): (\d+) publisher\(s\) matched")
 
 
 def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp_path):
@@ -56,9 +61,13 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
                 contract.LATCHED_QOS)
             assert spin_until(executor, lambda: driver.matched(2) and 0 in live and all(
                 p.get_subscription_count() >= 1 for p in extra.values()), 30.0)
-            # A writer that sees the reader does not mean the reader sees the writer yet:
-            # give discovery a moment on both sides, or the recorder may miss a burst.
-            spin_until(executor, lambda: False, 3.0)
+            # A writer that sees the reader does not mean the reader sees the writer: a
+            # reliable volatile reader drops what it receives before it has matched the
+            # writer. The recorder logs each topic's matched publishers; wait for all.
+            published = {p.topic_name for p in [*driver.publishers.values(),
+                                                *extra.values()]}
+            assert spin_until(executor, lambda: published <= _matched(tmp_path / "recorder.log"),
+                              30.0), published - _matched(tmp_path / "recorder.log")
             driver.publish_camera()
             for episode in episodes:
                 stamp = stamp_from_key(episode.key)
@@ -76,7 +85,17 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
             extra[contract.TELEOP_WRENCH].publish(
                 contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
             assert spin_until(executor, lambda: 2 in live, 20.0), sorted(live)
-            # No pause: on SIGINT the recorder writes everything it has received first.
+            # Reliable is not instant: a 4 MB weights message overflows the recorder's
+            # UDP receive buffer, and what was dropped is sent again after the writer's
+            # next heartbeat (seconds). The drain on SIGINT covers what had *arrived*
+            # (test_recorder_durability.py); here the committed bag is read until every
+            # message has arrived, then the recorder is stopped.
+            wanted = {cell_topic("/cell0", contract.GRASP_COMMAND): EPISODES,
+                      cell_topic("/cell0", "episode/state"): EPISODES,
+                      cell_topic("/cell0", contract.TELEOP_WRENCH): 1, contract.WEIGHTS: 3}
+            assert spin_until(executor, lambda: all(
+                _committed(bag).get(t, 0) >= n for t, n in wanted.items()), 30.0), (
+                _committed(bag))
         stop(recorder)
         assert recorder.returncode == 0
     finally:
@@ -124,6 +143,25 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
     assert checkpoint.iteration == 2
     assert same_weights(checkpoint.state_dict, live_weights)
     assert (tmp_path / "offline.data.safetensors").is_file()
+
+
+def _committed(bag: Path) -> dict[str, int]:
+    """Messages per topic that the recording sqlite3 bag has committed so far."""
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{bag / 'bag.db3'}?mode=ro",
+                                                uri=True, timeout=1.0)) as db:
+            return dict(db.execute("SELECT t.name, COUNT(*) FROM messages m JOIN topics t "
+                                   "ON t.id = m.topic_id GROUP BY t.name").fetchall())
+    except sqlite3.OperationalError:  # not created yet, or locked by a commit
+        return {}
+
+
+def _matched(log: Path) -> set[str]:
+    """The topics on which the recorder's log says it has matched a publisher."""
+    counts = {}
+    for topic, count in MATCHED.findall(log.read_text() if log.exists() else ""):
+        counts[topic] = int(count)
+    return {topic for topic, count in counts.items() if count}
 
 
 def test_offline_options():

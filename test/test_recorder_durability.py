@@ -117,7 +117,11 @@ def test_a_killed_recorder_keeps_all_but_about_the_last_second(tmp_path, storage
         assert kept_seconds(complete) >= KILL_AFTER - TARGET_LOSS, (len(complete), len(sent))
 
     result = reindex(bag)
-    assert (bag / "metadata.yaml").is_file() and result.repairs
+    assert (bag / "metadata.yaml").is_file()
+    # An mcap file always lacks its summary after a kill; a sqlite3 file has a hot
+    # journal to roll back only if the kill fell inside a transaction (not between a
+    # commit and the next write).
+    assert result.repairs or storage == "sqlite3"
     complete = _complete_episodes(_rosbags_rows(bag), episodes)
     kept = kept_seconds(complete)
     print(f"{storage}: {len(complete)} of {len(sent)} episodes complete; the first "

@@ -249,6 +249,7 @@ class RecorderNode(Node):
         self._bag = DurableBagWriter(self.path, s.storage, s.flush_period)
         self._last_stamp = 0
         self.counts: dict[str, int] = {}
+        self._matched: dict[str, tuple[Subscription, int]] = {}  # topic -> (sub, count)
         self._recorded: list[tuple[Subscription, Callable[[bytes], None]]] = []
         topics = {cell_topic(cell, relative): spec for cell in self.cells
                   for relative, spec in CELL_TOPICS.items()
@@ -285,11 +286,20 @@ class RecorderNode(Node):
             self._bag.write(connection, stamp, data)
             self.counts[topic] += 1
 
-        self._recorded.append(
-            (self.create_subscription(msg_type, topic, write, record_qos(qos), raw=True),
-             write))
+        subscription = self.create_subscription(msg_type, topic, write, record_qos(qos),
+                                                raw=True)
+        self._recorded.append((subscription, write))
+        self._matched[topic] = (subscription, 0)
 
     def _discover(self) -> None:
+        # A subscription receives only from publishers it has matched (DDS discovery):
+        # each change in a topic's count is logged, so a user (or a test) sees when the
+        # recorder is ready for a publisher.
+        for topic, (subscription, known) in list(self._matched.items()):
+            count = subscription.get_publisher_count()
+            if count != known:
+                self._matched[topic] = (subscription, count)
+                self.get_logger().info(f"{topic}: {count} publisher(s) matched")
         if not self._cmd_vel:
             return
         for name, types in self.get_topic_names_and_types():
