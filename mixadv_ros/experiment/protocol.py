@@ -95,6 +95,13 @@ class ExperimentConfig:
     p_help: float = 0.5  # mixed agent: probability of helping
     label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
+    # The planner's candidates (learning.policy.CandidateMode): "sampled_dense" scores the
+    # Ng sampled centres, moved to the CNN's dense grid, in one pass (the documented
+    # equivalent, ~6x cheaper); "sampled" is the paper's patch-by-patch policy.
+    candidates: str = "sampled_dense"
+    # Arithmetic of the CNN updates (learning.algorithm.UPDATE_PRECISIONS): "bfloat16"
+    # autocast (~2x cheaper) or "float32".
+    update_precision: str = "bfloat16"
     map_trials: int = 20  # grasps per point of the ground-truth map of Fig. 4 (0: no map)
     map_grid_step: int = 10  # px between its grid points
     seed: int = 0  # the training seed when ``seeds`` is empty
@@ -126,6 +133,8 @@ class ExperimentConfig:
         for name, scale in self.test_force_scales:
             if not (math.isfinite(scale) and scale > 0):
                 raise ValueError(f"test force scale of {name!r} must be positive, got {scale}")
+        GraspPolicyConfig(candidates=self.candidates)  # refuses an unknown mode
+        LearnerConfig(update_precision=self.update_precision)  # refuses an unknown one
         if "mixed_truth" in self.learners and self.label_trials < 1:
             raise ValueError("learner 'mixed_truth' needs ground-truth labels: label_trials >= 1")
 
@@ -265,8 +274,7 @@ def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig,
 
     ``seed`` seeds the tests (test k plays the streams of ``[seed, k]``, the same for
     every learner); ``training_seed`` is recorded on the results."""
-    policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches,
-                                                exploration=ExplorationRule.OFF))
+    policy = _policy(net, config, exploration=ExplorationRule.OFF)
     agent = RandomAgent(ForceRange())
     outcomes = []
     for test in range(1, config.tests + 1):
@@ -479,6 +487,13 @@ class ExperimentRun:
 _WORKER_CELLS: dict[str, RobotCell] = {}
 
 
+def _policy(net: GraspNet, config: ExperimentConfig, **options) -> GraspPolicy:
+    """The protocol's greedy policy on ``net``: Ng = ``num_patches`` candidates of the
+    config's candidate mode."""
+    return GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches,
+                                              candidates=config.candidates, **options))
+
+
 def _cells() -> tuple[RobotCell, RobotCell]:
     """This process's rendering cell and judge cell (built once: a renderer is costly)."""
     if not _WORKER_CELLS:
@@ -512,8 +527,9 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
     net = GraspNet(config.net)
     learner = Learner(net, LearnerConfig(kind="baseline", seed=seed,
                                          unclassified_iterations=config.unclassified_iterations,
-                                         updates_per_iteration=config.updates_per_iteration))
-    policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches))
+                                         updates_per_iteration=config.updates_per_iteration,
+                                         update_precision=config.update_precision))
+    policy = _policy(net, config)
     clock = PhaseClock()
     scale = resolve_object(obj).force_scale
     with clock.phase("prior_episodes"), clock.timing(learner, "update", "prior_updates"):
@@ -544,7 +560,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     _seed_torch([seed, _object_index(obj), _setting_key(setting)])
     cell, judge = _cells()
     learner = stage.learner
-    policy = GraspPolicy(learner.net, GraspPolicyConfig(num_patches=config.num_patches))
+    policy = _policy(learner.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
@@ -565,7 +581,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     kind, rule = LEARNER_VARIANTS[variant]
     branch = stage.learner.fork(kind)
     branch.config = dataclasses.replace(branch.config, force_rule=rule)
-    policy = GraspPolicy(branch.net, GraspPolicyConfig(num_patches=config.num_patches))
+    policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
@@ -796,7 +812,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"updates; {config.iterations} iterations of M = {config.episodes_per_iteration} "
         f"({config.unclassified_iterations} shared, unclassified), "
         f"{config.updates_per_iteration} updates each; {config.tests} tests x "
-        f"{config.test_episodes} episodes; Ng = {config.num_patches}; "
+        f"{config.test_episodes} episodes; Ng = {config.num_patches} ({config.candidates} "
+        f"candidates); CNN updates in {config.update_precision}; "
         f"{config.label_trials} ground-truth trials per configuration",
         "test force scale per object: " + ", ".join(
             f"{o} {config.test_scale(o):g} (training {resolve_object(o).force_scale:g})"
@@ -840,6 +857,11 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"YAML with the calibrated test force scales (e.g. "
                              f"{CALIBRATION_FILE.relative_to(CALIBRATION_FILE.parents[1])}); "
                              "default: test at the training forces' scale")
+    parser.add_argument("--candidates", choices=("sampled", "sampled_dense"), default=None,
+                        help="planner candidates (default: the profile's, sampled_dense; "
+                             "sampled = the paper's patch-by-patch policy)")
+    parser.add_argument("--update-precision", choices=("float32", "bfloat16"), default=None,
+                        help="arithmetic of the CNN updates (default: the profile's)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -848,7 +870,9 @@ def main(argv: list[str] | None = None) -> int:
     changes = {k: v for k, v in (("objects", tuple(args.objects) if args.objects else None),
                                  ("learners", tuple(args.learners) if args.learners else None),
                                  ("agent", args.agent), ("p_help", args.p_help),
-                                 ("seeds", tuple(args.seeds) if args.seeds else None))
+                                 ("seeds", tuple(args.seeds) if args.seeds else None),
+                                 ("candidates", args.candidates),
+                                 ("update_precision", args.update_precision))
                if v is not None}
     if args.calibration is not None:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)

@@ -62,6 +62,8 @@ STUDY = ExperimentConfig(
     pretrain_episodes=400, pretrain_updates=300, iterations=20, unclassified_iterations=8,
     episodes_per_iteration=10, updates_per_iteration=12, tests=2, test_episodes=49,
     label_trials=4, num_patches=128, map_trials=0, agent="person", seeds=(0, 1, 2),
+    # What the published study (docs/results/study, code 2678146) ran with.
+    candidates="sampled", update_precision="float32",
 )
 CALIBRATION_SEED = 100
 #: Multiples of the object's (training) force scale at which the prior is tested.
