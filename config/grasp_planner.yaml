@@ -3,8 +3,8 @@
   ros__parameters:
     seed: 0                       # run seed; the policy stream is role_seeds(seed)[1]
     num_patches: 128              # Ng candidate patches per grasp (paper: 128)
-    candidates: sampled           # sampled (paper, reported runs) | sampled_dense (same Ng
-                                  # centres on the 8 px grid, one dense pass) | dense
+    candidates: sampled_dense     # sampled_dense (the paper's Ng centres on the 8 px grid,
+                                  # one dense pass) | sampled (paper, patch by patch) | dense
     exploration: after_failure    # after_failure (paper) | "off" (greedy) | epsilon
                                   # (quote "off": YAML reads a bare off as false)
     epsilon: 0.1                  # random-grasp probability under exploration=epsilon

@@ -106,7 +106,10 @@ def test_sampling_is_seeded(scene: np.ndarray) -> None:
 
 
 def test_policy_picks_argmax_of_score_matrix(net: GraspNet, scene: np.ndarray) -> None:
-    policy = GraspPolicy(net, GraspPolicyConfig(exploration=ExplorationRule.OFF))
+    # The paper's patch mode (the default, sampled_dense, is checked against it in
+    # test_dense_planner.py and below).
+    policy = GraspPolicy(net, GraspPolicyConfig(exploration=ExplorationRule.OFF,
+                                                candidates="sampled"))
     grasp = policy.act(scene, np.random.default_rng(3))
     # act() draws its Ng centres first, so the same seed reproduces the candidates.
     centres = sample_centres(scene, 128, np.random.default_rng(3))

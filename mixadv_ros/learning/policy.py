@@ -42,11 +42,12 @@ class SamplingMode(Enum):
 class CandidateMode(Enum):
     """Which grasp centres the greedy policy scores, and how.
 
-    SAMPLED is the paper's policy and reproduces the reported runs. SAMPLED_DENSE draws
-    the same Ng centres (the same random numbers) and moves each to the nearest point of
-    the net's dense grid (at most stride/2 = 4 px per axis), then scores them all with
-    one fully convolutional pass over their bounding box; it chooses exactly what
-    SAMPLED would choose among those grid centres, at a fraction of the cost.
+    SAMPLED_DENSE (the default) draws the paper's Ng centres (the same random numbers as
+    SAMPLED) and moves each to the nearest point of the net's dense grid (at most
+    stride/2 = 4 px per axis), then scores them all with one fully convolutional pass
+    over their bounding box; it chooses exactly what SAMPLED would choose among those
+    grid centres, at a fraction of the cost. SAMPLED is the paper's policy, patch by
+    patch (the runs published before the default changed used it).
     """
 
     SAMPLED = "sampled"  # Ng sampled patches, scored in patch mode (the paper)
@@ -93,8 +94,9 @@ class GraspPolicyConfig:
     num_patches: int = 128
     # Where candidate centres (and exploratory grasps) are drawn.
     sampling: SamplingMode = SamplingMode.OBJECT
-    # Sampled patches (the paper), sampled grid centres in one dense pass, or the grid.
-    candidates: CandidateMode = CandidateMode.SAMPLED
+    # Sampled grid centres in one dense pass (the default), the paper's sampled patches
+    # one by one, or the whole grid.
+    candidates: CandidateMode = CandidateMode.SAMPLED_DENSE
     # When to replace the best grasp by a random one.
     exploration: ExplorationRule = ExplorationRule.AFTER_FAILURE
     # Probability of a random grasp under ExplorationRule.EPSILON.

@@ -24,11 +24,11 @@ Stamps: a state stamped more than ``max_clock_skew`` s from this node's clock is
 so no single message can make every later state look stale; a stream of states that
 jumps back in time (a restarted simulation) is followed (``graph.stamps.EpisodeStampGate``).
 
-Candidates: ``candidates:=sampled`` scores the paper's Ng sampled patches one by one (the
-mode of the reported runs and of ``experiment``); ``sampled_dense`` draws the same Ng
-centres, moves each to the net's 8 px grid and scores them in one dense pass (same choice
-as patch mode among those centres, several times faster); ``dense`` scores the whole grid
-on the object.
+Candidates: ``candidates:=sampled_dense`` (the default, as in ``experiment``) draws the
+paper's Ng sampled centres, moves each to the net's 8 px grid and scores them in one
+dense pass (the same choice as patch mode among those centres, several times faster);
+``sampled`` scores the Ng sampled patches one by one (the paper's policy, and that of the
+runs published before the default changed); ``dense`` scores the whole grid on the object.
 
 ``/weights`` (latched) hot-swaps W; a blob that is truncated, foreign (another format,
 or another architecture than this planner's net) or non-finite is refused with the
@@ -78,10 +78,10 @@ class PlannerConfig:
 
     seed: int = setting(0, "run seed; the policy's stream is role_seeds(seed)[1]")
     num_patches: int = setting(128, "Ng: candidate grasps scored per state", read_only=False)
-    candidates: str = setting("sampled", "sampled (the paper: Ng patches one by one; the "
-                              "reported runs) | sampled_dense (the same Ng centres moved to "
-                              "the net's 8 px grid, one dense pass) | dense (the whole grid on "
-                              "the object)", read_only=False)
+    candidates: str = setting("sampled_dense", "sampled_dense (the paper's Ng sampled centres "
+                              "moved to the net's 8 px grid, one dense pass) | sampled (the "
+                              "paper: Ng patches one by one) | dense (the whole grid on the "
+                              "object)", read_only=False)
     exploration: str = setting("after_failure", "after_failure (paper) | off (greedy) | "
                                "epsilon", read_only=False)
     epsilon: float = setting(0.1, "probability of a random grasp under exploration=epsilon",

@@ -92,7 +92,7 @@ class GraphBenchmarkConfig:
         "help": "second agent: random, adversarial, collaborative or mixed"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
     num_patches: int = field(default=128, metadata={"help": "Ng: patches per grasp"})
-    candidates: str = field(default="sampled", metadata={
+    candidates: str = field(default="sampled_dense", metadata={
         "help": "the planners' candidates: sampled (the paper's Ng patches one by one), "
                 "sampled_dense (the same Ng centres on the net's grid, one dense pass) or "
                 "dense (the planner node's parameter of that name)"})
