@@ -428,6 +428,79 @@ class RobotCell:
         held_after = self.held_configuration() if self._holding else None
         return PerturbOutcome(self._holding, self._render(), held_after, vector)
 
+    def slide(self, direction: Sequence[float], max_force: float, shift: float,
+              ramp: float | None = None, slide_speed: tuple[float, float] = (0.02, 0.05),
+              max_duration: float = 1.5) -> PerturbOutcome:
+        """A guarded push, as a person slides a held object in the fingers: a horizontal
+        force at the centre of mass along ``direction`` (world x, y; normalised) that
+        rises at ``ramp`` N/s (default ``max_force`` per second) while the object does
+        not slide (its centre of mass moves slower than ``slide_speed[0]`` m/s relative to
+        the grasp centre), holds while it slides, eases off at twice that rate above
+        ``slide_speed[1]``, never exceeds ``max_force`` N, and stops once the centre of
+        mass has moved ``shift`` m relative to the grasp centre along ``direction`` (or
+        after ``max_duration`` s). Then, as after ``perturb``, the cell waits
+        ``post_force_time`` and checks whether the object is still held. Contact
+        physics, not the controller, decides how far the object moves.
+
+        The outcome's ``force`` is the peak force applied.
+
+        Raises
+        ------
+        ValueError
+            For a direction that is not a finite non-zero (x, y), or a max_force, shift,
+            ramp, speed or duration that is negative or not finite.
+        RuntimeError
+            If no object is held.
+        SimulationError
+            If the physics went unstable (the episode is invalid).
+        """
+        cell = self._require_reset()
+        d = np.asarray(direction, dtype=float)
+        if d.shape != (2,) or not np.isfinite(d).all() or not np.hypot(*d) > 0:
+            raise ValueError(f"slide direction must be a finite non-zero (x, y), got "
+                             f"{direction!r}")
+        d = d / np.hypot(*d)
+        ramp = max_force if ramp is None else ramp
+        low, high = slide_speed
+        for name, value in (("max_force", max_force), ("shift", shift), ("ramp", ramp),
+                            ("slide speed", low), ("slide speed", high),
+                            ("max_duration", max_duration)):
+            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
+                    and value >= 0):
+                raise ValueError(f"slide {name} must be a finite number >= 0, got {value!r}")
+        if not self._holding:
+            raise RuntimeError("slide() needs a held object: the last grasp did not lift it")
+        data, body, site = self._data, cell.object_body, cell.grasp_site
+        dt = cell.model.opt.timestep * self.config.control_substeps
+
+        def along() -> float:  # centre of mass relative to the grasp centre, along d
+            return float((data.xipos[body][:2] - data.site_xpos[site][:2]) @ d)
+
+        start = along()
+        state = {"force": 0.0, "last": start, "done": False, "peak": 0.0}
+
+        def apply() -> None:
+            now = along()
+            speed, state["last"] = (now - state["last"]) / dt, now
+            if state["done"] or now - start >= shift:
+                state["done"], state["force"] = True, 0.0
+            elif speed > high:
+                state["force"] = max(0.0, state["force"] - 2 * ramp * dt)
+            elif speed < low:
+                state["force"] = min(max_force, state["force"] + ramp * dt)
+            state["peak"] = max(state["peak"], state["force"])
+            data.xfrc_applied[body, :3] = (*(state["force"] * d), 0.0)
+
+        self._run(max_duration, abort_if_dropped=True, before_step=apply)
+        data.xfrc_applied[body, :] = 0.0
+        self._run(self.config.post_force_time, abort_if_dropped=True)
+        self._check_stable("force")
+        self._holding = self._is_held()
+        held_after = self.held_configuration() if self._holding else None
+        # The force reported is the peak the hand applied, along the direction.
+        return PerturbOutcome(self._holding, self._render(), held_after,
+                              np.array([*(state["peak"] * d), 0.0]))
+
     # ---------------------------------------------------------- observations
     def held_configuration(self) -> GraspPose | None:
         """a^{R+}_s: the grasp the gripper now holds, in image coordinates (the

@@ -361,10 +361,101 @@ def settle_noise(weights: Path, obj: str, settle_times: list[float], episodes: i
     return rows
 
 
+#: The slide probe's guarded help, in multiples of the object's base force x scale:
+#: ramp per second and the largest force (the constant help's band is 0.3-0.8).
+SLIDE_RAMP, SLIDE_MAX = 3.0, 3.0
+#: The slide stops when the lever arm is down to this fraction of its start.
+SLIDE_KEEP = 0.25
+
+
+def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
+                min_lever_arm: float = 0.02) -> dict:
+    """Can a help move a held object to a more robust grasp? For ``grasps`` lifted random
+    grasps on the object (at the reset pose; lever arm >= ``min_lever_arm`` m), replay
+    the same grasp twice and help it: once with the constant help (``CollaborativeAgent``'s
+    push at the centre of mass towards the grasp, 0.3-0.8 base) and once with a guarded
+    slide (``RobotCell.slide`` towards the grasp, ``SLIDE_KEEP`` of the lever arm left).
+    The true robustness of each held configuration (``label_trials`` trials, the same
+    forces before and after) is measured before and after. Returns the rows and, per
+    help, the share snatched, the mean lever-arm change of the held grasps (cm) and the
+    mean true robustness change (all, and of the held grasps)."""
+    from mixadv_ros.cell.cell import ObjectPose
+    from mixadv_ros.learning.policy import foreground_mask
+
+    spec = resolve_object(obj)
+    base = ForceRange().base * spec.force_scale
+    forces = ForceRange()
+    cell, judge = RobotCell(render=True), RobotCell(render=False)
+    rng = np.random.default_rng(seed)
+    pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
+    rows: list[dict] = []
+    tries = 0
+    while len(rows) < grasps and tries < 50 * grasps:
+        tries += 1
+        image = cell.reset(obj, pose=pose)
+        ys, xs = np.nonzero(foreground_mask(image))
+        k = int(rng.integers(len(xs)))
+        u, v, theta = float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi))
+        trial_seed = int(rng.integers(2**31))
+        try:
+            if not cell.grasp(u, v, theta).pre_success:
+                continue
+            arm = cell.lever_arm()
+            if np.hypot(*arm) < min_lever_arm:
+                continue
+            row = {"lever_arm_cm": 100 * float(np.hypot(*arm))}
+            row["robustness"] = configuration_robustness(
+                judge, obj, cell, cell.held_grasp_on_table(), forces, spec.force_scale,
+                label_trials, trial_seed)
+            for help_name in ("constant", "slide"):
+                cell.reset(obj, pose=pose)
+                cell.grasp(u, v, theta)
+                towards = -cell.lever_arm() / np.hypot(*cell.lever_arm())
+                if help_name == "constant":
+                    magnitude = float(np.random.default_rng(trial_seed).uniform(0.3, 0.8))
+                    outcome = cell.perturb(magnitude * base * towards)
+                else:
+                    outcome = cell.slide(towards, SLIDE_MAX * base,
+                                         (1 - SLIDE_KEEP) * float(np.hypot(*arm)),
+                                         ramp=SLIDE_RAMP * base)
+                row[f"{help_name}_held"] = outcome.withstood
+                row[f"{help_name}_peak_force_base"] = float(np.hypot(*outcome.force[:2])) / base
+                if outcome.withstood:
+                    row[f"{help_name}_lever_arm_cm"] = 100 * float(np.hypot(*cell.lever_arm()))
+                    row[f"{help_name}_robustness"] = configuration_robustness(
+                        judge, obj, cell, cell.held_grasp_on_table(), forces,
+                        spec.force_scale, label_trials, trial_seed)
+                else:
+                    row[f"{help_name}_lever_arm_cm"] = float("nan")
+                    row[f"{help_name}_robustness"] = 0.0  # snatched: no grasp left
+        except SimulationError:
+            continue
+        rows.append(row)
+    cell.close()
+    judge.close()
+    summary = {}
+    for help_name in ("constant", "slide"):
+        held = np.array([r[f"{help_name}_held"] for r in rows], bool)
+        change = np.array([r[f"{help_name}_robustness"] - r["robustness"] for r in rows])
+        arm = np.array([r[f"{help_name}_lever_arm_cm"] - r["lever_arm_cm"] for r in rows])
+        summary[help_name] = {
+            "snatched": float(1 - held.mean()) if len(rows) else float("nan"),
+            "lever_arm_change_cm": float(np.nanmean(arm[held])) if held.any() else float("nan"),
+            "robustness_change": float(change.mean()) if len(rows) else float("nan"),
+            "robustness_change_held": float(change[held].mean()) if held.any() else float("nan"),
+        }
+    arms = np.array([r["lever_arm_cm"] for r in rows])
+    robust = np.array([r["robustness"] for r in rows])
+    summary["grasps"] = len(rows)
+    summary["corr_lever_arm_robustness"] = _corr(arms, robust) if len(rows) > 2 else float("nan")
+    return {"rows": rows, "summary": summary}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line of the probe."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--weights", type=Path, required=True, help="safetensors checkpoint")
+    parser.add_argument("--weights", type=Path, default=None,
+                        help="safetensors checkpoint (not needed with --slide)")
     parser.add_argument("--object", default="bar")
     parser.add_argument("--episodes", type=int, default=160)
     parser.add_argument("--agents", nargs="+", default=["collaborative", "adversarial"],
@@ -378,11 +469,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--settle-noise", type=float, nargs="+", default=None, metavar="S",
                         help="instead of the probe: the vote's noise on an unchanged grasp "
                         "for these waits (s) before s+ and after the push")
+    parser.add_argument("--slide", action="store_true",
+                        help="instead of the probe: constant help against a guarded slide "
+                        "on --episodes lifted random grasps (no weights needed)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
     torch.set_num_threads(1)
+    if args.slide:
+        result = slide_probe(args.object, args.episodes, args.label_trials, args.seed)
+        summary = result["summary"]
+        print(f"{args.object}: {summary['grasps']} lifted grasps with a lever arm >= 2 cm; "
+              f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}")
+        print("| help | snatched | lever arm change of held grasps (cm) | true robustness "
+              "change (all) | (held) |\n|---|---|---|---|---|")
+        for name in ("constant", "slide"):
+            h = summary[name]
+            print(f"| {name} | {h['snatched']:.2f} | {h['lever_arm_change_cm']:+.2f} | "
+                  f"{h['robustness_change']:+.3f} | {h['robustness_change_held']:+.3f} |")
+        return 0
+    if args.weights is None:
+        parser.error("--weights is required (except with --slide)")
     if args.settle_noise:
         if any(not (s > 0) for s in args.settle_noise):
             parser.error("--settle-noise takes waits > 0 s")

@@ -1,0 +1,75 @@
+"""RobotCell.slide: a guarded push moves a held object in the fingers, where the constant
+help does not; bad settings are refused."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mixadv_ros.cell.cell import ObjectPose, RobotCell
+from mixadv_ros.cell.forces import ForceRange
+from mixadv_ros.cell.objects import resolve_object
+from mixadv_ros.learning.policy import foreground_mask
+
+POSE = ObjectPose(0.0, 0.0, 0.0, 0.0)
+
+
+def _off_centre_grasps(cell: RobotCell, count: int, min_arm: float = 0.03):
+    """Lifted random grasps on the bar with a lever arm >= ``min_arm`` (seeded)."""
+    rng = np.random.default_rng(1)
+    found = []
+    for _ in range(200):
+        image = cell.reset("bar", pose=POSE)
+        ys, xs = np.nonzero(foreground_mask(image))
+        k = int(rng.integers(len(xs)))
+        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi)))
+        if cell.grasp(*grasp).pre_success and np.hypot(*cell.lever_arm()) >= min_arm:
+            found.append(grasp)
+            if len(found) == count:
+                break
+    assert len(found) == count
+    return found
+
+
+def test_a_guarded_slide_moves_the_object_in_the_fingers_where_a_constant_help_does_not():
+    cell = RobotCell(render=True)
+    base = ForceRange().base * resolve_object("bar").force_scale
+    slid = []
+    for grasp in _off_centre_grasps(cell, 4):
+        cell.reset("bar", pose=POSE)
+        cell.grasp(*grasp)
+        arm = np.hypot(*cell.lever_arm())
+        towards = -cell.lever_arm() / arm
+        constant = cell.perturb(0.8 * base * towards)  # the helper's strongest push
+        if constant.withstood:
+            assert np.hypot(*cell.lever_arm()) > arm - 0.005  # barely moves
+        cell.reset("bar", pose=POSE)
+        cell.grasp(*grasp)
+        outcome = cell.slide(towards, 3.0 * base, 0.75 * arm, ramp=3.0 * base)
+        assert 0 < np.hypot(*outcome.force[:2]) <= 3.0 * base + 1e-9
+        if outcome.withstood:
+            slid.append((arm, np.hypot(*cell.lever_arm())))
+            assert outcome.held_configuration is not None
+    assert slid, "every slide snatched the bar"
+    for before, after in slid:
+        assert after < 0.6 * before  # the grasp ends much nearer the centre of mass
+    cell.close()
+
+
+def test_slide_refuses_bad_settings_and_needs_a_held_object():
+    cell = RobotCell(render=True)
+    (grasp,) = _off_centre_grasps(cell, 1)
+    cell.reset("bar", pose=POSE)
+    cell.grasp(*grasp)
+    for kwargs, match in (({"direction": (0.0, 0.0)}, "direction"),
+                          ({"direction": (math.nan, 1.0)}, "direction"),
+                          ({"max_force": -1.0}, "max_force"),
+                          ({"shift": math.inf}, "shift"),
+                          ({"max_duration": -0.1}, "max_duration")):
+        args = {"direction": (1.0, 0.0), "max_force": 5.0, "shift": 0.01} | kwargs
+        with pytest.raises(ValueError, match=match):
+            cell.slide(**args)
+    cell.reset("bar", pose=POSE)
+    with pytest.raises(RuntimeError, match="held object"):
+        cell.slide((1.0, 0.0), 5.0, 0.01)
+    cell.close()
