@@ -111,6 +111,19 @@ class PerturbOutcome:
 
 
 @dataclass(frozen=True)
+class CellSnapshot:
+    """The whole state of a cell at one instant (``RobotCell.snapshot``): the MuJoCo
+    data and the episode's bookkeeping. Restoring it and stepping on gives bit for bit
+    what stepping on from that instant would have given."""
+
+    model: object  # the CellModel the data belongs to
+    data: mujoco.MjData
+    initial_pose: object
+    holding: bool
+    grasped: bool
+
+
+@dataclass(frozen=True)
 class CellConfig:
     """Everything that shapes an episode. Defaults follow the paper and the authors' code.
 
@@ -500,6 +513,30 @@ class RobotCell:
         # The force reported is the peak the hand applied, along the direction.
         return PerturbOutcome(self._holding, self._render(), held_after,
                               np.array([*(state["peak"] * d), 0.0]))
+
+    def snapshot(self) -> CellSnapshot:
+        """The cell's state now, to ``restore`` later (e.g. to try several forces on one
+        grasp without simulating the grasp again)."""
+        cell = self._require_reset()
+        data = mujoco.MjData(cell.model)
+        mujoco.mj_copyData(data, cell.model, self._data)
+        return CellSnapshot(cell, data, self._initial_pose, self._holding, self._grasped)
+
+    def restore(self, snapshot: CellSnapshot) -> None:
+        """Return to a ``snapshot`` of this cell, with the same object loaded.
+
+        Raises
+        ------
+        ValueError
+            If the snapshot is of another object (another model) or of another cell.
+        """
+        if not isinstance(snapshot, CellSnapshot) or snapshot.model is not self._cell:
+            raise ValueError("restore() needs a snapshot of this cell with the same object "
+                             "loaded (reset to that object first)")
+        mujoco.mj_copyData(self._data, self._cell.model, snapshot.data)
+        self._initial_pose = snapshot.initial_pose
+        self._holding = snapshot.holding
+        self._grasped = snapshot.grasped
 
     # ---------------------------------------------------------- observations
     def held_configuration(self) -> GraspPose | None:

@@ -51,14 +51,27 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     """Ground-truth robustness of a grasp on the object at the episode's reset pose: the
     paper's score (0 / 0.5 / 1) averaged over ``trials`` random forces. The same seed
     gives the same forces (common random numbers), so two configurations compare with
-    little noise."""
-    from mixadv_ros.cell.robustness import score_grasp
+    little noise.
+
+    Each trial is ``robustness.score_grasp`` (reset, grasp, push). Reset and grasp are
+    the same in every trial (deterministic physics, same pose and grasp), so the judge
+    grasps once and each trial restores that instant (``RobotCell.snapshot``) before
+    its push: the same scores as simulating every trial in full, for about half the
+    cost (``test_episodes.py`` checks it).
+    """
+    from mixadv_ros.cell.robustness import SCORE_FAILED, SCORE_HELD, SCORE_SNATCHED
 
     rng = np.random.default_rng(seed)
-    pose = cell.initial_pose
+    judge.reset(obj, pose=cell.initial_pose)
+    if not judge.grasp(grasp.u, grasp.v, grasp.theta).pre_success:
+        return SCORE_FAILED
+    lifted = judge.snapshot()
     total = 0.0
-    for _ in range(trials):
-        total += score_grasp(judge, obj, pose, grasp.u, grasp.v, grasp.theta, forces, rng, scale)
+    for k in range(trials):
+        if k:
+            judge.restore(lifted)
+        direction, magnitude = forces.sample(rng, scale)
+        total += SCORE_HELD if judge.perturb(direction, magnitude).withstood else SCORE_SNATCHED
     return total / trials
 
 
