@@ -40,7 +40,7 @@ def test_a_restored_cell_steps_on_exactly_as_a_fresh_simulation():
     cell.reset("bar", pose=POSE)
     cell.grasp(*grasp)
     lifted = cell.snapshot()
-    for (force, magnitude), (withstood, qpos, time) in zip(pushes, fresh):
+    for (force, magnitude), (withstood, qpos, time) in zip(pushes, fresh, strict=True):
         cell.restore(lifted)
         outcome = cell.perturb(force, magnitude)
         assert outcome.withstood == withstood
