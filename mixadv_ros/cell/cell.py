@@ -433,13 +433,20 @@ class RobotCell:
                 world = data.xpos[body] + data.xmat[body].reshape(3, 3) @ local_point
                 data.xfrc_applied[body, 3:] = np.cross(world - data.xipos[body], vector)
 
+        return self._push(duration, apply, lambda: vector)
+
+    def _push(self, duration: float, apply: Callable[[], None],
+              applied: Callable[[], np.ndarray]) -> PerturbOutcome:
+        """Step ``duration`` s with ``apply`` setting the object's external force before
+        every control step, release it, wait ``post_force_time`` and check the grasp;
+        ``applied()`` is the force the outcome reports."""
         self._run(duration, abort_if_dropped=True, before_step=apply)
-        data.xfrc_applied[body, :] = 0.0
+        self._data.xfrc_applied[self._cell.object_body, :] = 0.0
         self._run(self.config.post_force_time, abort_if_dropped=True)
         self._check_stable("force")
         self._holding = self._is_held()
         held_after = self.held_configuration() if self._holding else None
-        return PerturbOutcome(self._holding, self._render(), held_after, vector)
+        return PerturbOutcome(self._holding, self._render(), held_after, applied())
 
     def slide(self, direction: Sequence[float], max_force: float, shift: float,
               ramp: float | None = None, slide_speed: tuple[float, float] = (0.02, 0.05),
@@ -504,15 +511,8 @@ class RobotCell:
             state["peak"] = max(state["peak"], state["force"])
             data.xfrc_applied[body, :3] = (*(state["force"] * d), 0.0)
 
-        self._run(max_duration, abort_if_dropped=True, before_step=apply)
-        data.xfrc_applied[body, :] = 0.0
-        self._run(self.config.post_force_time, abort_if_dropped=True)
-        self._check_stable("force")
-        self._holding = self._is_held()
-        held_after = self.held_configuration() if self._holding else None
         # The force reported is the peak the hand applied, along the direction.
-        return PerturbOutcome(self._holding, self._render(), held_after,
-                              np.array([*(state["peak"] * d), 0.0]))
+        return self._push(max_duration, apply, lambda: np.array([*(state["peak"] * d), 0.0]))
 
     def snapshot(self) -> CellSnapshot:
         """The cell's state now, to ``restore`` later (e.g. to try several forces on one
