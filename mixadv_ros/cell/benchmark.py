@@ -1,5 +1,6 @@
 """Benchmark of the robot cell: grasp episodes per second per core, with and without
-rendering, and the wall time of one paper-size ground-truth map.
+rendering, the CPU cost of one ground-truth label configuration (full trials against the
+snapshot path the protocol uses), and the wall time of one paper-size ground-truth map.
 
 Run with ``make bench`` (or ``python -m mixadv_ros.cell.benchmark``); the README quotes
 its output.
@@ -55,6 +56,46 @@ def episodes_per_second(render: bool, episodes: int, seed: int = 0) -> dict[str,
             "failed_episodes_per_s": 1.0 / failed_s}
 
 
+def label_cost(configurations: int = 12, trials: int = 6, obj: str = "bar",
+               scale: float = 1.6, seed: int = 3) -> dict[str, float]:
+    """CPU ms per ground-truth configuration (``trials`` pushes on one grasp): every trial
+    simulated in full (``robustness.score_grasp``) against the protocol's
+    ``configuration_robustness`` (grasp once, restore before each push). Both must give
+    the same scores; ``same`` says whether they did."""
+    from mixadv_ros.cell.camera import GraspPose
+    from mixadv_ros.cell.robustness import score_grasp
+    from mixadv_ros.experiment.episodes import configuration_robustness
+    from mixadv_ros.learning.policy import foreground_mask
+
+    cell, judge = RobotCell(render=True), RobotCell(render=False)
+    pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
+    rng = np.random.default_rng(seed)
+    grasps: list[tuple[float, float, float]] = []
+    while len(grasps) < configurations:
+        ys, xs = np.nonzero(foreground_mask(cell.reset(obj, pose=pose)))
+        k = int(rng.integers(len(xs)))
+        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi)))
+        if cell.grasp(*grasp).pre_success:
+            grasps.append(grasp)
+    cell.reset(obj, pose=pose)
+    start = time.process_time()
+    fast = [configuration_robustness(judge, obj, cell, GraspPose(*g), ForceRange(), scale,
+                                     trials, seed) for g in grasps]
+    fast_s = time.process_time() - start
+    start = time.process_time()
+    full = []
+    for g in grasps:
+        trial_rng = np.random.default_rng(seed)
+        full.append(float(np.mean([score_grasp(judge, obj, pose, *g, ForceRange(), trial_rng,
+                                               scale) for _ in range(trials)])))
+    full_s = time.process_time() - start
+    cell.close()
+    judge.close()
+    return {"full_ms": 1000 * full_s / configurations,
+            "snapshot_ms": 1000 * fast_s / configurations,
+            "speedup": full_s / fast_s, "same": fast == full}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=1000)
@@ -74,6 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     results["cell.render"] = episodes_per_second(True, args.rendered_episodes)
     log.info("cell.render: %.1f episodes/s on one core (3 images of %d px per episode)",
              results["cell.render"]["episodes_per_s"], RobotCell().config.image_size)
+    results["label"] = r = label_cost()
+    log.info("label: one 6-trial ground-truth configuration (bar) %.0f ms CPU with every "
+             "trial in full, %.0f ms with the snapshot (%.2fx; same scores: %s)",
+             r["full_ms"], r["snapshot_ms"], r["speedup"], r["same"])
     if not args.skip_map:
         config = MapConfig()
         result = compute_map(args.map_object, ObjectPose(0.0, 0.0, 0.0, 0.0), config)
