@@ -97,19 +97,25 @@ def _run_cell_against_slow_learner(tmp_path, ns: str, pace: bool, episodes: int)
     try:
         with ros_test_node(f"planner_{int(pace)}") as (node, executor):
             qos = contract.EPISODE_QOS
+            # The acknowledgements are volatile: this node must have matched the learner's
+            # publisher before the first episode, or a loaded machine loses the first
+            # ack to discovery. The bridge starts once this node subscribes to its states
+            # (min_subscribers 2, with the learner), so that subscription comes last.
+            learned = node.create_subscription(
+                Header, f"{ns}/{EPISODE_LEARNED}",
+                lambda m: acks.__setitem__(episode_key(m.stamp), m.frame_id), LEARNED_QOS)
+            assert spin_until(executor, lambda: learned.get_publisher_count() >= 1, 60.0)
+            spin_until(executor, lambda: False, 1.0)  # the learner's side of the match
+            for topic in (contract.EPISODE_GRASP_FAILED, contract.EPISODE_WITHSTOOD,
+                          contract.EPISODE_SNATCHED):
+                node.create_subscription(Header, f"{ns}/{topic}",
+                                         lambda m: complete.append(episode_key(m.stamp)), qos)
             grasp_pub = node.create_publisher(PoseStamped, f"{ns}/{contract.GRASP_COMMAND}",
                                               qos)
             node.create_subscription(
                 Image, f"{ns}/{contract.EPISODE_STATE}",
                 lambda m: grasp_pub.publish(contract.pose_to_msg(
                     0.2, 0.2, 0.02, 0.0, m.header.stamp)), qos)
-            for topic in (contract.EPISODE_GRASP_FAILED, contract.EPISODE_WITHSTOOD,
-                          contract.EPISODE_SNATCHED):
-                node.create_subscription(Header, f"{ns}/{topic}",
-                                         lambda m: complete.append(episode_key(m.stamp)), qos)
-            node.create_subscription(
-                Header, f"{ns}/{EPISODE_LEARNED}",
-                lambda m: acks.__setitem__(episode_key(m.stamp), m.frame_id), LEARNED_QOS)
             assert spin_until(executor, lambda: len(complete) >= episodes
                               and all(k in acks for k in complete), 150.0), \
                 (len(complete), len(acks), (tmp_path / f"learner_{pace}.log").read_text()[-2000:])
