@@ -9,24 +9,15 @@ import pytest
 from mixadv_ros.cell.cell import ObjectPose, RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.learning.policy import foreground_mask
+from mixadv_ros.experiment.episodes import lifting_object_grasps
 
 POSE = ObjectPose(0.0, 0.0, 0.0, 0.0)
 
 
 def _off_centre_grasps(cell: RobotCell, count: int, min_arm: float = 0.03):
     """Lifted random grasps on the bar with a lever arm >= ``min_arm`` (seeded)."""
-    rng = np.random.default_rng(1)
-    found = []
-    for _ in range(200):
-        image = cell.reset("bar", pose=POSE)
-        ys, xs = np.nonzero(foreground_mask(image))
-        k = int(rng.integers(len(xs)))
-        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi)))
-        if cell.grasp(*grasp).pre_success and np.hypot(*cell.lever_arm()) >= min_arm:
-            found.append(grasp)
-            if len(found) == count:
-                break
+    found = lifting_object_grasps(cell, "bar", POSE, np.random.default_rng(1), count,
+                                  lambda c: np.hypot(*c.lever_arm()) >= min_arm, 200)
     assert len(found) == count
     return found
 

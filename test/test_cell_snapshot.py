@@ -9,22 +9,16 @@ from mixadv_ros.cell.camera import GraspPose
 from mixadv_ros.cell.cell import ObjectPose, RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.robustness import score_grasp
-from mixadv_ros.experiment.episodes import configuration_robustness
-from mixadv_ros.learning.policy import foreground_mask
+from mixadv_ros.experiment.episodes import configuration_robustness, lifting_object_grasps
 
 POSE = ObjectPose(0.01, -0.01, 0.0, 0.3)
 
 
 def _lifting_grasp(cell: RobotCell, obj: str) -> tuple[float, float, float]:
     """A seeded random grasp on the object (foreground pixel) that lifts it."""
-    rng = np.random.default_rng(0)
-    for _ in range(100):
-        ys, xs = np.nonzero(foreground_mask(cell.reset(obj, pose=POSE)))
-        k = int(rng.integers(len(xs)))
-        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0, np.pi)))
-        if cell.grasp(*grasp).pre_success:
-            return grasp
-    raise AssertionError("no lifting grasp found")
+    (grasp,) = lifting_object_grasps(cell, obj, POSE, np.random.default_rng(0), 1,
+                                     max_tries=100)
+    return grasp
 
 
 def test_a_restored_cell_steps_on_exactly_as_a_fresh_simulation():

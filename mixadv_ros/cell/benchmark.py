@@ -64,19 +64,12 @@ def label_cost(configurations: int = 12, trials: int = 6, obj: str = "bar",
     the same scores; ``same`` says whether they did."""
     from mixadv_ros.cell.camera import GraspPose
     from mixadv_ros.cell.robustness import score_grasp
-    from mixadv_ros.experiment.episodes import configuration_robustness
-    from mixadv_ros.learning.policy import foreground_mask
+    from mixadv_ros.experiment.episodes import configuration_robustness, lifting_object_grasps
 
     cell, judge = RobotCell(render=True), RobotCell(render=False)
     pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
-    rng = np.random.default_rng(seed)
-    grasps: list[tuple[float, float, float]] = []
-    while len(grasps) < configurations:
-        ys, xs = np.nonzero(foreground_mask(cell.reset(obj, pose=pose)))
-        k = int(rng.integers(len(xs)))
-        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi)))
-        if cell.grasp(*grasp).pre_success:
-            grasps.append(grasp)
+    grasps = lifting_object_grasps(cell, obj, pose, np.random.default_rng(seed),
+                                   configurations)
     cell.reset(obj, pose=pose)
     start = time.process_time()
     fast = [configuration_robustness(judge, obj, cell, GraspPose(*g), ForceRange(), scale,

@@ -92,6 +92,12 @@ def score_grasp(cell: RobotCell, obj: str, pose: ObjectPose, u: float, v: float,
     outcome = cell.grasp(u, v, theta)
     if not outcome.pre_success:
         return SCORE_FAILED
+    return score_push(cell, forces, rng, force_scale)
+
+
+def score_push(cell: RobotCell, forces: ForceRange, rng: np.random.Generator,
+               force_scale: float) -> float:
+    """The rest of a trial on a lifted object: one random force, 1 if held, 0.5 if not."""
     direction, magnitude = forces.sample(rng, force_scale)
     return SCORE_HELD if cell.perturb(direction, magnitude).withstood else SCORE_SNATCHED
 

@@ -17,7 +17,7 @@ from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.learning.agents import AgentForce, Intent, SecondAgent
 from mixadv_ros.learning.algorithm import Transition
 from mixadv_ros.learning.force_classifier import ForceLabel
-from mixadv_ros.learning.policy import Grasp, GraspPolicy
+from mixadv_ros.learning.policy import Grasp, GraspPolicy, foreground_mask
 from mixadv_ros.seeding import EpisodeStreams, role_seeds  # noqa: F401 (re-exported)
 
 
@@ -59,7 +59,7 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     its push: the same scores as simulating every trial in full, for about half the
     cost (``test_episodes.py`` checks it).
     """
-    from mixadv_ros.cell.robustness import SCORE_FAILED, SCORE_HELD, SCORE_SNATCHED
+    from mixadv_ros.cell.robustness import SCORE_FAILED, score_push
 
     rng = np.random.default_rng(seed)
     judge.reset(obj, pose=cell.initial_pose)
@@ -70,9 +70,29 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     for k in range(trials):
         if k:
             judge.restore(lifted)
-        direction, magnitude = forces.sample(rng, scale)
-        total += SCORE_HELD if judge.perturb(direction, magnitude).withstood else SCORE_SNATCHED
+        total += score_push(judge, forces, rng, scale)
     return total / trials
+
+
+def lifting_object_grasps(cell: RobotCell, obj: str, pose, rng: np.random.Generator,
+                          count: int, accept=None, max_tries: int | None = None
+                          ) -> list[tuple[float, float, float]]:
+    """``count`` random grasps (u, v, θ) on the object's pixels at ``pose`` that lift it
+    (and pass ``accept(cell)``, checked while the object is held), drawn from ``rng``; at
+    most ``max_tries`` (default 50 × count) draws. ``cell`` must render."""
+    found: list[tuple[float, float, float]] = []
+    for _ in range(max_tries or 50 * count):
+        ys, xs = np.nonzero(foreground_mask(cell.reset(obj, pose=pose)))
+        k = int(rng.integers(len(xs)))
+        grasp = (float(xs[k]), float(ys[k]), float(rng.uniform(0.0, math.pi)))
+        try:
+            if cell.grasp(*grasp).pre_success and (accept is None or accept(cell)):
+                found.append(grasp)
+        except SimulationError:
+            continue
+        if len(found) == count:
+            break
+    return found
 
 
 def in_hand_motion(before: GraspPose, after: GraspPose
