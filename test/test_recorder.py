@@ -6,6 +6,7 @@ import re
 import sqlite3
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,13 @@ from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
-from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
+from synthetic_episodes import (
+    EpisodeDriver,
+    camera_messages,
+    make_episodes,
+    reference_learner,
+    same_weights,
+)
 
 from mixadv_ros.graph import contract
 from mixadv_ros.graph.contract import stamp_from_key
@@ -68,34 +75,41 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
                                                 *extra.values()]}
             assert spin_until(executor, lambda: published <= _matched(tmp_path / "recorder.log"),
                               30.0), published - _matched(tmp_path / "recorder.log")
-            driver.publish_camera()
+            sent: Counter[str] = Counter()  # reliable messages sent, per absolute topic
+
+            def send(publisher, msg) -> None:
+                publisher.publish(msg)
+                if publisher.topic_name != cell_topic("/cell0", contract.CAMERA_IMAGE):
+                    sent[publisher.topic_name] += 1  # best effort: not every frame arrives
+
+            for topic, msg in camera_messages():
+                send(driver.publishers[topic], msg)
             for episode in episodes:
                 stamp = stamp_from_key(episode.key)
-                extra[contract.CAMERA_IMAGE].publish(contract.image_to_msg(episode.state, stamp))
+                send(extra[contract.CAMERA_IMAGE], contract.image_to_msg(episode.state, stamp))
                 messages = episode.messages()
-                driver.publishers[messages[0][0]].publish(messages[0][1])
+                send(driver.publishers[messages[0][0]], messages[0][1])
                 x, y = 0.01, -0.02
-                extra[contract.GRASP_COMMAND].publish(contract.pose_to_msg(x, y, 0.02, 0.5, stamp))
+                send(extra[contract.GRASP_COMMAND], contract.pose_to_msg(x, y, 0.02, 0.5, stamp))
                 if episode.outcome != "grasp_failed":
-                    extra[contract.WRENCH_COMMAND].publish(
-                        contract.wrench_to_msg(np.array([*episode.force, 0.0]), stamp))
+                    send(extra[contract.WRENCH_COMMAND],
+                         contract.wrench_to_msg(np.array([*episode.force, 0.0]), stamp))
                 for topic, msg in messages[1:]:
-                    driver.publishers[topic].publish(msg)
-            extra[contract.CMD_VEL].publish(Twist())
-            extra[contract.TELEOP_WRENCH].publish(
-                contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
+                    send(driver.publishers[topic], msg)
+            send(extra[contract.CMD_VEL], Twist())
+            send(extra[contract.TELEOP_WRENCH],
+                 contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(1)))
             assert spin_until(executor, lambda: 2 in live, 20.0), sorted(live)
             # Reliable is not instant: a 4 MB weights message overflows the recorder's
             # UDP receive buffer, and what was dropped is sent again after the writer's
             # next heartbeat (seconds). The drain on SIGINT covers what had *arrived*
             # (test_recorder_durability.py); here the committed bag is read until every
-            # message has arrived, then the recorder is stopped.
-            wanted = {cell_topic("/cell0", contract.GRASP_COMMAND): EPISODES,
-                      cell_topic("/cell0", "episode/state"): EPISODES,
-                      cell_topic("/cell0", contract.TELEOP_WRENCH): 1, contract.WEIGHTS: 3}
+            # reliable message sent (the latched camera model too, without which nothing
+            # is learned offline) has arrived, and only then is the recorder stopped.
+            wanted = {**sent, contract.WEIGHTS: 3}
             assert spin_until(executor, lambda: all(
                 _committed(bag).get(t, 0) >= n for t, n in wanted.items()), 30.0), (
-                _committed(bag))
+                wanted, _committed(bag))
         stop(recorder)
         assert recorder.returncode == 0
     finally:
