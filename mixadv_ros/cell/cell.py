@@ -22,7 +22,13 @@ import numpy as np
 from mixadv_ros.cell.camera import GraspPose, TopCamera
 from mixadv_ros.cell.forces import Direction  # defined without MuJoCo; re-exported
 from mixadv_ros.cell.objects import ObjectSpec, resolve_object
-from mixadv_ros.cell.scene import GRIPPER_GEOM_GROUP, CellModel, SceneParameters, build_cell_model
+from mixadv_ros.cell.scene import (
+    GRIPPER_GEOM_GROUP,
+    HAND_JOINTS,
+    CellModel,
+    SceneParameters,
+    build_cell_model,
+)
 
 log = logging.getLogger(__name__)
 
@@ -222,6 +228,32 @@ def _ease(s: float) -> float:
     return 0.5 - 0.5 * math.cos(math.pi * s)
 
 
+@dataclass(frozen=True)
+class _HandSweep:
+    """The hand's geoms at the grasp height, in the hand's frame at yaw 0."""
+
+    path: np.ndarray  # (n, steps, 2) horizontal centres along the closing stroke
+    radius: np.ndarray  # (n,) horizontal radius of each geom's box, plus contact margin
+    bottom: np.ndarray  # (n,) lowest z of each geom, less contact margin
+    step: float  # largest distance between two consecutive points of a path, m
+
+
+def _box_corners(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> np.ndarray:
+    """World corners (n, 8, 3) of each geom's bounding box (``geom_aabb``, geom frame)."""
+    aabb = model.geom_aabb[geoms]  # (n, 6): centre, half sizes
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    local = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]
+    rotation = data.geom_xmat[geoms].reshape(-1, 3, 3)
+    return np.einsum("nij,nkj->nki", rotation, local) + data.geom_xpos[geoms][:, None, :]
+
+
+def _world_boxes(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned boxes (low, high), (n, 3) each, around each geom's bounding box."""
+    corners = _box_corners(model, data, geoms)
+    return corners.min(axis=1), corners.max(axis=1)
+
+
 class RobotCell:
     """A MuJoCo robot cell with one object, a floating parallel-jaw gripper and a top camera.
 
@@ -242,6 +274,7 @@ class RobotCell:
             self.config.camera_height,
         )
         self._models: dict[str, CellModel] = {}
+        self._sweeps: dict[int, _HandSweep] = {}
         self._cell: CellModel | None = None
         self._data: mujoco.MjData | None = None
         self._renderer: mujoco.Renderer | None = None
@@ -537,6 +570,69 @@ class RobotCell:
         self._initial_pose = snapshot.initial_pose
         self._holding = snapshot.holding
         self._grasped = snapshot.grasped
+
+    def grasp_can_touch_object(self, u: float, v: float, theta: float,
+                               clearance: float = 0.005) -> bool:
+        """Whether the grasp (u, v, theta) could touch the object as it rests now.
+
+        ``False`` is a guarantee, not an estimate. Each object geom is bounded by the
+        world box around its own bounding box; each hand geom by a vertical cylinder
+        around its bounding box, swept along the fingers' closing stroke at theta and
+        over the height from the approach to the grasp. When every hand geom stays more
+        than ``clearance`` plus both contact margins from every object geom, either in
+        height or in the horizontal plane, nothing touches the object: the fingers close
+        on nothing and ``grasp`` would return MISSED with the object unmoved. ``True``
+        means only "not ruled out": simulate it. Ground-truth maps use this to skip
+        grasps far from the object (``robustness.MapConfig.skip_out_of_reach``); it
+        decides no outcome that ``grasp`` simulates.
+        """
+        cell = self._require_reset()
+        if not all(np.isfinite((u, v, theta))):
+            raise ValueError(f"grasp (u, v, theta) must be finite, got {(u, v, theta)}")
+        sweep = self._hand_sweep(cell)
+        c, s = math.cos(theta), math.sin(theta)
+        rotation = np.array([[c, -s], [s, c]])
+        centre = np.array(self.camera.pixel_to_world(u, v, self.config.grasp_plane))
+        path = sweep.path @ rotation.T + centre  # (n_hand, n_steps, 2)
+        low, high = _world_boxes(cell.model, self._data, cell.object_geoms)
+        margin = cell.model.geom_margin[cell.object_geoms]
+        # Horizontal: distance from each swept point to each object box (n_hand, n_obj).
+        gap = np.maximum(np.maximum(low[None, None, :, :2] - path[:, :, None, :],
+                                    path[:, :, None, :] - high[None, None, :, :2]), 0.0)
+        horizontal = np.linalg.norm(gap, axis=-1).min(axis=1) - sweep.step / 2
+        reach = sweep.radius[:, None] + margin[None, :] + clearance
+        # Vertical: the hand geom's lowest point (at the grasp) above the object geom's top.
+        above = sweep.bottom[:, None] - high[None, :, 2] > margin[None, :] + clearance
+        return bool(np.any((horizontal <= reach) & ~above))
+
+    def _hand_sweep(self, cell: CellModel) -> _HandSweep:
+        """The hand's geoms in the hand's frame at yaw 0 (computed once per model)."""
+        cached = self._sweeps.get(id(cell))
+        if cached is not None:
+            return cached
+        model, c = cell.model, self.config
+        data = mujoco.MjData(model)
+        hand_root = model.body_rootid[model.jnt_bodyid[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, HAND_JOINTS[0])]]
+        geoms = np.flatnonzero(model.body_rootid[model.geom_bodyid] == hand_root)
+        step = 0.002  # m between the sampled points of the closing stroke
+        n = max(2, math.ceil(cell.finger_closed / step) + 1)
+        path = np.empty((len(geoms), n, 2))
+        for k, fingers in enumerate(np.linspace(0.0, cell.finger_closed, n)):
+            data.qpos[:] = model.qpos0
+            data.qpos[cell.hand_qpos] = (0.0, 0.0, c.grasp_height, 0.0)
+            data.qpos[cell.finger_qpos] = fingers
+            mujoco.mj_kinematics(model, data)
+            path[:, k] = data.geom_xpos[geoms, :2]
+            low, high = _world_boxes(model, data, geoms)
+        # Horizontal radius of each geom's box about its centre (any yaw of the hand).
+        corners = _box_corners(model, data, geoms) - data.geom_xpos[geoms][:, None, :]
+        radius = np.linalg.norm(corners[..., :2], axis=-1).max(axis=1) + model.geom_margin[geoms]
+        bottom = low[:, 2] - model.geom_margin[geoms]  # at the grasp height: its lowest
+        spacing = float(np.abs(np.diff(path, axis=1)).max(initial=0.0)) * math.sqrt(2)
+        sweep = _HandSweep(path, radius, bottom, spacing)
+        self._sweeps[id(cell)] = sweep
+        return sweep
 
     # ---------------------------------------------------------- observations
     def held_configuration(self) -> GraspPose | None:

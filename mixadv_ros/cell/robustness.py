@@ -5,7 +5,10 @@ For every grid point (every ``grid_step`` pixels of the state image) the cell at
 one of the four directions. Scores: 0 failed to grip, 0.5 gripped but lost to the
 force, 1 gripped and withstood it. The per-point mean is interpolated to every pixel.
 Grid points are shared out to worker processes; each point has its own seed, so the
-map does not depend on the number of workers.
+map does not depend on the number of workers. A trial whose hand cannot touch the object
+(``RobotCell.grasp_can_touch_object``, a geometric guarantee) is scored 0 without being
+simulated: about four in five grid points are that far from the object, and the map is
+the same as with every trial simulated (``MapConfig.skip_out_of_reach=False``; tested).
 """
 
 from __future__ import annotations
@@ -39,6 +42,9 @@ class MapConfig:
     trials: int = 50  # grasps at random orientations per grid point (paper: 50)
     forces: ForceRange = field(default_factory=ForceRange)
     seed: int = 0
+    # Score 0 without simulating a trial whose hand cannot touch the object
+    # (RobotCell.grasp_can_touch_object: a geometric guarantee, so the map is the same).
+    skip_out_of_reach: bool = True
 
     def __post_init__(self) -> None:
         if self.grid_step < 1:
@@ -59,6 +65,7 @@ class RobustnessMap:
     dense: np.ndarray  # (H, W) interpolated to every pixel
     invalid_trials: int  # trials dropped because MuJoCo went unstable
     seconds: float
+    skipped_trials: int = 0  # scored 0 unsimulated: the hand could not touch the object
 
     def save(self, out_dir: Path, image: np.ndarray | None = None) -> dict[str, Path]:
         """Write ``<object>_map.npz`` and, with ``image``, a heatmap PNG over it."""
@@ -86,9 +93,12 @@ def heatmap_overlay(image: np.ndarray, scores: np.ndarray, alpha: float = 0.55) 
 
 
 def score_grasp(cell: RobotCell, obj: str, pose: ObjectPose, u: float, v: float, theta: float,
-                forces: ForceRange, rng: np.random.Generator, force_scale: float) -> float:
-    """One trial of the paper's robustness score: 0, 0.5 or 1."""
-    cell.reset(obj, pose=pose)
+                forces: ForceRange, rng: np.random.Generator, force_scale: float,
+                reset: bool = True) -> float:
+    """One trial of the paper's robustness score: 0, 0.5 or 1 (``reset=False``: the cell
+    was just reset to ``obj`` at ``pose`` and nothing has happened since)."""
+    if reset:
+        cell.reset(obj, pose=pose)
     outcome = cell.grasp(u, v, theta)
     if not outcome.pre_success:
         return SCORE_FAILED
@@ -113,18 +123,29 @@ def _init_worker(obj: str, cell_config: CellConfig) -> None:
 
 
 def _score_point(task: tuple[int, float, float, ObjectPose, MapConfig, np.random.SeedSequence]
-                 ) -> tuple[int, float, int]:
+                 ) -> tuple[int, float, int, int]:
     index, u, v, pose, config, seed_seq = task
     cell, obj, scale = _WORKER["cell"], _WORKER["object"], _WORKER["scale"]
     rng = np.random.default_rng(seed_seq)
-    scores, invalid = [], 0
+    scores, invalid, skipped = [], 0, 0
+    rested = False  # the cell is at its reset state (the object at rest at pose)
     for _ in range(config.trials):
         theta = float(rng.uniform(0.0, math.pi))
+        if config.skip_out_of_reach:
+            if not rested:
+                cell.reset(obj, pose=pose)
+                rested = True
+            if not cell.grasp_can_touch_object(u, v, theta):
+                scores.append(SCORE_FAILED)  # it would miss: no force is drawn either
+                skipped += 1
+                continue
         try:
-            scores.append(score_grasp(cell, obj, pose, u, v, theta, config.forces, rng, scale))
+            scores.append(score_grasp(cell, obj, pose, u, v, theta, config.forces, rng, scale,
+                                      reset=not rested))
         except SimulationError:
             invalid += 1
-    return index, float(np.mean(scores)) if scores else 0.0, invalid
+        rested = False
+    return index, float(np.mean(scores)) if scores else 0.0, invalid, skipped
 
 
 def compute_map(obj: str, pose: ObjectPose | None = None,
@@ -153,14 +174,16 @@ def compute_map(obj: str, pose: ObjectPose | None = None,
     ]
     workers = workers or os.cpu_count() or 1
     scores = np.zeros(len(tasks))
-    invalid = 0
+    invalid = skipped = 0
     start = time.perf_counter()
     def collect(results) -> None:
-        nonlocal invalid
-        for index, score, bad in tqdm(results, total=len(tasks), disable=not progress,
-                                      desc=f"robustness map {obj}", unit="pt"):
+        nonlocal invalid, skipped
+        for index, score, bad, unsimulated in tqdm(results, total=len(tasks),
+                                                   disable=not progress,
+                                                   desc=f"robustness map {obj}", unit="pt"):
             scores[index] = score
             invalid += bad
+            skipped += unsimulated
 
     if workers == 1:  # in this process (also from inside a worker of another pool)
         _init_worker(obj, cell_config)
@@ -173,7 +196,7 @@ def compute_map(obj: str, pose: ObjectPose | None = None,
     return RobustnessMap(
         object_name=Path(str(obj)).stem, pose=pose, grid_u=grid_u, grid_v=grid_v,
         grid_scores=grid_scores, dense=interpolate_grid(grid_u, grid_v, grid_scores, size),
-        invalid_trials=invalid, seconds=time.perf_counter() - start,
+        invalid_trials=invalid, seconds=time.perf_counter() - start, skipped_trials=skipped,
     )
 
 
@@ -213,9 +236,10 @@ def main(argv: list[str] | None = None) -> int:
     image = cell.reset(args.object, pose=pose)
     cell.close()
     paths = result.save(args.out, image)
-    log.info("map of %s: %d x %d points x %d trials in %.1f s (%d invalid trials), "
-             "mean %.3f, max %.3f -> %s", result.object_name, len(result.grid_u),
+    log.info("map of %s: %d x %d points x %d trials in %.1f s (%d invalid trials, %d out "
+             "of reach), mean %.3f, max %.3f -> %s", result.object_name, len(result.grid_u),
              len(result.grid_v), config.trials, result.seconds, result.invalid_trials,
+             result.skipped_trials,
              result.grid_scores.mean(), result.grid_scores.max(),
              ", ".join(str(p) for p in paths.values()))
     log.info("config: %s", asdict(config))
