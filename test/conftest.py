@@ -31,11 +31,13 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(5, 95))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest  # noqa: E402
-import torch  # noqa: E402
+
+from mixadv_ros.learning.grasp_net import configure_cpu  # noqa: E402
 
 # One intra-op thread: the suite also runs MuJoCo workers, and torch's spin-waiting
-# threads on a busy 2-core machine make training steps ten times slower.
-torch.set_num_threads(1)
+# threads on a busy 2-core machine make training steps ten times slower. Subnormals
+# flushed as in every node and worker, so that reference computations here match them.
+configure_cpu(1)
 
 ROOT = Path(__file__).resolve().parents[1]
 _OWN = (str(ROOT / "test"), str(ROOT / "mixadv_ros"))

@@ -53,7 +53,7 @@ from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, CAMERA_TYPES, Transit
 from mixadv_ros.learning.agents import make_agent
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import load_checkpoint, save_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
+from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 from mixadv_ros.learning.run import LearnerStore, weights_iteration
 from mixadv_ros.nodes.learner import LearnerNodeConfig
@@ -153,7 +153,7 @@ def read_data(store: LearnerStore) -> tuple[dict, dict]:
 
 
 def test_graph_and_in_process_runner_learn_the_same(tmp_path):
-    torch.set_num_threads(1)  # as the nodes
+    configure_cpu(1)  # as the nodes
     prior = tmp_path / "prior.safetensors"
     make_prior(prior)
     checkpoint = tmp_path / "learner.safetensors"

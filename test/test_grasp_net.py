@@ -9,6 +9,7 @@ import torch
 from mixadv_ros.learning.grasp_net import (
     GraspNet,
     GraspNetConfig,
+    configure_cpu,
     extract_patches,
     grasp_angles,
     nearest_angle_index,
@@ -212,3 +213,18 @@ def test_dense_scores_at_equal_patch_scores(net: GraspNet) -> None:
 def test_snap_to_grid_moves_to_the_nearest_grid_point(net: GraspNet) -> None:
     snapped = net.snap_to_grid(np.array([[3, 4], [12, 11], [284, 284], [0, 283]]), 285, 285)
     np.testing.assert_array_equal(snapped, [[0, 8], [16, 8], [280, 280], [0, 280]])
+
+
+
+def test_configure_cpu_flushes_subnormals_out_of_the_arithmetic() -> None:
+    tiny = 1e-39  # below float32's smallest normal, 1.18e-38: trained weights hold such
+    try:
+        torch.set_flush_denormal(False)
+        weights = torch.full((4,), tiny)
+        assert (weights != 0).all() and (weights * 1.0 != 0).all()  # kept and computed on
+        assert configure_cpu(1)
+        assert torch.get_num_threads() == 1
+        assert (weights * 1.0 == 0).all()  # read as zero ...
+        assert (torch.tensor([tiny]) == 0).all()  # ... and never made
+    finally:
+        configure_cpu(1)

@@ -22,7 +22,7 @@ from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.protocol import ExperimentConfig, pretrain_prior
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 from mixadv_ros.seeding import EpisodeStreams
 
@@ -34,7 +34,7 @@ def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
     """Run the R^R initialisation for ``obj`` and write the prior checkpoint."""
     config = config or ExperimentConfig()
     torch.manual_seed(seed)
-    torch.set_num_threads(1)
+    configure_cpu(1)
     net = GraspNet(config.net)
     learner = Learner(net, LearnerConfig(kind="baseline", seed=seed))
     cell = RobotCell(render=True)

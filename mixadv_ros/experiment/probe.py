@@ -30,7 +30,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from mixadv_ros.cell.cell import CellConfig, RobotCell, SimulationError, lifted_magnification
 from mixadv_ros.cell.forces import ForceRange
@@ -39,7 +38,7 @@ from mixadv_ros.experiment.episodes import apply_force, configuration_robustness
 from mixadv_ros.learning.agents import AGENT_KINDS, Intent, make_agent
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
-from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 
 log = logging.getLogger(__name__)
@@ -476,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
-    torch.set_num_threads(1)
+    configure_cpu(1)
     if args.slide:
         result = slide_probe(args.object, args.episodes, args.label_trials, args.seed)
         summary = result["summary"]

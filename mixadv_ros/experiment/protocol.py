@@ -49,7 +49,7 @@ from mixadv_ros.experiment.stats import ForceRecord, TestResult
 from mixadv_ros.learning.agents import AGENT_KINDS, RandomAgent, make_agent
 from mixadv_ros.learning.algorithm import Decision, Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
+from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
 from mixadv_ros.learning.policy import ExplorationRule, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.learning.run import LearningRun
 
@@ -644,7 +644,7 @@ def write_reward_maps(net: GraspNet, obj: str, config: ExperimentConfig, out_dir
 # ------------------------------------------------------------------------- scheduling
 def _init_worker() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    torch.set_num_threads(1)
+    configure_cpu(1)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
 
 
@@ -690,7 +690,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
     objects = list(dict.fromkeys(o for s in settings for o in s.objects))
     seeds = config.run_seeds
     workers = max(1, workers or os.cpu_count() or 1)
-    torch.set_num_threads(1)
+    configure_cpu(1)
     executor = (_InlineExecutor() if workers == 1 else
                 ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
                                     initializer=_init_worker))

@@ -8,7 +8,10 @@
 * one training step of W at batch 64: float32 (the default) and the bfloat16 autocast
   fast path, beside the layout W was trained in before (NCHW input, conv -> ReLU -> pool),
   plus what the prior's 600 steps cost with each; and how far bfloat16 is from float32
-  (max |output difference| and the loss trajectory of the same steps).
+  (max |output difference| and the loss trajectory of the same steps);
+* the planner on weights with subnormal values, as training leaves them (half of each
+  weight tensor set to +-1e-39), with subnormals flushed (``configure_cpu``, what every
+  node and worker runs) beside not flushed.
 
     python -m mixadv_ros.learning.benchmark --threads 1
     python -m mixadv_ros.learning.benchmark --agreement out/prior_bar.safetensors --object bar
@@ -35,7 +38,7 @@ import torch
 from torch import nn
 
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
-from mixadv_ros.learning.grasp_net import GraspNet, extract_patches, preprocess
+from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu, extract_patches, preprocess
 from mixadv_ros.learning.policy import (
     CandidateMode,
     ExplorationRule,
@@ -144,7 +147,7 @@ def _step_fn(forward, parameters, data, precision: str, seed: int = 0):
 
 def run(threads: int, repeats: int) -> dict[str, object]:
     """All figures; see the module docstring."""
-    torch.set_num_threads(threads)
+    configure_cpu(threads)
     torch.manual_seed(0)
     net = GraspNet()
     net.eval()
@@ -186,9 +189,37 @@ def run(threads: int, repeats: int) -> dict[str, object]:
         "float32": lambda: learner.update(1),
         "bfloat16": lambda: learner.update(1, precision="bfloat16")}, max(5, repeats // 3))
 
+    # Weights with subnormal values, as training leaves them (grasp_net.configure_cpu).
+    tiny_net = copy.deepcopy(net)
+    generator = torch.Generator().manual_seed(1)
+    torch.set_flush_denormal(False)  # else the assignment itself flushes them to 0
+    with torch.no_grad():
+        for parameter in tiny_net.parameters():
+            half = torch.rand(parameter.shape, generator=generator) < 0.5
+            parameter[half] = 1e-39 * torch.sign(parameter[half])
+    torch.set_flush_denormal(True)
+    tiny = GraspPolicy(tiny_net, GraspPolicyConfig(num_patches=128, exploration=off,
+                                                   candidates=CandidateMode.SAMPLED_DENSE))
+    rng_tiny = np.random.default_rng(0)
+
+    def planner_flushed(flush: bool) -> Callable[[], object]:
+        def call() -> object:
+            torch.set_flush_denormal(flush)
+            try:
+                return tiny.act(image, rng_tiny)
+            finally:
+                torch.set_flush_denormal(True)
+        return call
+
+    subnormal = _interleaved({"flushed": planner_flushed(True),
+                              "not_flushed": planner_flushed(False)}, max(5, repeats // 3))
+
     return {
         "threads": threads,
         "planner_ms": planner,
+        "planner_subnormal_weights_ms": subnormal,
+        "subnormal_not_flushed_over_flushed": (subnormal["not_flushed"]["median_ms"]
+                                               / subnormal["flushed"]["median_ms"]),
         "planner_patch_over_sampled_dense": (planner["patch"]["median_ms"]
                                              / planner["sampled_dense"]["median_ms"]),
         "vote_17_ms": vote,
@@ -252,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.agreement is not None:
-        torch.set_num_threads(args.threads)
+        configure_cpu(args.threads)
         found = agreement(args.agreement, args.object, args.states)
         log.info("sampled vs sampled_dense on %d %s states: centres %.1f px apart (median), "
                  "within 6 px %.0f %%, same angle %.0f %%, mean p %.3f vs %.3f   "
@@ -271,6 +302,11 @@ def main(argv: list[str] | None = None) -> int:
              "sampled_dense median %.1f ms, p95 %.1f ms; patch/sampled_dense %.2fx   [%s]",
              p["median_ms"], p["p95_ms"], d["median_ms"], d["p95_ms"],
              results["planner_patch_over_sampled_dense"], command)
+    s = results["planner_subnormal_weights_ms"]
+    log.info("planner (sampled_dense) on weights with subnormal values: flushed median "
+             "%.1f ms, not flushed %.1f ms (%.1fx)   [%s]", s["flushed"]["median_ms"],
+             s["not_flushed"]["median_ms"], results["subnormal_not_flushed_over_flushed"],
+             command)
     v = results["vote_17_ms"]
     log.info("vote, 17 samples: median %.1f ms, p95 %.1f ms   [%s]", v["median_ms"],
              v["p95_ms"], command)

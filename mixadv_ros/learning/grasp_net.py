@@ -59,6 +59,24 @@ _POOL = 2
 DEFAULT_PATCH_SIZE = 64
 
 
+
+def configure_cpu(threads: int | None = 1) -> bool:
+    """Process-wide torch settings for the CNN on CPU; every entry point that runs it
+    calls this first.
+
+    ``threads``: intra-op threads (several nodes or workers share a few cores; None
+    leaves torch's default). Subnormal floats are flushed to zero: training leaves
+    thousands of weights below 1.2e-38 (Adam shrinks the unused ones towards 0; 69 % of
+    a trained fc6 in one paper-size checkpoint), and x86 cores compute on such values
+    about a hundred times slower. The dense pass of that checkpoint took 449 ms instead
+    of 14 ms (``python -m mixadv_ros.learning.benchmark`` has the figure). Flushed
+    values change outputs by far less than float32's resolution. Returns whether the
+    CPU supports flushing (x86 with SSE3 does).
+    """
+    if threads is not None:
+        torch.set_num_threads(threads)
+    return bool(torch.set_flush_denormal(True))
+
 @dataclass(frozen=True)
 class GraspNetConfig:
     """Architecture of the grasp CNN.

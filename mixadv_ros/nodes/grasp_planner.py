@@ -43,7 +43,6 @@ from collections import OrderedDict, deque
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
@@ -57,6 +56,7 @@ from mixadv_ros.graph.params import check_finite, declare_settings, setting
 from mixadv_ros.graph.runtime import REFUSED, run_node
 from mixadv_ros.graph.stamps import EpisodeStampGate, StampVerdict
 from mixadv_ros.learning.checkpoints import CheckpointError, weights_from_bytes
+from mixadv_ros.learning.grasp_net import configure_cpu
 from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.learning.run import initial_net, weights_iteration
 from mixadv_ros.seeding import role_seeds
@@ -361,7 +361,7 @@ def _name(key: int) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros grasp_planner``."""
-    torch.set_num_threads(1)  # several nodes share a few cores
+    configure_cpu(1)  # several nodes share a few cores
     return run_node("grasp_planner", GraspPlannerNode, args, (*REFUSED, CheckpointError),
                     settings=PlannerConfig, summary=__doc__.split("\n\n")[0])
 

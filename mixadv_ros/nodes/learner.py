@@ -43,7 +43,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy.logging
-import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -63,6 +62,7 @@ from mixadv_ros.graph.transitions import (
 )
 from mixadv_ros.learning.algorithm import FORCE_RULES, LEARNER_KINDS, LearnerConfig, Transition
 from mixadv_ros.learning.checkpoints import CheckpointError
+from mixadv_ros.learning.grasp_net import configure_cpu
 from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig
 
 DEFAULT_CHECKPOINT = "~/.ros/mixadv_ros/learner.safetensors"
@@ -449,7 +449,7 @@ class LearnerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mixadv_ros learner``."""
-    torch.set_num_threads(1)  # several nodes share a few cores
+    configure_cpu(1)  # several nodes share a few cores
     lean_malloc()  # before rclpy's and the learning thread start
     return run_node("learner", LearnerNode, args, (*REFUSED, CheckpointError),
                     settings=LearnerNodeConfig, summary=__doc__.split("\n\n")[0])

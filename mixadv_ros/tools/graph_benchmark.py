@@ -200,8 +200,6 @@ def learner_settings(config: GraphBenchmarkConfig, checkpoint: Path, state: Path
 # ------------------------------------------------------------------------- in-process
 def run_in_process(config: GraphBenchmarkConfig, checkpoint: Path, state: Path) -> dict:
     """Episodes/s of ``train_iteration`` loops in this process (one thread)."""
-    import torch
-
     from mixadv_ros.cell.cell import RobotCell
     from mixadv_ros.cell.objects import resolve_object
     from mixadv_ros.cell.settings import load_cell_settings
@@ -209,10 +207,11 @@ def run_in_process(config: GraphBenchmarkConfig, checkpoint: Path, state: Path) 
     from mixadv_ros.learning.agents import make_agent
     from mixadv_ros.learning.algorithm import Learner
     from mixadv_ros.learning.checkpoints import load_checkpoint
+    from mixadv_ros.learning.grasp_net import configure_cpu
     from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
     from mixadv_ros.seeding import EpisodeStreams
 
-    torch.set_num_threads(1)  # as every node does
+    configure_cpu(1)  # as every node does
     cell_config, forces = load_cell_settings()
     cell = RobotCell(cell_config, render=True)
     net = load_checkpoint(checkpoint).build_net()

@@ -27,13 +27,13 @@ import logging
 import sys
 from pathlib import Path
 
-import torch
 import yaml
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader, ReaderError
 
 from mixadv_ros.graph.transitions import ASSEMBLER_TOPICS, split_topic
 from mixadv_ros.learning.checkpoints import CheckpointError
+from mixadv_ros.learning.grasp_net import configure_cpu
 from mixadv_ros.learning.run import LearnerStore, LearningRun
 from mixadv_ros.nodes.learner import LearnerNodeConfig
 from mixadv_ros.nodes.recorder import type_name
@@ -147,7 +147,7 @@ def config_from_args(args: argparse.Namespace) -> LearnerNodeConfig:
 def main(argv: list[str] | None = None) -> int:
     """``offline_learner``: 0 on success; 1, with one line on stderr, on bad input."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-    torch.set_num_threads(1)
+    configure_cpu(1)
     args = _parser().parse_args(argv)
     try:
         config = config_from_args(args)
