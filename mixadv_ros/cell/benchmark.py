@@ -9,6 +9,7 @@ its output.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -54,6 +55,26 @@ def episodes_per_second(render: bool, episodes: int, seed: int = 0) -> dict[str,
     return {"episodes": episodes, "seconds": seconds, "episodes_per_s": episodes / seconds,
             "lift_fraction": lifted / episodes, "lifted_episodes_per_s": 1.0 / lifted_s,
             "failed_episodes_per_s": 1.0 / failed_s}
+
+
+def map_skip_cost(obj: str = "bar", trials: int = 4) -> dict[str, object]:
+    """CPU s of one ground-truth map (the paper's 10 px grid, ``trials`` per point, one
+    worker) with the out-of-reach trials skipped (the default) against every trial
+    simulated; ``same`` says whether the two maps are equal."""
+    config = MapConfig(trials=trials, seed=0)
+    out: dict[str, object] = {"object": obj, "trials_per_point": trials}
+    maps = {}
+    for name, skip in (("skip", True), ("full", False)):
+        start = time.process_time()
+        maps[name] = compute_map(obj, ObjectPose(0.0, 0.0, 0.0, 0.0),
+                                 dataclasses.replace(config, skip_out_of_reach=skip),
+                                 workers=1, progress=False)
+        out[f"{name}_cpu_s"] = time.process_time() - start
+    out["skipped_trials"] = maps["skip"].skipped_trials
+    out["trials"] = maps["skip"].grid_scores.size * trials
+    out["speedup"] = out["full_cpu_s"] / out["skip_cpu_s"]
+    out["same"] = bool(np.array_equal(maps["skip"].grid_scores, maps["full"].grid_scores))
+    return out
 
 
 def label_cost(configurations: int = 12, trials: int = 6, obj: str = "bar",
@@ -113,6 +134,11 @@ def main(argv: list[str] | None = None) -> int:
              "trial in full, %.0f ms with the snapshot (%.2fx; same scores: %s)",
              r["full_ms"], r["snapshot_ms"], r["speedup"], r["same"])
     if not args.skip_map:
+        results["map.skip"] = r = map_skip_cost()
+        log.info("map.skip: %s map, 4 trials per point, one worker: %.1f CPU s with the "
+                 "%d of %d out-of-reach trials skipped, %.1f CPU s simulating all (%.2fx; "
+                 "same map: %s)", r["object"], r["skip_cpu_s"], r["skipped_trials"],
+                 r["trials"], r["full_cpu_s"], r["speedup"], r["same"])
         config = MapConfig()
         result = compute_map(args.map_object, ObjectPose(0.0, 0.0, 0.0, 0.0), config)
         grasps = len(result.grid_u) * len(result.grid_v) * config.trials
