@@ -12,7 +12,7 @@ export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 90 + 5 )))
 export MUJOCO_GL ?= egl
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv run cell-demo test lint bench map experiment pretrain study clean
+.PHONY: venv run cell-demo test lint bench bench-protocol map experiment pretrain study clean
 
 venv: $(STAMP)
 
@@ -45,6 +45,12 @@ bench: $(STAMP)  ## speed benchmarks (numbers go into the README); each figure f
 	@$(PY) -m mixadv_ros.learning.benchmark --out $(OUT)/bench
 	@echo "== reproduce: $(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench"
 	@$(PY) -m mixadv_ros.tools.graph_benchmark --out $(OUT)/bench
+	@echo "== the protocol's wall time is its own target (about 17 minutes): make bench-protocol"
+
+PROTOCOL_BENCH := $(PY) -m mixadv_ros.experiment.protocol --profile paper --seeds 0 --agent person --calibration config/experiment.yaml --workers 2 --out $(OUT)/bench/paper_seed0
+bench-protocol: $(STAMP)  ## the paper protocol, one seed, timed (the README's protocol row; report.md ends with time by phase)
+	@echo "== reproduce: $(PROTOCOL_BENCH)"
+	@start=$$(date +%s); $(PROTOCOL_BENCH) && echo "protocol, paper profile, one seed: $$(( $$(date +%s) - start )) s wall, time by phase in $(OUT)/bench/paper_seed0/report.md"
 
 experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or quick) [SEEDS="0 1 2"]
 	$(PY) -m mixadv_ros.experiment.protocol --profile $(or $(PROFILE),quick) --out $(OUT)/experiment_$(or $(PROFILE),quick) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(CALIBRATED),--calibration config/experiment.yaml)
