@@ -9,7 +9,11 @@ from mixadv_ros.cell.camera import GraspPose
 from mixadv_ros.cell.cell import ObjectPose, RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.robustness import score_grasp
-from mixadv_ros.experiment.episodes import configuration_robustness, lifting_object_grasps
+from mixadv_ros.experiment.episodes import (
+    configuration_robustness,
+    in_hand_robustness,
+    lifting_object_grasps,
+)
 
 POSE = ObjectPose(0.01, -0.01, 0.0, 0.3)
 
@@ -59,6 +63,29 @@ def test_configuration_robustness_equals_full_trials():
             assert fast == full, (obj, grasp)
     cell.close()
     judge.close()
+
+
+def test_in_hand_robustness_pushes_the_held_object_from_now_and_leaves_it_so():
+    cell = RobotCell(render=True)
+    grasp = _lifting_grasp(cell, "bar")
+    scale = 2.0
+    cell.reset("bar", pose=POSE)
+    cell.grasp(*grasp)
+    cell.perturb((0.0, 3.0))  # some history in the hand: the state it is scored from
+    before = cell.data.qpos.copy()
+    score = in_hand_robustness(cell, ForceRange(), scale, 6, 11)
+    np.testing.assert_array_equal(cell.data.qpos, before)  # left as it was
+    assert in_hand_robustness(cell, ForceRange(), scale, 6, 11) == score  # same forces
+    now, rng, scores = cell.snapshot(), np.random.default_rng(11), []
+    for _ in range(6):  # the same pushes by hand, each from this instant
+        direction, magnitude = ForceRange().sample(rng, scale)
+        scores.append(1.0 if cell.perturb(direction, magnitude).withstood else 0.5)
+        cell.restore(now)
+    assert score == np.mean(scores) and 0.5 <= score <= 1.0
+    cell.reset("bar", pose=POSE)
+    cell.grasp(5.0, 5.0, 0.0)  # misses: nothing held
+    assert in_hand_robustness(cell, ForceRange(), scale, 6, 11) == 0.0
+    cell.close()
 
 
 def test_restore_refuses_a_snapshot_of_another_object():

@@ -74,6 +74,28 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     return total / trials
 
 
+def in_hand_robustness(cell: RobotCell, forces: ForceRange, scale: float, trials: int,
+                       seed: int) -> float:
+    """Ground-truth robustness of the grasp as the cell holds it now, in the hand: the
+    paper's score (0.5 snatched, 1 held) averaged over ``trials`` random forces, each
+    applied from this very instant (``RobotCell.snapshot``, push, restore); 0 when
+    nothing is held. Unlike :func:`configuration_robustness` (a fresh grasp on the table
+    at the same object-relative configuration), it keeps what the hand's history left:
+    the object's tilt in the fingers, the contact state, the squeeze. The same seed gives
+    the same forces (common random numbers). The cell is left as it was."""
+    from mixadv_ros.cell.robustness import SCORE_FAILED, score_push
+
+    if cell.held_configuration() is None:
+        return SCORE_FAILED
+    now = cell.snapshot()
+    rng = np.random.default_rng(seed)
+    total = 0.0
+    for _ in range(trials):
+        total += score_push(cell, forces, rng, scale)
+        cell.restore(now)
+    return total / trials
+
+
 def lifting_object_grasps(cell: RobotCell, obj: str, pose, rng: np.random.Generator,
                           count: int, accept=None, max_tries: int | None = None
                           ) -> list[tuple[float, float, float]]:

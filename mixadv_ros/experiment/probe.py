@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import json
 import logging
 import math
 import time
@@ -34,7 +35,12 @@ import numpy as np
 from mixadv_ros.cell.cell import CellConfig, RobotCell, SimulationError, lifted_magnification
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.experiment.episodes import apply_force, configuration_robustness, in_hand_motion
+from mixadv_ros.experiment.episodes import (
+    apply_force,
+    configuration_robustness,
+    in_hand_motion,
+    in_hand_robustness,
+)
 from mixadv_ros.learning.agents import AGENT_KINDS, Intent, make_agent
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
@@ -406,6 +412,8 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
             row["robustness"] = configuration_robustness(
                 judge, obj, cell, cell.held_grasp_on_table(), forces, spec.force_scale,
                 label_trials, trial_seed)
+            row["in_hand"] = in_hand_robustness(cell, forces, spec.force_scale, label_trials,
+                                                trial_seed)
             for help_name in ("constant", "slide"):
                 cell.reset(obj, pose=pose)
                 cell.grasp(u, v, theta)
@@ -424,9 +432,12 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                     row[f"{help_name}_robustness"] = configuration_robustness(
                         judge, obj, cell, cell.held_grasp_on_table(), forces,
                         spec.force_scale, label_trials, trial_seed)
+                    row[f"{help_name}_in_hand"] = in_hand_robustness(
+                        cell, forces, spec.force_scale, label_trials, trial_seed)
                 else:
                     row[f"{help_name}_lever_arm_cm"] = float("nan")
                     row[f"{help_name}_robustness"] = 0.0  # snatched: no grasp left
+                    row[f"{help_name}_in_hand"] = 0.0
         except SimulationError:
             continue
         rows.append(row)
@@ -436,17 +447,24 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     for help_name in ("constant", "slide"):
         held = np.array([r[f"{help_name}_held"] for r in rows], bool)
         change = np.array([r[f"{help_name}_robustness"] - r["robustness"] for r in rows])
+        in_hand = np.array([r[f"{help_name}_in_hand"] - r["in_hand"] for r in rows])
         arm = np.array([r[f"{help_name}_lever_arm_cm"] - r["lever_arm_cm"] for r in rows])
         summary[help_name] = {
             "snatched": float(1 - held.mean()) if len(rows) else float("nan"),
             "lever_arm_change_cm": float(np.nanmean(arm[held])) if held.any() else float("nan"),
             "robustness_change": float(change.mean()) if len(rows) else float("nan"),
             "robustness_change_held": float(change[held].mean()) if held.any() else float("nan"),
+            "in_hand_change": float(in_hand.mean()) if len(rows) else float("nan"),
+            "in_hand_change_held": float(in_hand[held].mean()) if held.any() else float("nan"),
         }
     arms = np.array([r["lever_arm_cm"] for r in rows])
     robust = np.array([r["robustness"] for r in rows])
     summary["grasps"] = len(rows)
     summary["corr_lever_arm_robustness"] = _corr(arms, robust) if len(rows) > 2 else float("nan")
+    in_hand = np.array([r["in_hand"] for r in rows])
+    summary["corr_lever_arm_in_hand"] = _corr(arms, in_hand) if len(rows) > 2 else float("nan")
+    summary["in_hand_before"] = float(in_hand.mean()) if len(rows) else float("nan")
+    summary["robustness_before"] = float(robust.mean()) if len(rows) else float("nan")
     return {"rows": rows, "summary": summary}
 
 
@@ -480,13 +498,21 @@ def main(argv: list[str] | None = None) -> int:
         result = slide_probe(args.object, args.episodes, args.label_trials, args.seed)
         summary = result["summary"]
         print(f"{args.object}: {summary['grasps']} lifted grasps with a lever arm >= 2 cm; "
-              f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}")
+              f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}, "
+              f"(lever arm, in-hand robustness) {summary['corr_lever_arm_in_hand']:+.2f}; "
+              f"before the help: true robustness {summary['robustness_before']:.3f}, "
+              f"in hand {summary['in_hand_before']:.3f}")
         print("| help | snatched | lever arm change of held grasps (cm) | true robustness "
-              "change (all) | (held) |\n|---|---|---|---|---|")
+              "change (all) | (held) | in-hand robustness change (all) | (held) |\n"
+              "|---|---|---|---|---|---|---|")
         for name in ("constant", "slide"):
             h = summary[name]
             print(f"| {name} | {h['snatched']:.2f} | {h['lever_arm_change_cm']:+.2f} | "
-                  f"{h['robustness_change']:+.3f} | {h['robustness_change_held']:+.3f} |")
+                  f"{h['robustness_change']:+.3f} | {h['robustness_change_held']:+.3f} | "
+                  f"{h['in_hand_change']:+.3f} | {h['in_hand_change_held']:+.3f} |")
+        if args.out is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+            (args.out / f"slide_{args.object}.json").write_text(json.dumps(result, indent=2))
         return 0
     if args.weights is None:
         parser.error("--weights is required (except with --slide)")
