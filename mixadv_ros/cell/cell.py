@@ -615,8 +615,8 @@ class RobotCell:
         hand_root = model.body_rootid[model.jnt_bodyid[
             mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, HAND_JOINTS[0])]]
         geoms = np.flatnonzero(model.body_rootid[model.geom_bodyid] == hand_root)
-        step = 0.002  # m between the sampled points of the closing stroke
-        n = max(2, math.ceil(cell.finger_closed / step) + 1)
+        stroke_step = 0.002  # m between the sampled points of the closing stroke
+        n = max(2, math.ceil(cell.finger_closed / stroke_step) + 1)
         path = np.empty((len(geoms), n, 2))
         for k, fingers in enumerate(np.linspace(0.0, cell.finger_closed, n)):
             data.qpos[:] = model.qpos0
@@ -624,11 +624,12 @@ class RobotCell:
             data.qpos[cell.finger_qpos] = fingers
             mujoco.mj_kinematics(model, data)
             path[:, k] = data.geom_xpos[geoms, :2]
-            low, high = _world_boxes(model, data, geoms)
-        # Horizontal radius of each geom's box about its centre (any yaw of the hand).
-        corners = _box_corners(model, data, geoms) - data.geom_xpos[geoms][:, None, :]
-        radius = np.linalg.norm(corners[..., :2], axis=-1).max(axis=1) + model.geom_margin[geoms]
-        bottom = low[:, 2] - model.geom_margin[geoms]  # at the grasp height: its lowest
+        corners = _box_corners(model, data, geoms)  # the fingers closed, at the grasp height
+        # Horizontal radius of each geom's box about its centre (any yaw of the hand), and
+        # its lowest point (the fingers slide sideways: the same all along the stroke).
+        offsets = corners - data.geom_xpos[geoms][:, None, :]
+        radius = np.linalg.norm(offsets[..., :2], axis=-1).max(axis=1) + model.geom_margin[geoms]
+        bottom = corners[..., 2].min(axis=1) - model.geom_margin[geoms]
         spacing = float(np.abs(np.diff(path, axis=1)).max(initial=0.0)) * math.sqrt(2)
         sweep = _HandSweep(path, radius, bottom, spacing)
         self._sweeps[id(cell)] = sweep

@@ -59,19 +59,12 @@ def configuration_robustness(judge: RobotCell, obj: str, cell: RobotCell,
     its push: the same scores as simulating every trial in full, for about half the
     cost (``test_episodes.py`` checks it).
     """
-    from mixadv_ros.cell.robustness import SCORE_FAILED, score_push
+    from mixadv_ros.cell.robustness import SCORE_FAILED
 
-    rng = np.random.default_rng(seed)
     judge.reset(obj, pose=cell.initial_pose)
     if not judge.grasp(grasp.u, grasp.v, grasp.theta).pre_success:
         return SCORE_FAILED
-    lifted = judge.snapshot()
-    total = 0.0
-    for k in range(trials):
-        if k:
-            judge.restore(lifted)
-        total += score_push(judge, forces, rng, scale)
-    return total / trials
+    return _pushes_from(judge, judge.snapshot(), forces, scale, trials, seed)
 
 
 def in_hand_robustness(cell: RobotCell, forces: ForceRange, scale: float, trials: int,
@@ -83,16 +76,28 @@ def in_hand_robustness(cell: RobotCell, forces: ForceRange, scale: float, trials
     at the same object-relative configuration), it keeps what the hand's history left:
     the object's tilt in the fingers, the contact state, the squeeze. The same seed gives
     the same forces (common random numbers). The cell is left as it was."""
-    from mixadv_ros.cell.robustness import SCORE_FAILED, score_push
+    from mixadv_ros.cell.robustness import SCORE_FAILED
 
     if cell.held_configuration() is None:
         return SCORE_FAILED
     now = cell.snapshot()
+    score = _pushes_from(cell, now, forces, scale, trials, seed)
+    cell.restore(now)
+    return score
+
+
+def _pushes_from(cell: RobotCell, start, forces: ForceRange, scale: float, trials: int,
+                 seed: int) -> float:
+    """The mean score of ``trials`` random pushes (``robustness.score_push``, the forces
+    drawn from ``seed``), each from the snapshot ``start``; the cell is left after the
+    last push."""
+    from mixadv_ros.cell.robustness import score_push
+
     rng = np.random.default_rng(seed)
     total = 0.0
     for _ in range(trials):
+        cell.restore(start)
         total += score_push(cell, forces, rng, scale)
-        cell.restore(now)
     return total / trials
 
 
