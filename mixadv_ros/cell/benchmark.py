@@ -133,12 +133,13 @@ def main(argv: list[str] | None = None) -> int:
     log.info("label: one 6-trial ground-truth configuration (bar) %.0f ms CPU with every "
              "trial in full, %.0f ms with the snapshot (%.2fx; same scores: %s)",
              r["full_ms"], r["snapshot_ms"], r["speedup"], r["same"])
-    if not args.skip_map:
-        results["map.skip"] = r = map_skip_cost()
+    for obj in ("bar", "round_nut"):
+        results[f"map.skip.{obj}"] = r = map_skip_cost(obj)
         log.info("map.skip: %s map, 4 trials per point, one worker: %.1f CPU s with the "
                  "%d of %d out-of-reach trials skipped, %.1f CPU s simulating all (%.2fx; "
                  "same map: %s)", r["object"], r["skip_cpu_s"], r["skipped_trials"],
                  r["trials"], r["full_cpu_s"], r["speedup"], r["same"])
+    if not args.skip_map:
         config = MapConfig()
         result = compute_map(args.map_object, ObjectPose(0.0, 0.0, 0.0, 0.0), config)
         grasps = len(result.grid_u) * len(result.grid_v) * config.trials

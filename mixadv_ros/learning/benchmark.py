@@ -16,8 +16,10 @@
     python -m mixadv_ros.learning.benchmark --threads 1
     python -m mixadv_ros.learning.benchmark --agreement out/prior_bar.safetensors --object bar
 
-``--agreement CHECKPOINT`` instead compares the grasps that patch mode and sampled_dense
-choose with those weights on rendered states (same random numbers per state).
+``--subnormal CHECKPOINT`` instead times the dense pass and the planner on those
+weights with subnormals flushed and not. ``--agreement CHECKPOINT`` instead compares the
+grasps that patch mode and sampled_dense choose with those weights on rendered states
+(same random numbers per state).
 
 Ratios are the figures to compare across machines: absolute times move with the load.
 """
@@ -239,6 +241,40 @@ def run(threads: int, repeats: int) -> dict[str, object]:
     }
 
 
+def subnormal(checkpoint: Path, repeats: int) -> dict[str, float]:
+    """With the weights of ``checkpoint`` (trained ones hold subnormal values): how many
+    are subnormal, and the whole-image dense pass and the planner's decision
+    (``sampled_dense``) with subnormals flushed (``configure_cpu``) and not, medians in ms."""
+    from mixadv_ros.learning.checkpoints import load_checkpoint
+
+    torch.set_flush_denormal(False)  # loading must keep them as stored
+    net = load_checkpoint(checkpoint).build_net().eval()
+    tiny = torch.finfo(torch.float32).tiny
+    count = sum(int(((p != 0) & (p.abs() < tiny)).sum()) for p in net.parameters())
+    image = state_image()
+    policy = GraspPolicy(net, GraspPolicyConfig(exploration=ExplorationRule.OFF,
+                                                candidates=CandidateMode.SAMPLED_DENSE))
+    rng = np.random.default_rng(0)
+
+    def flushed(fn: Callable[[], object], flush: bool) -> Callable[[], object]:
+        def call() -> object:
+            torch.set_flush_denormal(flush)
+            try:
+                return fn()
+            finally:
+                torch.set_flush_denormal(True)
+        return call
+
+    times = _interleaved({
+        "dense_flushed": flushed(lambda: net.dense_scores(image), True),
+        "dense_not_flushed": flushed(lambda: net.dense_scores(image), False),
+        "planner_flushed": flushed(lambda: policy.act(image, rng), True),
+        "planner_not_flushed": flushed(lambda: policy.act(image, rng), False)}, repeats)
+    return {"subnormal_weights": count,
+            "weights": sum(p.numel() for p in net.parameters()),
+            **{name: value["median_ms"] for name, value in times.items()}}
+
+
 def agreement(checkpoint: Path, obj: str, states: int) -> dict[str, float]:
     """How the greedy grasps of ``sampled`` and ``sampled_dense`` differ on rendered
     states of ``obj`` (seeds 0 .. states-1, the same random numbers for both modes)."""
@@ -279,9 +315,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--agreement", type=Path, default=None, metavar="CHECKPOINT",
                         help="compare patch and sampled_dense choices with these weights")
     parser.add_argument("--object", default="bar", help="object of --agreement")
+    parser.add_argument("--subnormal", type=Path, default=None, metavar="CHECKPOINT",
+                        help="time the CNN on these (trained) weights, subnormals flushed "
+                             "and not")
     parser.add_argument("--states", type=int, default=30, help="states of --agreement")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.subnormal is not None:
+        configure_cpu(args.threads)
+        found = subnormal(args.subnormal, max(3, args.repeats // 3))
+        log.info("%s: %d of %d weights subnormal; dense pass flushed %.1f ms, not flushed "
+                 "%.1f ms; planner (sampled_dense) flushed %.1f ms, not flushed %.1f ms   "
+                 "[python -m mixadv_ros.learning.benchmark --subnormal %s]", args.subnormal,
+                 found["subnormal_weights"], found["weights"], found["dense_flushed"],
+                 found["dense_not_flushed"], found["planner_flushed"],
+                 found["planner_not_flushed"], args.subnormal)
+        return 0
     if args.agreement is not None:
         configure_cpu(args.threads)
         found = agreement(args.agreement, args.object, args.states)

@@ -66,12 +66,11 @@ def configure_cpu(threads: int | None = 1) -> bool:
 
     ``threads``: intra-op threads (several nodes or workers share a few cores; None
     leaves torch's default). Subnormal floats are flushed to zero: training leaves
-    thousands of weights below 1.2e-38 (Adam shrinks the unused ones towards 0; 69 % of
-    a trained fc6 in one paper-size checkpoint), and x86 cores compute on such values
-    about a hundred times slower. The dense pass of that checkpoint took 449 ms instead
-    of 14 ms (``python -m mixadv_ros.learning.benchmark`` has the figure). Flushed
-    values change outputs by far less than float32's resolution. Returns whether the
-    CPU supports flushing (x86 with SSE3 does).
+    tens of thousands of weights below 1.2e-38 (a paper-size checkpoint: 74,971 of
+    338,226), and this CPU computes on such values many times slower; its dense pass
+    took 438 ms instead of 20 ms (``python -m mixadv_ros.learning.benchmark --subnormal
+    CHECKPOINT``). Flushed values are far below float32's resolution of any output.
+    Returns whether the CPU supports flushing (x86 with SSE3 does).
     """
     if threads is not None:
         torch.set_num_threads(threads)
