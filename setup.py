@@ -10,7 +10,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={"mixadv_ros.cell": ["models/*.xml", "models/objects/*.xml"]},
+    package_data={"mixadv_ros.cell": ["models/*.xml", "models/objects/*.xml"],
+                  "mixadv_ros.graph": ["fastdds.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

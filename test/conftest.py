@@ -1,6 +1,7 @@
 """Test-wide environment and markers.
 
-Environment: DDS stays on loopback in a domain of this run's own, and MuJoCo renders
+Environment: DDS stays on loopback in domains of this run's own (one per test module,
+and one per test where a module asks for ``own_domain``), and MuJoCo renders
 headless. Set before anything imports rclpy or mujoco.
 
 Markers, assigned here from what a test uses (its own code, the fixtures it requests
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import itertools
 import os
 import random
 import sys
@@ -29,6 +31,10 @@ from pathlib import Path
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(5, 95)))
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from mixadv_ros.graph.transport import use_transport_profile  # noqa: E402
+
+use_transport_profile()  # the nodes' heartbeats (0.1 s) for this process's nodes too
 
 import pytest  # noqa: E402
 
@@ -190,6 +196,38 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 def _excluded(config: pytest.Config) -> set[str]:
     expression = config.getoption("markexpr") or ""
     return {kind for kind in ("ros", "slow") if f"not {kind}" in expression}
+
+
+#: ROS domains of this run: ids in 5..101 (above 101 a domain's ports reach Linux's
+#: ephemeral range), counted on from the run's own ``ROS_DOMAIN_ID``.
+_DOMAIN_IDS = range(5, 102)
+_DOMAINS = itertools.count(_DOMAIN_IDS.index(int(os.environ["ROS_DOMAIN_ID"]))
+                           if int(os.environ["ROS_DOMAIN_ID"]) in _DOMAIN_IDS else 0)
+
+
+def _use_next_domain() -> str:
+    """Move this process (and the nodes it starts from now on) to the next domain."""
+    previous = os.environ["ROS_DOMAIN_ID"]
+    os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN_IDS[next(_DOMAINS) % len(_DOMAIN_IDS)])
+    return previous
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _module_domain():
+    """Each test module in a ROS domain of its own: a participant that an earlier module
+    left behind (a node killed with SIGKILL stays in the others' discovery until its
+    lease runs out, and keeps its matched readers and writers) never meets this one's."""
+    previous = _use_next_domain()
+    yield
+    os.environ["ROS_DOMAIN_ID"] = previous
+
+
+@pytest.fixture
+def own_domain():
+    """A domain for this test alone (for the tests of a module that kill nodes)."""
+    previous = _use_next_domain()
+    yield
+    os.environ["ROS_DOMAIN_ID"] = previous
 
 
 @pytest.fixture(autouse=True)

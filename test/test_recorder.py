@@ -15,6 +15,7 @@ from ros_harness import ROOT, launch, node_env, spin_until, stop
 from ros_harness import test_node as driver_node
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 from synthetic_episodes import (
@@ -36,6 +37,7 @@ from mixadv_ros.tools.offline import train_from_bag
 
 M = 3
 EPISODES = 2 * M
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 MATCHED = re.compile(r"\]: (/\S+): (\d+) publisher\(s\) matched")
 
 
@@ -106,10 +108,11 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
             # (test_recorder_durability.py); here the committed bag is read until every
             # reliable message sent (the latched camera model too, without which nothing
             # is learned offline) has arrived, and only then is the recorder stopped.
-            wanted = {**sent, contract.WEIGHTS: 3}
-            assert spin_until(executor, lambda: all(
-                _committed(bag).get(t, 0) >= n for t, n in wanted.items()), 30.0), (
-                wanted, _committed(bag))
+            # /weights is latched with a depth of 1: a reliable writer keeps only its
+            # newest sample, so iteration 1 may be replaced before it reaches the
+            # recorder. What the QoS promises is the newest: iteration 2.
+            assert spin_until(executor, lambda: not _short(bag, sent) and _last_iteration(
+                bag) == 2, 30.0), (_short(bag, sent), _last_iteration(bag))
         stop(recorder)
         assert recorder.returncode == 0
     finally:
@@ -135,7 +138,7 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
     assert counts["/cell0/grasp_command"] == EPISODES, counts
     assert counts["/cell0/camera/image_raw"] >= 1  # best effort: most frames
     assert counts["/cell0/cmd_vel"] == 1 and counts["/cell0/teleop/wrench"] == 1
-    assert counts["/weights"] >= 3  # iterations 0, 1, 2
+    assert counts["/weights"] >= 1  # the newest, iteration 2 (and most often 0 and 1)
 
     transitions = [e.transition(i) for i, e in enumerate(episodes)]
     reference = reference_learner(config, transitions)
@@ -168,6 +171,29 @@ def _committed(bag: Path) -> dict[str, int]:
                                    "ON t.id = m.topic_id GROUP BY t.name").fetchall())
     except sqlite3.OperationalError:  # not created yet, or locked by a commit
         return {}
+
+
+def _short(bag: Path, sent: Counter[str]) -> dict[str, tuple[int, int]]:
+    """The topics of which the bag has committed fewer messages than were sent:
+    topic -> (sent, committed)."""
+    committed = _committed(bag)
+    return {t: (n, committed.get(t, 0)) for t, n in sent.items() if committed.get(t, 0) < n}
+
+
+def _last_iteration(bag: Path) -> int | None:
+    """The iteration of the newest /weights message the bag has committed."""
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{bag / 'bag.db3'}?mode=ro",
+                                                uri=True, timeout=1.0)) as db:
+            row = db.execute("SELECT m.data FROM messages m JOIN topics t ON t.id = "
+                             "m.topic_id WHERE t.name = ? ORDER BY m.timestamp DESC LIMIT 1",
+                             (contract.WEIGHTS,)).fetchone()
+    except sqlite3.OperationalError:
+        return None
+    if row is None:
+        return None
+    msg = TYPESTORE.deserialize_cdr(bytes(row[0]), "std_msgs/msg/UInt8MultiArray")
+    return weights_iteration(bytes(msg.data))
 
 
 def _matched(log: Path) -> set[str]:

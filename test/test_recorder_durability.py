@@ -24,6 +24,10 @@ from synthetic_episodes import EpisodeDriver, SyntheticEpisode, make_episodes
 from mixadv_ros.graph.transitions import cell_topic
 from mixadv_ros.tools.reindex import reindex
 
+# Each test in a domain of its own: a recorder killed by one test stays, with its
+# matched readers, in the discovery of the next until its lease runs out.
+pytestmark = pytest.mark.usefixtures("own_domain")
+
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 KILL_AFTER = 6.0  # s of publishing before the SIGKILL
 EPISODE_PERIOD = 0.1  # s between two published episodes
@@ -48,6 +52,28 @@ def _complete_episodes(rows, episodes: list[SyntheticEpisode]) -> set[int]:
     for topic, msgtype, data in rows:
         seen[_key(msgtype, data)][topic] += 1
     return {e.key for e in episodes if seen.get(e.key) == _expected(e)}
+
+
+def _losses(rows, episodes: list[SyntheticEpisode], sent: list[tuple[float, int]]) -> str:
+    """What a failed kill test lost, to tell a stall of one topic (a reliable reader
+    waits for a lost sample's repair) from a stall of the recorder (every topic): the
+    first incomplete episode, what it lacks, and each topic's last episode on disk."""
+    seen: dict[int, Counter] = defaultdict(Counter)
+    for topic, msgtype, data in rows:
+        seen[_key(msgtype, data)][topic] += 1
+    by_key = {e.key: e for e in episodes}
+    when = dict((key, elapsed) for elapsed, key in sent)
+    last = {topic: max(when.get(key, -1.0) for key, c in seen.items() if c[topic])
+            for topic in {t for c in seen.values() for t in c}}
+    lines = [f"{topic}: last episode on disk sent at {t:.2f} s" for topic, t in sorted(
+        last.items())]
+    for elapsed, key in sent:
+        lacking = _expected(by_key[key]) - seen.get(key, Counter())
+        if lacking:
+            lines.insert(0, f"first incomplete episode sent at {elapsed:.2f} s lacks "
+                            f"{dict(lacking)}")
+            break
+    return "\n".join(lines)
 
 
 def _rosbags_rows(bag: Path):
@@ -113,8 +139,10 @@ def test_a_killed_recorder_keeps_all_but_about_the_last_second(tmp_path, storage
         copy = tmp_path / "copy"
         shutil.copytree(bag, copy)
         (db3,) = copy.glob("*.db3")
-        complete = _complete_episodes(_sqlite_rows(db3), episodes)
-        assert kept_seconds(complete) >= KILL_AFTER - TARGET_LOSS, (len(complete), len(sent))
+        rows = _sqlite_rows(db3)
+        complete = _complete_episodes(rows, episodes)
+        assert kept_seconds(complete) >= KILL_AFTER - TARGET_LOSS, (
+            len(complete), len(sent), _losses(rows, episodes, sent))
 
     result = reindex(bag)
     assert (bag / "metadata.yaml").is_file()
@@ -122,11 +150,13 @@ def test_a_killed_recorder_keeps_all_but_about_the_last_second(tmp_path, storage
     # journal to roll back only if the kill fell inside a transaction (not between a
     # commit and the next write).
     assert result.repairs or storage == "sqlite3"
-    complete = _complete_episodes(_rosbags_rows(bag), episodes)
+    rows = _rosbags_rows(bag)
+    complete = _complete_episodes(rows, episodes)
     kept = kept_seconds(complete)
     print(f"{storage}: {len(complete)} of {len(sent)} episodes complete; the first "
           f"{kept:.2f} s of {KILL_AFTER:g} s kept")  # shown with pytest -s
-    assert kept >= KILL_AFTER - TARGET_LOSS, (kept, len(complete), len(sent))
+    assert kept >= KILL_AFTER - TARGET_LOSS, (kept, len(complete), len(sent),
+                                              _losses(rows, episodes, sent))
     with Reader(bag) as reader:  # the metadata agrees with the storage
         state = cell_topic("/cell0", "episode/state")
         (connection,) = [c for c in reader.connections if c.topic == state]

@@ -22,6 +22,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from mixadv_ros.graph.params import describe_settings
+from mixadv_ros.graph.transport import use_transport_profile
 
 # What a node's constructor raises for a refused setting or a file that does not load.
 REFUSED = (InvalidParameterValueException, ParameterException, NameValidationException,
@@ -61,6 +62,7 @@ def run_node(name: str, make_node: Callable[[], Node], args: list[str] | None = 
     if wants_help(args):
         print(node_help(name, settings, summary))
         return 0
+    use_transport_profile()  # before rclpy.init: Fast DDS reads it with the first node
     rclpy.init(args=args)
     log = rclpy.logging.get_logger(name)
     node = None

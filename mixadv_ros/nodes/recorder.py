@@ -6,7 +6,9 @@ subscriptions) and written unchanged, stamped with their receive time (strictly
 increasing, so the bag's order is the order of arrival). Each topic's QoS, as the
 contract defines it, is stored as its offered QoS profile, so a replay republishes
 latched topics latched. ``cmd_vel`` (``Twist`` or ``TwistStamped``) is recorded with
-the type its publisher offers, once one is discovered.
+the type its publisher offers, once one is discovered. A latched topic (``/weights``,
+depth 1) keeps only its newest message in the writer: weights published faster than
+they reach the recorder are recorded as the newest only.
 
 What survives a stop:
 

@@ -93,6 +93,7 @@ class GraphMonitor:
         from std_msgs.msg import Header, UInt8MultiArray, UInt32
 
         from mixadv_ros.graph import contract
+        from mixadv_ros.graph.transport import use_transport_profile
 
         self.cells = tuple(cells)
         self.diagnostics: dict[str, dict[str, str]] = {}
@@ -107,6 +108,7 @@ class GraphMonitor:
         self.terminals: list[Terminal] = []
         self.swap_rx: dict[tuple[str, int], int] = {}  # (cell, iteration): received
 
+        use_transport_profile()  # the graph's heartbeats (graph.transport), for its acks
         self.context = Context()
         if domain_id is None:
             rclpy.init(context=self.context)

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mixadv_ros
+from mixadv_ros.graph.transport import use_transport_profile
 
 PACKAGE_ROOT = Path(mixadv_ros.__file__).resolve().parents[1]  # holds mixadv_ros/
 MIN_DOMAIN_ID, MAX_DOMAIN_ID = 5, 95  # a domain of our own: never 0, the default
@@ -74,6 +75,7 @@ def node_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str,
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("MUJOCO_GL", "egl")
     env["PYTHONUNBUFFERED"] = "1"
+    use_transport_profile(env)  # heartbeats every 0.1 s (graph.transport)
     # glibc malloc: at most 2 heap arenas per process (the executor's and the DDS threads
     # would get one each, every one keeping its freed images), big blocks mapped apart
     # and returned when freed; a setting of the caller's own is kept.
