@@ -29,9 +29,12 @@ def _force(intent, true_label, snatched=False, episode=0) -> Transition:
                       None if snatched else GRASP, snatched, true_label, intent)
 
 
-def _learner(rule: str, kind: str = "mixed") -> Learner:
+def _learner(rule: str, kind: str = "mixed", share: float | None = None) -> Learner:
     torch.manual_seed(0)
-    config = LearnerConfig(kind=kind, unclassified_iterations=0, force_rule=rule, seed=0)
+    if rule == "random_keep" and share is None:
+        share = 0.5
+    config = LearnerConfig(kind=kind, unclassified_iterations=0, force_rule=rule, seed=0,
+                           random_keep_share=share)
     return Learner(GraspNet(NET), config, falling)
 
 
@@ -57,7 +60,8 @@ def test_true_change_oracle_follows_the_true_label_not_the_vote():
     assert [d.recorded for d in decisions] == [False, True, False]
 
 
-@pytest.mark.parametrize("rule", ["vote", "intent_oracle", "true_change_oracle"])
+@pytest.mark.parametrize("rule", ["vote", "intent_oracle", "true_change_oracle",
+                                  "random_keep"])
 def test_snatched_forces_are_adversarial_under_every_rule(rule):
     learner = _learner(rule)
     decision = learner.observe(_force(Intent.COLLABORATIVE, ForceLabel.COLLABORATIVE, True))
@@ -86,3 +90,31 @@ def test_fork_keeps_the_rule():
     child = _learner("intent_oracle").fork("baseline")
     assert child.config.force_rule == "intent_oracle"
     assert dataclasses.replace(child.config, kind="mixed").force_rule == "intent_oracle"
+
+
+def test_random_keep_keeps_its_share_of_survived_forces_whatever_they_did():
+    learner = _learner("random_keep", share=0.3)
+    decisions = [learner.observe(_force(Intent.COLLABORATIVE, ForceLabel.COLLABORATIVE,
+                                        episode=k)) for k in range(400)]
+    kept = np.array([d.recorded for d in decisions])
+    assert all(d.rule == "random_keep" for d in decisions)
+    assert all((d.label is ForceLabel.ADVERSARIAL) == d.recorded for d in decisions)
+    assert 0.24 < kept.mean() < 0.36  # 400 draws at 0.3: sd 0.023
+    # A draw depends on the seed and the episode, not on the order or on the vote.
+    again = _learner("random_keep", share=0.3)
+    order = list(range(400))[::-1]
+    replay = {k: again.observe(_force(Intent.ADVERSARIAL, ForceLabel.ADVERSARIAL,
+                                      episode=k)).recorded for k in order}
+    assert [replay[k] for k in range(400)] == kept.tolist()
+    assert not any(_learner("random_keep", share=0.0).observe(
+        _force(Intent.ADVERSARIAL, ForceLabel.ADVERSARIAL, episode=k)).recorded
+        for k in range(20))
+
+
+def test_random_keep_needs_its_share_and_only_it():
+    with pytest.raises(ValueError, match="random_keep_share"):
+        LearnerConfig(force_rule="random_keep")
+    with pytest.raises(ValueError, match="random_keep_share"):
+        LearnerConfig(random_keep_share=0.5)
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        LearnerConfig(force_rule="random_keep", random_keep_share=1.5)

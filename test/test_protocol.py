@@ -47,10 +47,10 @@ def _numbers(run):
 
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
+    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random")
     config = dataclasses.replace(TINY, seeds=(0, 1), test_force_scales=(("bar", 2.5),),
-                                 learners=("mixed", "baseline", "mixed_intent", "mixed_truth"))
+                                 learners=kinds, random_keep_shares=(("bar", 0.4),))
     run = run_object("bar", config, tmp_path)
-    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth")
     assert {(b.learner, b.seed) for b in run.branches} == {(k, s) for k in kinds for s in (0, 1)}
     assert {(p.seed, t.test) for p in run.priors for t in p.tests} == {
         (s, n) for s in (0, 1) for n in (1, 2)}
@@ -114,6 +114,13 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
         Setting("x", "person", 0.5, ("bar",), ("mixed",), ablation_objects=("bottle",))
     assert variant_name(LearnerConfig(kind="mixed", force_rule="intent_oracle")) == "mixed_intent"
     assert variant_name(LearnerConfig(kind="baseline")) == "baseline"
+    assert variant_name(LearnerConfig(force_rule="random_keep", random_keep_share=0.3)
+                        ) == "mixed_random"
+    with pytest.raises(ValueError, match="random_keep_share for"):
+        ExperimentConfig(objects=("bar", "bottle"), learners=("mixed_random",),
+                         random_keep_shares=(("bar", 0.3),))
+    with pytest.raises(ValueError, match="random_keep_share"):
+        ExperimentConfig(random_keep_shares=(("bar", 2.0),))
     path = tmp_path / "experiment.yaml"
     path.write_text("test_force_scale:\n  bar: 2.5\n  bottle: 3\n")
     assert load_test_force_scales(path) == (("bar", 2.5), ("bottle", 3.0))

@@ -63,6 +63,10 @@ LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
     "baseline": ("baseline", "vote"),
     "mixed_intent": ("mixed", "intent_oracle"),
     "mixed_truth": ("mixed", "true_change_oracle"),
+    # A control: keeps a random share of the forces the object survived (per object,
+    # ExperimentConfig.random_keep_shares), to tell how many forces the vote keeps from
+    # which ones it keeps.
+    "mixed_random": ("mixed", "random_keep"),
 }
 
 #: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
@@ -110,6 +114,9 @@ class ExperimentConfig:
     # named is tested at its own force_scale (the training forces' scale).
     test_force_scales: tuple[tuple[str, float], ...] = ()
     test_prior: bool = True  # also test the R^R prior on the same tests
+    # The "mixed_random" learner's share of kept forces per object ((name, share) pairs;
+    # every object must have one when that learner runs).
+    random_keep_shares: tuple[tuple[str, float], ...] = ()
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
@@ -137,6 +144,12 @@ class ExperimentConfig:
         LearnerConfig(update_precision=self.update_precision)  # refuses an unknown one
         if "mixed_truth" in self.learners and self.label_trials < 1:
             raise ValueError("learner 'mixed_truth' needs ground-truth labels: label_trials >= 1")
+        shares = dict(self.random_keep_shares)
+        for _name, share in self.random_keep_shares:
+            LearnerConfig(force_rule="random_keep", random_keep_share=share)  # in [0, 1]
+        missing = [o for o in self.objects if o not in shares]
+        if "mixed_random" in self.learners and missing:
+            raise ValueError(f"learner 'mixed_random' needs a random_keep_share for {missing}")
 
     @property
     def run_seeds(self) -> tuple[int, ...]:
@@ -580,7 +593,9 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     cell, judge = _cells()
     kind, rule = LEARNER_VARIANTS[variant]
     branch = stage.learner.fork(kind)
-    branch.config = dataclasses.replace(branch.config, force_rule=rule)
+    branch.config = dataclasses.replace(
+        branch.config, force_rule=rule,
+        random_keep_share=dict(config.random_keep_shares)[obj] if rule == "random_keep" else None)
     policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
@@ -862,6 +877,9 @@ def main(argv: list[str] | None = None) -> int:
                              "sampled = the paper's patch-by-patch policy)")
     parser.add_argument("--update-precision", choices=("float32", "bfloat16"), default=None,
                         help="arithmetic of the CNN updates (default: the profile's)")
+    parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
+                        help="learner mixed_random: the share of survived forces it keeps "
+                             "at random, per object (e.g. bottle=0.354)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -876,6 +894,14 @@ def main(argv: list[str] | None = None) -> int:
                if v is not None}
     if args.calibration is not None:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
+    if args.random_keep_shares:
+        try:
+            changes["random_keep_shares"] = tuple(
+                (name, float(share)) for name, share in
+                (item.split("=", 1) for item in args.random_keep_shares))
+        except ValueError:
+            parser.error(f"--random-keep-shares takes OBJ=SHARE items, got "
+                         f"{args.random_keep_shares}")
     config = dataclasses.replace(config, **changes)
     run_experiment(config, args.out, args.workers)
     log.info("report -> %s", args.out / "report.md")

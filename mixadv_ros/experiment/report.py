@@ -33,6 +33,7 @@ from mixadv_ros.experiment.stats import (
     MEASURES,
     MIXED,
     MIXED_INTENT,
+    MIXED_RANDOM,
     MIXED_TRUTH,
     OBJECT_ORDER,
     PRIOR,
@@ -55,6 +56,7 @@ logger = logging.getLogger(__name__)
 # The paper's colours: blue with force classification, red without (Figs. 5, 6).
 LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
                                    MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
+                                   MIXED_RANDOM: "tab:olive",
                                    PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}

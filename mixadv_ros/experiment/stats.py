@@ -19,7 +19,8 @@ and the analyses the paper reports on them:
 Learners are named ``"mixed"`` (Algorithm 1, with force classification by the vote) and
 ``"baseline"`` (every force treated as adversarial, as in the previous work [4]); the
 oracle ablations ``"mixed_intent"`` (the agent's intent replaces the vote) and
-``"mixed_truth"`` (the true change of robustness replaces it), and ``"prior"`` (the R^R
+``"mixed_truth"`` (the true change of robustness replaces it), the control
+``"mixed_random"`` (a random share of the forces is kept), and ``"prior"`` (the R^R
 initialisation, tested without training) may appear beside them. Every comparison is a
 pair of learners, by default (mixed, baseline).
 Degenerate data (no variance, no residual degrees of freedom) gives NaN statistics with
@@ -47,17 +48,20 @@ MIXED = "mixed"
 BASELINE = "baseline"
 MIXED_INTENT = "mixed_intent"
 MIXED_TRUTH = "mixed_truth"
+MIXED_RANDOM = "mixed_random"
 PRIOR = "prior"
 # The paper's comparison: with and without force classification.
 LEARNERS: tuple[str, ...] = (MIXED, BASELINE)
 # Every learner a result may name, in report order.
-KNOWN_LEARNERS: tuple[str, ...] = (MIXED, BASELINE, MIXED_INTENT, MIXED_TRUTH, PRIOR)
+KNOWN_LEARNERS: tuple[str, ...] = (MIXED, BASELINE, MIXED_INTENT, MIXED_TRUTH, MIXED_RANDOM,
+                                   PRIOR)
 # The paper's words for the two learners, as in its table captions, and the ablations'.
 LEARNER_TITLES: dict[str, str] = {
     MIXED: "with force classification",
     BASELINE: "without force classification",
     MIXED_INTENT: "agent's intent instead of the vote",
     MIXED_TRUTH: "true change of robustness instead of the vote",
+    MIXED_RANDOM: "a random share of forces instead of the vote",
     PRIOR: "R^R prior, untrained",
 }
 

@@ -39,7 +39,10 @@ from mixadv_ros.learning.rewards import Reward, reward_to_target, robot_reward
 log = logging.getLogger(__name__)
 
 LEARNER_KINDS = ("mixed", "baseline")
-FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle")
+FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle", "random_keep")
+#: The stream of the "random_keep" rule's draws: (seed, this, episode) seeds each one, so
+#: a draw depends on the episode alone, not on what the vote consumed before it.
+RANDOM_KEEP_STREAM = 1_726
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,8 @@ class Decision:
     reward: Reward | None  # None when ignored
     recorded: bool
     rule: str | None = None  # which rule gave the label: "snatched", "baseline",
-    # "unclassified" (prior phase), "vote", "intent_oracle", "true_change_oracle"
+    # "unclassified" (prior phase), "vote", "intent_oracle", "true_change_oracle",
+    # "random_keep"
 
 
 @dataclass(frozen=True)
@@ -124,8 +128,12 @@ class LearnerConfig:
     # Which rule labels a force the object survived (snatched forces are adversarial by
     # rule in every variant): "vote" (Algorithm 1's vote with the vote_* options),
     # "intent_oracle" (collaborative iff the agent meant to help), "true_change_oracle"
-    # (collaborative iff the true robustness did not go down, Transition.true_label).
+    # (collaborative iff the true robustness did not go down, Transition.true_label),
+    # "random_keep" (a control, not a classifier: adversarial with probability
+    # random_keep_share, whatever the force did; tells the share of forces the vote keeps
+    # from which forces it keeps).
     force_rule: str = "vote"
+    random_keep_share: float | None = None  # the "random_keep" rule's share, in [0, 1]
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
     # Arithmetic of the training steps (UPDATE_PRECISIONS): "float32", the arithmetic of
@@ -147,6 +155,13 @@ class LearnerConfig:
             raise ValueError(f"vote_min_gain must be None or >= 0, got {self.vote_min_gain}")
         if self.force_rule not in FORCE_RULES:
             raise ValueError(f"unknown force_rule {self.force_rule!r}: expected {FORCE_RULES}")
+        share = self.random_keep_share
+        if (self.force_rule == "random_keep") != (share is not None):
+            raise ValueError("LearnerConfig: random_keep_share goes with force_rule "
+                             f"'random_keep' (and only with it), got {share!r} with "
+                             f"{self.force_rule!r}")
+        if share is not None and not (isinstance(share, (int, float)) and 0 <= share <= 1):
+            raise ValueError(f"random_keep_share must be in [0, 1], got {share!r}")
         if self.vote_rescale is not None and not (np.isfinite(self.vote_rescale)
                                                   and self.vote_rescale > 0):
             raise ValueError(f"vote_rescale must be None or > 0, got {self.vote_rescale}")
@@ -308,6 +323,10 @@ class Learner:
                 raise ValueError(f"episode {t.episode}: force_rule 'true_change_oracle' "
                                  "needs Transition.true_label (label_trials > 0)")
             return t.true_label, rule
+        if rule == "random_keep":
+            draw = np.random.default_rng([self.config.seed, RANDOM_KEEP_STREAM, t.episode])
+            kept = draw.random() < self.config.random_keep_share
+            return (ForceLabel.ADVERSARIAL if kept else ForceLabel.COLLABORATIVE), rule
         return classification.label, rule
 
     def observe(self, t: Transition) -> Decision:
