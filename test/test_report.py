@@ -254,3 +254,43 @@ def test_paper_constant_holds_the_papers_numbers():
     for table in (PAPER.robust_rate, PAPER.post_success, PAPER.classification):
         assert list(table) == list(OBJECT_ORDER)
     assert not any(math.isnan(v) for v in PAPER.pre_success_pct.values())
+
+
+def test_runs_on_the_same_seeds_combine_into_one_report_and_disagreeing_ones_are_refused(
+        tmp_path):
+    import dataclasses
+
+    from mixadv_ros.experiment.report import (
+        combine_runs,
+        main,
+        write_classification_csv,
+        write_results_csv,
+    )
+    from mixadv_ros.experiment.stats import MIXED_RANDOM, PRIOR
+
+    results, records = make_results(), make_records()
+    prior = [dataclasses.replace(r, learner=PRIOR) for r in results if r.learner == MIXED]
+    control = [dataclasses.replace(r, learner=MIXED_RANDOM) for r in results
+               if r.learner == BASELINE]
+    first, second = tmp_path / "oracles", tmp_path / "control"
+    write_report(first, results + prior, records)
+    second.mkdir()
+    write_results_csv(second / "results.csv", control + prior)  # the prior re-tested
+    write_classification_csv(second / "classification.csv",
+                             [dataclasses.replace(r, learner=MIXED_RANDOM) for r in records])
+    files = combine_runs([first, second], tmp_path / "both")
+    combined = read_results_csv(files.results_csv)
+    assert sorted(map(dataclasses.astuple, combined)) == sorted(
+        map(dataclasses.astuple, results + prior + control))  # the prior once
+    assert len(read_classification_csv(files.classification_csv)) == 2 * len(records)
+    markdown = files.report_md.read_text(encoding="utf-8")
+    assert "mixed_random" in markdown and "Combined from" in markdown
+    # A shared test that differs: not the same seeds or code.
+    changed = [dataclasses.replace(prior[0], post_success=prior[0].post_success - 1),
+               *prior[1:]]
+    write_results_csv(second / "results.csv", control + changed)
+    with pytest.raises(ValueError, match="differs"):
+        combine_runs([first, second], tmp_path / "refused")
+    with pytest.raises(SystemExit) as stopped:
+        main([str(first), str(second), "--out", str(tmp_path / "cli")])
+    assert stopped.value.code == 1

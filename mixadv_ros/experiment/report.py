@@ -809,3 +809,66 @@ def write_report(
     )
     logger.info("wrote the evaluation report to %s", out)
     return files
+
+
+# ----------------------------------------------------------------------- combined runs
+
+def combine_runs(run_dirs: Sequence[Path | str], out_dir: Path | str,
+                 extra: Sequence[str] = ()) -> ReportFiles:
+    """One report of several protocol runs on the same seeds (e.g. the oracle ablations
+    and a control run later): their ``results.csv`` and ``classification.csv[.gz]``
+    together. A test that two runs both hold (the prior, re-tested by every run) must be
+    the same in both — else the runs are not comparable and this raises — and is kept
+    once.
+
+    Raises
+    ------
+    ValueError
+        If a run lacks ``results.csv``, or two runs disagree on a shared test.
+    """
+    results: dict[tuple, TestResult] = {}
+    records: list[ForceRecord] = []
+    trained: set[tuple[str, str, int]] = set()  # (object, learner, seed) with forces
+    for run in map(Path, run_dirs):
+        if not (run / "results.csv").is_file():
+            raise ValueError(f"{run}: no results.csv")
+        for result in read_results_csv(run / "results.csv"):
+            key = (result.object, result.learner, result.seed, result.test)
+            if key in results and results[key] != result:
+                raise ValueError(f"{run}: test {key} differs from the same test of an "
+                                 f"earlier run ({results[key]} vs {result}): not the same "
+                                 "seeds and code")
+            results[key] = result
+        csvs = [p for p in (run / "classification.csv", run / "classification.csv.gz")
+                if p.is_file()]
+        forces = read_classification_csv(csvs[0]) if csvs else []
+        # A learner that two runs both trained keeps the forces of the first.
+        records += [r for r in forces if (r.object, r.learner, r.seed) not in trained]
+        trained |= {(r.object, r.learner, r.seed) for r in forces}
+    lines = [f"Combined from {', '.join(str(r) for r in run_dirs)} "
+             f"(`python -m mixadv_ros.experiment.report`).", *extra]
+    seeds = sorted({r.seed for r in results.values()})
+    return write_report(out_dir, list(results.values()), records,
+                        seeds={"training": ",".join(map(str, seeds))}, extra=lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mixadv_ros.experiment.report RUN_DIR... --out DIR``: one report of
+    several protocol runs on the same seeds."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=main.__doc__.split("\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="protocol output folders")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        files = combine_runs(args.runs, args.out)
+    except ValueError as error:
+        parser.exit(1, f"report: {error}\n")
+    print(f"wrote {files.report_md}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
