@@ -294,3 +294,15 @@ def test_runs_on_the_same_seeds_combine_into_one_report_and_disagreeing_ones_are
     with pytest.raises(SystemExit) as stopped:
         main([str(first), str(second), "--out", str(tmp_path / "cli")])
     assert stopped.value.code == 1
+
+
+def test_the_kept_table_says_what_share_of_held_forces_each_rule_kept(report):
+    _, _, _, markdown = report
+    rows = {(r["object"], r["learner"]): r
+            for r in table_after(markdown, "### Held forces: what each rule keeps")}
+    # make_records: the bottle's 39 held forces, 16 labelled adversarial; the baseline
+    # keeps every force and has no row.
+    bottle = rows[("bottle", "mixed")]
+    assert bottle["held forces"] == "39" and bottle["kept"] == "0.410"
+    assert bottle["robustness (kept)"] == "0.600" and bottle["displacement px (kept)"] == "2.00"
+    assert not any(learner == "baseline" for _, learner in rows)

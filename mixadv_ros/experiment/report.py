@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from mixadv_ros.experiment.stats import (
+    ADVERSARIAL,
     ALL_OBJECTS,
     BASELINE,
     FORCE_LABELS,
@@ -336,6 +337,42 @@ def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
     ]
 
 
+def _kept_table(records: Sequence[ForceRecord]) -> list[str]:
+    """Per object and learner with a rule (the vote, an oracle, the random control): the
+    share of held forces it kept (labelled adversarial: a +1 target for the grasp) and
+    what the kept and the ignored ones were (true robustness before the force, where
+    measured; in-hand displacement). Tells how many forces a rule keeps from which."""
+    frame = pd.DataFrame([asdict(r) for r in records
+                          if r.learner != BASELINE and not r.snatched])
+    if frame.empty:
+        return []
+    rows = []
+    for (name, learner), cell in frame.groupby(["object", "learner"], sort=False):
+        kept = cell["label"] == ADVERSARIAL
+        rows.append([
+            str(name), str(learner), str(len(cell)), _fmt(float(kept.mean()), 3),
+            _fmt(float(cell.loc[kept, "robustness_before"].mean()), 3),
+            _fmt(float(cell.loc[~kept, "robustness_before"].mean()), 3),
+            _fmt(float(cell.loc[kept, "displacement_px"].mean()), 2),
+            _fmt(float(cell.loc[~kept, "displacement_px"].mean()), 2),
+        ])
+    order = list(KNOWN_LEARNERS)
+    rows.sort(key=lambda r: (OBJECT_ORDER.index(r[0]) if r[0] in OBJECT_ORDER else 99,
+                             order.index(r[1]) if r[1] in order else 99))
+    return [
+        "### Held forces: what each rule keeps",
+        "",
+        "A kept force (labelled adversarial) is a +1 target for the grasp that withstood "
+        "it; an ignored one adds nothing (the baseline keeps every one). True robustness "
+        "before the force: mean where it was measured (not for a force that moved "
+        "nothing). Pooled over seeds.",
+        "",
+        *_md_table(["object", "learner", "held forces", "kept", "robustness (kept)",
+                    "robustness (ignored)", "displacement px (kept)",
+                    "displacement px (ignored)"], rows),
+    ]
+
+
 def _per_test_table(frame: pd.DataFrame, objects: list[str], pair: Sequence[str],
                     measure: str, digits: int, average_digits: int,
                     paper: Mapping[str, Mapping[str, float]]) -> list[str]:
@@ -537,6 +574,7 @@ def _markdown(
     lines += _table_one(results, objects, learners, paper)
     lines += _table_two(records, paper)
     lines += _motion_table(records)
+    lines += _kept_table(records)
     lines += ["## Table III: post-successes per test, mean over seeds [95 % CI]", ""]
     lines += _summary_table(results, objects, learners, "post_success", 1, 1.0,
                             paper.post_success, LEARNERS)
