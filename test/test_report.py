@@ -285,6 +285,9 @@ def test_runs_on_the_same_seeds_combine_into_one_report_and_disagreeing_ones_are
     assert len(read_classification_csv(files.classification_csv)) == 2 * len(records)
     markdown = files.report_md.read_text(encoding="utf-8")
     assert "mixed_random" in markdown and "Combined from" in markdown
+    # The control is compared with the baseline and with the vote.
+    assert "## Two-way ANOVA (object x learner, type II): mixed_random vs baseline" in markdown
+    assert "## Two-way ANOVA (object x learner, type II): mixed vs mixed_random" in markdown
     # A shared test that differs: not the same seeds or code.
     changed = [dataclasses.replace(prior[0], post_success=prior[0].post_success - 1),
                *prior[1:]]

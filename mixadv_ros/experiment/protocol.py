@@ -836,6 +836,17 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"wall time {run.wall_seconds:.0f} s for the whole run ({len(run.settings)} "
         f"setting(s)) with {run.workers} worker processes on {os.cpu_count()} cores",
     ]
+    if not {"mixed", "baseline"} <= set(setting.learners):
+        # A run of other learners (a control, an ablation on its own) has no comparison of
+        # its own: its tests and forces, for `python -m mixadv_ros.experiment.report`
+        # to combine with a run of the same seeds that has mixed and baseline.
+        report.write_results_csv(out_dir / "results.csv", run.results(setting.name))
+        report.write_classification_csv(out_dir / "classification.csv",
+                                        run.forces(setting.name))
+        log.info("%s: no mixed and baseline to compare; wrote results.csv and "
+                 "classification.csv (combine: python -m mixadv_ros.experiment.report "
+                 "RUN... --out DIR)", setting.name)
+        return
     report.write_report(out_dir, run.results(setting.name), run.forces(setting.name),
                         seeds={"training": ",".join(map(str, config.run_seeds))}, extra=extra,
                         phases=phase_table(run, setting.name),

@@ -535,10 +535,14 @@ def _paired_results(results: Sequence[TestResult], pair: Sequence[str]) -> list[
 
 
 def _pairs(learners: Sequence[str]) -> list[tuple[str, str]]:
-    """The comparisons the report makes: every trained learner against the baseline."""
+    """The comparisons the report makes: every trained learner against the baseline, and
+    the vote against the random control (same share of forces kept, chosen at random)."""
     if BASELINE not in learners:
         return []
-    return [(le, BASELINE) for le in learners if le not in (BASELINE, PRIOR)]
+    pairs = [(le, BASELINE) for le in learners if le not in (BASELINE, PRIOR)]
+    if MIXED in learners and MIXED_RANDOM in learners:
+        pairs.append((MIXED, MIXED_RANDOM))
+    return pairs
 
 
 def _markdown(
@@ -854,32 +858,29 @@ def write_report(
 def combine_runs(run_dirs: Sequence[Path | str], out_dir: Path | str,
                  extra: Sequence[str] = ()) -> ReportFiles:
     """One report of several protocol runs on the same seeds (e.g. the oracle ablations
-    and a control run later): their ``results.csv`` and ``classification.csv[.gz]``
-    together. A test that two runs both hold (the prior, re-tested by every run) must be
-    the same in both — else the runs are not comparable and this raises — and is kept
-    once.
+    and a control run later): their ``results.csv`` and ``classification.csv[.gz]`` (or
+    ``progress.json``) together. A test that two runs both hold (the prior, re-tested by
+    every run) must be the same in both — else the runs are not comparable and this
+    raises — and is kept once.
 
     Raises
     ------
     ValueError
-        If a run lacks ``results.csv``, or two runs disagree on a shared test.
+        If a run has neither ``results.csv`` nor ``progress.json``, or two runs disagree
+        on a shared test.
     """
     results: dict[tuple, TestResult] = {}
     records: list[ForceRecord] = []
     trained: set[tuple[str, str, int]] = set()  # (object, learner, seed) with forces
     for run in map(Path, run_dirs):
-        if not (run / "results.csv").is_file():
-            raise ValueError(f"{run}: no results.csv")
-        for result in read_results_csv(run / "results.csv"):
+        run_results, forces = _run_tables(run)
+        for result in run_results:
             key = (result.object, result.learner, result.seed, result.test)
             if key in results and results[key] != result:
                 raise ValueError(f"{run}: test {key} differs from the same test of an "
                                  f"earlier run ({results[key]} vs {result}): not the same "
                                  "seeds and code")
             results[key] = result
-        csvs = [p for p in (run / "classification.csv", run / "classification.csv.gz")
-                if p.is_file()]
-        forces = read_classification_csv(csvs[0]) if csvs else []
         # A learner that two runs both trained keeps the forces of the first.
         records += [r for r in forces if (r.object, r.learner, r.seed) not in trained]
         trained |= {(r.object, r.learner, r.seed) for r in forces}
@@ -888,6 +889,25 @@ def combine_runs(run_dirs: Sequence[Path | str], out_dir: Path | str,
     seeds = sorted({r.seed for r in results.values()})
     return write_report(out_dir, list(results.values()), records,
                         seeds={"training": ",".join(map(str, seeds))}, extra=lines)
+
+
+def _run_tables(run: Path) -> tuple[list[TestResult], list[ForceRecord]]:
+    """A protocol run's tests and forces: ``results.csv`` and ``classification.csv[.gz]``,
+    or, for a run that wrote neither (stopped, or from before they were written for a
+    run without a comparison), its ``progress.json``."""
+    import json
+
+    if (run / "results.csv").is_file():
+        csvs = [p for p in (run / "classification.csv", run / "classification.csv.gz")
+                if p.is_file()]
+        return (read_results_csv(run / "results.csv"),
+                read_classification_csv(csvs[0]) if csvs else [])
+    if not (run / "progress.json").is_file():
+        raise ValueError(f"{run}: no results.csv or progress.json")
+    data = json.loads((run / "progress.json").read_text(encoding="utf-8"))
+    jobs = [*data["priors"], *data["branches"]]
+    return ([TestResult(**row) for job in jobs for row in job["tests"]],
+            [ForceRecord(**row) for job in data["branches"] for row in job["forces"]])
 
 
 def main(argv: list[str] | None = None) -> int:
