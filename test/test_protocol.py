@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from mixadv_ros.cell import RobotCell
+from mixadv_ros.cell import RobotCell, resolve_object
 from mixadv_ros.experiment.episodes import EpisodeStreams, safe_episode
 from mixadv_ros.experiment.pretrain import pretrain
 from mixadv_ros.experiment.protocol import (
@@ -125,6 +125,11 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
     path.write_text("test_force_scale:\n  bar: 2.5\n  bottle: 3\n")
     assert load_test_force_scales(path) == (("bar", 2.5), ("bottle", 3.0))
     assert dataclasses.replace(TINY, test_force_scales=(("bar", 2.5),)).test_scale("bar") == 2.5
+    # Training forces: the object's own scale, or with train_at_test_scale the tests'.
+    own = resolve_object("bar").force_scale
+    assert dataclasses.replace(TINY, test_force_scales=(("bar", 2.5),)).train_scale("bar") == own
+    assert dataclasses.replace(TINY, test_force_scales=(("bar", 2.5),),
+                               train_at_test_scale=True).train_scale("bar") == 2.5
     path.write_text("other: 1\n")
     with pytest.raises(ValueError, match="no test_force_scale"):
         load_test_force_scales(path)

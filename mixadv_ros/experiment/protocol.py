@@ -117,6 +117,9 @@ class ExperimentConfig:
     # The "mixed_random" learner's share of kept forces per object ((name, share) pairs;
     # every object must have one when that learner runs).
     random_keep_shares: tuple[tuple[str, float], ...] = ()
+    # Train (shared and learner iterations) at the test forces' scale instead of the
+    # object's own force_scale; the prior is the same either way (it meets no force).
+    train_at_test_scale: bool = False
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
@@ -159,6 +162,11 @@ class ExperimentConfig:
     def test_scale(self, obj: str) -> float:
         """Force scale of the test forces on ``obj``."""
         return dict(self.test_force_scales).get(obj, resolve_object(obj).force_scale)
+
+    def train_scale(self, obj: str) -> float:
+        """Force scale of the second agent's forces while learning on ``obj``."""
+        return self.test_scale(obj) if self.train_at_test_scale else resolve_object(
+            obj).force_scale
 
 
 def load_test_force_scales(path: Path = CALIBRATION_FILE) -> tuple[tuple[str, float], ...]:
@@ -580,7 +588,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
         for _ in _progress(range(config.unclassified_iterations),
                            f"{obj} s{seed} {setting.name} shared"):
             train_iteration(learner, cell, judge, obj, policy, agent, stage.streams, config,
-                            resolve_object(obj).force_scale, [], stage.state)
+                            config.train_scale(obj), [], stage.state)
     return dict(clock.seconds), stage
 
 
@@ -606,7 +614,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
         while branch.iteration < config.iterations:
             bar.update(1)
             train_iteration(branch, cell, judge, obj, policy, agent, stage.streams, config,
-                            resolve_object(obj).force_scale, forces, stage.state)
+                            config.train_scale(obj), forces, stage.state)
     bar.close()
     save_checkpoint(out_dir / f"{obj}_seed{seed}_{setting.name}_{variant}.safetensors",
                     branch.net, iteration=branch.iteration, learner_kind=kind, seed=seed)
@@ -831,7 +839,7 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"candidates); CNN updates in {config.update_precision}; "
         f"{config.label_trials} ground-truth trials per configuration",
         "test force scale per object: " + ", ".join(
-            f"{o} {config.test_scale(o):g} (training {resolve_object(o).force_scale:g})"
+            f"{o} {config.test_scale(o):g} (training {config.train_scale(o):g})"
             for o in setting.objects),
         f"wall time {run.wall_seconds:.0f} s for the whole run ({len(run.settings)} "
         f"setting(s)) with {run.workers} worker processes on {os.cpu_count()} cores",
@@ -891,6 +899,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
                         help="learner mixed_random: the share of survived forces it keeps "
                              "at random, per object (e.g. bottle=0.354)")
+    parser.add_argument("--train-at-test-scale", action="store_true",
+                        help="the second agent's training forces at the test forces' scale "
+                             "(default: the object's own force_scale)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -905,6 +916,8 @@ def main(argv: list[str] | None = None) -> int:
                if v is not None}
     if args.calibration is not None:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
+    if args.train_at_test_scale:
+        changes["train_at_test_scale"] = True
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(
