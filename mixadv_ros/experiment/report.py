@@ -36,7 +36,6 @@ from mixadv_ros.experiment.stats import (
     MIXED_INTENT,
     MIXED_RANDOM,
     MIXED_TRUTH,
-    OBJECT_ORDER,
     PRIOR,
     ForceRecord,
     TestResult,
@@ -324,7 +323,8 @@ def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
             _fmt(float(cell["predicted_change"].mean()), 4),
             _fmt(float(cell["predicted_change"].std()), 4),
         ])
-    rows.sort(key=lambda r: (OBJECT_ORDER.index(r[0]) if r[0] in OBJECT_ORDER else 99, r[1]))
+    objects = object_order(frame["object"])
+    rows.sort(key=lambda r: (objects.index(r[0]), r[1]))
     return [
         "### Held forces: in-hand motion, true and predicted change (mixed learner)",
         "",
@@ -356,9 +356,8 @@ def _kept_table(records: Sequence[ForceRecord]) -> list[str]:
             _fmt(float(cell.loc[kept, "displacement_px"].mean()), 2),
             _fmt(float(cell.loc[~kept, "displacement_px"].mean()), 2),
         ])
-    order = list(KNOWN_LEARNERS)
-    rows.sort(key=lambda r: (OBJECT_ORDER.index(r[0]) if r[0] in OBJECT_ORDER else 99,
-                             order.index(r[1]) if r[1] in order else 99))
+    objects = object_order(frame["object"])  # ForceRecord admits only KNOWN_LEARNERS
+    rows.sort(key=lambda r: (objects.index(r[0]), KNOWN_LEARNERS.index(r[1])))
     return [
         "### Held forces: what each rule keeps",
         "",
