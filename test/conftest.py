@@ -205,29 +205,21 @@ _DOMAINS = itertools.count(_DOMAIN_IDS.index(int(os.environ["ROS_DOMAIN_ID"]))
                            if int(os.environ["ROS_DOMAIN_ID"]) in _DOMAIN_IDS else 0)
 
 
-def _use_next_domain() -> str:
-    """Move this process (and the nodes it starts from now on) to the next domain."""
+def _next_domain():
+    """This process (and the nodes it starts meanwhile) in the next domain, then back."""
     previous = os.environ["ROS_DOMAIN_ID"]
     os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN_IDS[next(_DOMAINS) % len(_DOMAIN_IDS)])
-    return previous
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _module_domain():
-    """Each test module in a ROS domain of its own: a participant that an earlier module
-    left behind (a node killed with SIGKILL stays in the others' discovery until its
-    lease runs out, and keeps its matched readers and writers) never meets this one's."""
-    previous = _use_next_domain()
     yield
     os.environ["ROS_DOMAIN_ID"] = previous
 
 
-@pytest.fixture
-def own_domain():
-    """A domain for this test alone (for the tests of a module that kill nodes)."""
-    previous = _use_next_domain()
-    yield
-    os.environ["ROS_DOMAIN_ID"] = previous
+#: Each test module in a ROS domain of its own: a participant that an earlier module
+#: left behind (a node killed with SIGKILL stays in the others' discovery until its
+#: lease runs out, and keeps its matched readers and writers) never meets this one's.
+_module_domain = pytest.fixture(scope="module", autouse=True, name="_module_domain")(
+    _next_domain)
+#: A domain for one test alone (for the tests of a module that kill nodes).
+own_domain = pytest.fixture(name="own_domain")(_next_domain)
 
 
 @pytest.fixture(autouse=True)

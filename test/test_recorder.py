@@ -162,15 +162,21 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
     assert (tmp_path / "offline.data.safetensors").is_file()
 
 
-def _committed(bag: Path) -> dict[str, int]:
-    """Messages per topic that the recording sqlite3 bag has committed so far."""
+def _query(bag: Path, sql: str, *args) -> list[tuple] | None:
+    """The rows of ``sql`` on what the recording sqlite3 bag has committed so far; None
+    while it cannot be read (not created yet, or locked by a commit)."""
     try:
         with contextlib.closing(sqlite3.connect(f"file:{bag / 'bag.db3'}?mode=ro",
                                                 uri=True, timeout=1.0)) as db:
-            return dict(db.execute("SELECT t.name, COUNT(*) FROM messages m JOIN topics t "
-                                   "ON t.id = m.topic_id GROUP BY t.name").fetchall())
-    except sqlite3.OperationalError:  # not created yet, or locked by a commit
-        return {}
+            return db.execute(sql, args).fetchall()
+    except sqlite3.OperationalError:
+        return None
+
+
+def _committed(bag: Path) -> dict[str, int]:
+    """Messages per topic that the recording sqlite3 bag has committed so far."""
+    return dict(_query(bag, "SELECT t.name, COUNT(*) FROM messages m JOIN topics t "
+                            "ON t.id = m.topic_id GROUP BY t.name") or [])
 
 
 def _short(bag: Path, sent: Counter[str]) -> dict[str, tuple[int, int]]:
@@ -182,17 +188,11 @@ def _short(bag: Path, sent: Counter[str]) -> dict[str, tuple[int, int]]:
 
 def _last_iteration(bag: Path) -> int | None:
     """The iteration of the newest /weights message the bag has committed."""
-    try:
-        with contextlib.closing(sqlite3.connect(f"file:{bag / 'bag.db3'}?mode=ro",
-                                                uri=True, timeout=1.0)) as db:
-            row = db.execute("SELECT m.data FROM messages m JOIN topics t ON t.id = "
-                             "m.topic_id WHERE t.name = ? ORDER BY m.timestamp DESC LIMIT 1",
-                             (contract.WEIGHTS,)).fetchone()
-    except sqlite3.OperationalError:
+    rows = _query(bag, "SELECT m.data FROM messages m JOIN topics t ON t.id = m.topic_id "
+                       "WHERE t.name = ? ORDER BY m.timestamp DESC LIMIT 1", contract.WEIGHTS)
+    if not rows:
         return None
-    if row is None:
-        return None
-    msg = TYPESTORE.deserialize_cdr(bytes(row[0]), "std_msgs/msg/UInt8MultiArray")
+    msg = TYPESTORE.deserialize_cdr(bytes(rows[0][0]), "std_msgs/msg/UInt8MultiArray")
     return weights_iteration(bytes(msg.data))
 
 

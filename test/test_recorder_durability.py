@@ -45,12 +45,18 @@ def _expected(episode: SyntheticEpisode) -> Counter:
     return Counter(cell_topic("/cell0", topic) for topic, _ in episode.messages())
 
 
-def _complete_episodes(rows, episodes: list[SyntheticEpisode]) -> set[int]:
-    """Keys of the episodes whose every message was decoded from ``rows`` of
+def _seen(rows) -> dict[int, Counter]:
+    """Messages per topic of each episode key decoded from ``rows`` of
     (topic, msgtype, data)."""
     seen: dict[int, Counter] = defaultdict(Counter)
     for topic, msgtype, data in rows:
         seen[_key(msgtype, data)][topic] += 1
+    return seen
+
+
+def _complete_episodes(rows, episodes: list[SyntheticEpisode]) -> set[int]:
+    """Keys of the episodes whose every message was decoded from ``rows``."""
+    seen = _seen(rows)
     return {e.key for e in episodes if seen.get(e.key) == _expected(e)}
 
 
@@ -58,9 +64,7 @@ def _losses(rows, episodes: list[SyntheticEpisode], sent: list[tuple[float, int]
     """What a failed kill test lost, to tell a stall of one topic (a reliable reader
     waits for a lost sample's repair) from a stall of the recorder (every topic): the
     first incomplete episode, what it lacks, and each topic's last episode on disk."""
-    seen: dict[int, Counter] = defaultdict(Counter)
-    for topic, msgtype, data in rows:
-        seen[_key(msgtype, data)][topic] += 1
+    seen = _seen(rows)
     by_key = {e.key: e for e in episodes}
     when = dict((key, elapsed) for elapsed, key in sent)
     last = {topic: max(when.get(key, -1.0) for key, c in seen.items() if c[topic])
