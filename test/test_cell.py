@@ -66,7 +66,9 @@ def test_random_pose_stays_in_the_configured_range(cell):
 
 def test_centred_grasp_lifts_the_bar(cell):
     cell.reset("bar", pose=CENTRED)
+    assert cell.object_tilt() == pytest.approx(0.0, abs=0.5)  # lying on the table
     outcome = _grasp_world(cell, 0.0, 0.0, ACROSS)
+    assert cell.object_tilt() < 3.0  # held at its centre of mass: stays level
     assert outcome.pre_success and outcome.failure is None
     assert outcome.lift > cell.config.lift_height
     held = outcome.held_configuration

@@ -36,14 +36,35 @@ def test_a_guarded_slide_moves_the_object_in_the_fingers_where_a_constant_help_d
             assert np.hypot(*cell.lever_arm()) > arm - 0.005  # barely moves
         cell.reset("bar", pose=POSE)
         cell.grasp(*grasp)
+        tilt = cell.object_tilt()
         outcome = cell.slide(towards, 3.0 * base, 0.75 * arm, ramp=3.0 * base)
         assert 0 < np.hypot(*outcome.force[:2]) <= 3.0 * base + 1e-9
         if outcome.withstood:
-            slid.append((arm, np.hypot(*cell.lever_arm())))
+            slid.append((arm, np.hypot(*cell.lever_arm()), cell.object_tilt() - tilt))
             assert outcome.held_configuration is not None
     assert slid, "every slide snatched the bar"
-    for before, after in slid:
+    for before, after, _ in slid:
         assert after < 0.6 * before  # the grasp ends much nearer the centre of mass
+    # ... but tipped over in the fingers: while the bar slides, the fingers' friction
+    # has no torsion left to hold it level, and it pitches under its own weight.
+    assert np.mean([tipped for *_, tipped in slid]) > 10.0
+
+
+def test_a_supported_slide_carries_the_weight_while_the_object_slides():
+    """With the whole weight carried the bar does not fall out of the fingers as it
+    slides, and the hand lets go of it once the slide stops: after the slide the
+    object is held by the fingers alone."""
+    cell = RobotCell(render=True)
+    base = ForceRange().base * resolve_object("bar").force_scale
+    (grasp,) = _off_centre_grasps(cell, 1)
+    cell.reset("bar", pose=POSE)
+    cell.grasp(*grasp)
+    arm = np.hypot(*cell.lever_arm())
+    outcome = cell.slide(-cell.lever_arm() / arm, 3.0 * base, 0.75 * arm, ramp=3.0 * base,
+                         support=1.0)
+    assert outcome.withstood and np.hypot(*cell.lever_arm()) < arm
+    assert not cell.data.xfrc_applied[cell._cell.object_body].any()
+    cell.close()
     cell.close()
 
 
@@ -56,7 +77,9 @@ def test_slide_refuses_bad_settings_and_needs_a_held_object():
                           ({"direction": (math.nan, 1.0)}, "direction"),
                           ({"max_force": -1.0}, "max_force"),
                           ({"shift": math.inf}, "shift"),
-                          ({"max_duration": -0.1}, "max_duration")):
+                          ({"max_duration": -0.1}, "max_duration"),
+                          ({"support": 1.5}, "support"),
+                          ({"support": math.nan}, "support")):
         args = {"direction": (1.0, 0.0), "max_force": 5.0, "shift": 0.01} | kwargs
         with pytest.raises(ValueError, match=match):
             cell.slide(**args)

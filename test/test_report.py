@@ -309,3 +309,21 @@ def test_the_kept_table_says_what_share_of_held_forces_each_rule_kept(report):
     assert bottle["held forces"] == "39" and bottle["kept"] == "0.410"
     assert bottle["robustness (kept)"] == "0.600" and bottle["displacement px (kept)"] == "2.00"
     assert not any(learner == "baseline" for _, learner in rows)
+
+
+def test_forces_without_intent_are_not_scored_against_intent(tmp_path):
+    """The paper's random agent states no intent: the target line says so instead of
+    calling the target missed, and Table II still scores the vote against the true
+    change."""
+    adv, col = "adversarial", "collaborative"
+    records = [ForceRecord("bar", MIXED, 0, 40, "unknown", False, adv, adv, 2.0, 0.1,
+                           0.5, 0.4, 5, 17, 0.9, 0.7)] * 3
+    records += [ForceRecord("bar", MIXED, 0, 40, "unknown", False, col, col, 0.0, 0.0,
+                            0.5, 0.5, 12, 17, 0.9, 0.9)] * 2
+    markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
+    line = next(x for x in markdown.splitlines() if x.startswith("- Table II on held forces"))
+    assert "NOT SCORED" in line and "MISSED" not in line
+    rows = table_after(markdown, "## Table II: force classification on the forces the object survived")
+    adversarial = next(r for r in rows if r["object"] == "bar" and r["force"] == adv)
+    assert adversarial["vs true change: detected / total"] == "3/3"
+    assert adversarial["vs intent: detected / total"] == "0/0"

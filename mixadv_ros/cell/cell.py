@@ -483,7 +483,7 @@ class RobotCell:
 
     def slide(self, direction: Sequence[float], max_force: float, shift: float,
               ramp: float | None = None, slide_speed: tuple[float, float] = (0.02, 0.05),
-              max_duration: float = 1.5) -> PerturbOutcome:
+              max_duration: float = 1.5, support: float = 0.0) -> PerturbOutcome:
         """A guarded push, as a person slides a held object in the fingers: a horizontal
         force at the centre of mass along ``direction`` (world x, y; normalised) that
         rises at ``ramp`` N/s (default ``max_force`` per second) while the object does
@@ -494,6 +494,11 @@ class RobotCell:
         after ``max_duration`` s). Then, as after ``perturb``, the cell waits
         ``post_force_time`` and checks whether the object is still held. Contact
         physics, not the controller, decides how far the object moves.
+
+        ``support`` (a fraction of the object's weight, 0 to 1) is a hand under the
+        object while it slides: that share of its weight is carried by an upward force
+        at the centre of mass until the slide stops. Without it a sliding object pitches
+        in the fingers (their friction holds no torsion while they slip).
 
         The outcome's ``force`` is the peak force applied.
 
@@ -517,13 +522,18 @@ class RobotCell:
         low, high = slide_speed
         for name, value in (("max_force", max_force), ("shift", shift), ("ramp", ramp),
                             ("slide speed", low), ("slide speed", high),
-                            ("max_duration", max_duration)):
+                            ("max_duration", max_duration), ("support", support)):
             if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
                     and value >= 0):
                 raise ValueError(f"slide {name} must be a finite number >= 0, got {value!r}")
+        if support > 1.0:
+            raise ValueError(f"slide support must be a share of the weight in [0, 1], got "
+                             f"{support!r}")
         if not self._holding:
             raise RuntimeError("slide() needs a held object: the last grasp did not lift it")
         data, body, site = self._data, cell.object_body, cell.grasp_site
+        lift = support * float(cell.model.body_subtreemass[body]) * float(
+            -cell.model.opt.gravity[2])
         dt = cell.model.opt.timestep * self.config.control_substeps
 
         def along() -> float:  # centre of mass relative to the grasp centre, along d
@@ -542,7 +552,8 @@ class RobotCell:
             elif speed < low:
                 state["force"] = min(max_force, state["force"] + ramp * dt)
             state["peak"] = max(state["peak"], state["force"])
-            data.xfrc_applied[body, :3] = (*(state["force"] * d), 0.0)
+            data.xfrc_applied[body, :3] = (*(state["force"] * d),
+                                           0.0 if state["done"] else lift)
 
         # The force reported is the peak the hand applied, along the direction.
         return self._push(max_duration, apply, lambda: np.array([*(state["peak"] * d), 0.0]))
@@ -678,6 +689,14 @@ class RobotCell:
         """Ground truth: the object's centre of mass now, world (x, y, z) in metres."""
         cell = self._require_reset()
         return np.array(self._data.xipos[cell.object_body])
+
+    def object_tilt(self) -> float:
+        """Ground truth: how far the object is tipped out of its resting orientation, in
+        degrees (the angle between its body frame's up axis and the world's up axis; 0 on
+        the table, since reset poses turn objects about the vertical only)."""
+        cell = self._require_reset()
+        up = float(self._data.xmat[cell.object_body].reshape(3, 3)[2, 2])
+        return math.degrees(math.acos(min(1.0, max(-1.0, up))))
 
     def object_pose(self) -> ObjectPose:
         """Ground truth: the object's body-frame pose now."""

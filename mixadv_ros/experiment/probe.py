@@ -374,14 +374,17 @@ SLIDE_KEEP = 0.25
 
 
 def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
-                min_lever_arm: float = 0.02) -> dict:
+                min_lever_arm: float = 0.02, support: float = 0.0) -> dict:
     """Can a help move a held object to a more robust grasp? For ``grasps`` lifted random
     grasps on the object (at the reset pose; lever arm >= ``min_lever_arm`` m), replay
     the same grasp twice and help it: once with the constant help (``CollaborativeAgent``'s
     push at the centre of mass towards the grasp, 0.3-0.8 base) and once with a guarded
     slide (``RobotCell.slide`` towards the grasp, ``SLIDE_KEEP`` of the lever arm left).
-    The true robustness of each held configuration (``label_trials`` trials, the same
-    forces before and after) is measured before and after. Returns the rows and, per
+    With ``support`` > 0 a third help, ``supported``, is the same slide with that share
+    of the object's weight carried by a hand under it while it slides. The true
+    robustness of each held configuration (``label_trials`` trials, the same forces
+    before and after), the lever arm and the object's tilt are measured before and
+    after. Returns the rows and, per
     help, the share snatched, the mean lever-arm change of the held grasps (cm) and the
     mean true robustness change (all, and of the held grasps)."""
     from mixadv_ros.cell.cell import ObjectPose
@@ -393,6 +396,7 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     cell, judge = RobotCell(render=True), RobotCell(render=False)
     rng = np.random.default_rng(seed)
     pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
+    helps = ("constant", "slide") + (("supported",) if support > 0 else ())
     rows: list[dict] = []
     tries = 0
     while len(rows) < grasps and tries < 50 * grasps:
@@ -408,13 +412,13 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
             arm = cell.lever_arm()
             if np.hypot(*arm) < min_lever_arm:
                 continue
-            row = {"lever_arm_cm": 100 * float(np.hypot(*arm))}
+            row = {"lever_arm_cm": 100 * float(np.hypot(*arm)), "tilt_deg": cell.object_tilt()}
             row["robustness"] = configuration_robustness(
                 judge, obj, cell, cell.held_grasp_on_table(), forces, spec.force_scale,
                 label_trials, trial_seed)
             row["in_hand"] = in_hand_robustness(cell, forces, spec.force_scale, label_trials,
                                                 trial_seed)
-            for help_name in ("constant", "slide"):
+            for help_name in helps:
                 cell.reset(obj, pose=pose)
                 cell.grasp(u, v, theta)
                 towards = -cell.lever_arm() / np.hypot(*cell.lever_arm())
@@ -424,11 +428,13 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                 else:
                     outcome = cell.slide(towards, SLIDE_MAX * base,
                                          (1 - SLIDE_KEEP) * float(np.hypot(*arm)),
-                                         ramp=SLIDE_RAMP * base)
+                                         ramp=SLIDE_RAMP * base,
+                                         support=support if help_name == "supported" else 0.0)
                 row[f"{help_name}_held"] = outcome.withstood
                 row[f"{help_name}_peak_force_base"] = float(np.hypot(*outcome.force[:2])) / base
                 if outcome.withstood:
                     row[f"{help_name}_lever_arm_cm"] = 100 * float(np.hypot(*cell.lever_arm()))
+                    row[f"{help_name}_tilt_deg"] = cell.object_tilt()
                     row[f"{help_name}_robustness"] = configuration_robustness(
                         judge, obj, cell, cell.held_grasp_on_table(), forces,
                         spec.force_scale, label_trials, trial_seed)
@@ -436,6 +442,7 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                         cell, forces, spec.force_scale, label_trials, trial_seed)
                 else:
                     row[f"{help_name}_lever_arm_cm"] = float("nan")
+                    row[f"{help_name}_tilt_deg"] = float("nan")
                     row[f"{help_name}_robustness"] = 0.0  # snatched: no grasp left
                     row[f"{help_name}_in_hand"] = 0.0
         except SimulationError:
@@ -443,15 +450,17 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
         rows.append(row)
     cell.close()
     judge.close()
-    summary = {}
-    for help_name in ("constant", "slide"):
+    summary = {"helps": list(helps)}
+    for help_name in helps:
         held = np.array([r[f"{help_name}_held"] for r in rows], bool)
         change = np.array([r[f"{help_name}_robustness"] - r["robustness"] for r in rows])
         in_hand = np.array([r[f"{help_name}_in_hand"] - r["in_hand"] for r in rows])
         arm = np.array([r[f"{help_name}_lever_arm_cm"] - r["lever_arm_cm"] for r in rows])
+        tilt = np.array([r[f"{help_name}_tilt_deg"] - r["tilt_deg"] for r in rows])
         summary[help_name] = {
             "snatched": float(1 - held.mean()) if len(rows) else float("nan"),
             "lever_arm_change_cm": float(np.nanmean(arm[held])) if held.any() else float("nan"),
+            "tilt_change_deg": float(np.nanmean(tilt[held])) if held.any() else float("nan"),
             "robustness_change": float(change.mean()) if len(rows) else float("nan"),
             "robustness_change_held": float(change[held].mean()) if held.any() else float("nan"),
             "in_hand_change": float(in_hand.mean()) if len(rows) else float("nan"),
@@ -464,6 +473,9 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     in_hand = np.array([r["in_hand"] for r in rows])
     summary["corr_lever_arm_in_hand"] = _corr(arms, in_hand) if len(rows) > 2 else float("nan")
     summary["in_hand_before"] = float(in_hand.mean()) if len(rows) else float("nan")
+    tilts = np.array([r["tilt_deg"] for r in rows])
+    summary["tilt_before_deg"] = float(tilts.mean()) if len(rows) else float("nan")
+    summary["corr_tilt_in_hand"] = _corr(tilts, in_hand) if len(rows) > 2 else float("nan")
     summary["robustness_before"] = float(robust.mean()) if len(rows) else float("nan")
     return {"rows": rows, "summary": summary}
 
@@ -489,25 +501,33 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slide", action="store_true",
                         help="instead of the probe: constant help against a guarded slide "
                         "on --episodes lifted random grasps (no weights needed)")
+    parser.add_argument("--slide-support", type=float, default=0.0, metavar="SHARE",
+                        help="with --slide: also a slide with this share of the object's "
+                        "weight carried by a hand under it (0 to 1)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
     configure_cpu(1)
     if args.slide:
-        result = slide_probe(args.object, args.episodes, args.label_trials, args.seed)
+        if not 0.0 <= args.slide_support <= 1.0:
+            parser.error("--slide-support takes a share of the weight in [0, 1]")
+        result = slide_probe(args.object, args.episodes, args.label_trials, args.seed,
+                             support=args.slide_support)
         summary = result["summary"]
         print(f"{args.object}: {summary['grasps']} lifted grasps with a lever arm >= 2 cm; "
               f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}, "
               f"(lever arm, in-hand robustness) {summary['corr_lever_arm_in_hand']:+.2f}; "
               f"before the help: true robustness {summary['robustness_before']:.3f}, "
-              f"in hand {summary['in_hand_before']:.3f}")
-        print("| help | snatched | lever arm change of held grasps (cm) | true robustness "
-              "change (all) | (held) | in-hand robustness change (all) | (held) |\n"
-              "|---|---|---|---|---|---|---|")
-        for name in ("constant", "slide"):
+              f"in hand {summary['in_hand_before']:.3f}; tilt {summary['tilt_before_deg']:.1f} deg, "
+              f"corr(tilt, in-hand robustness) {summary['corr_tilt_in_hand']:+.2f}")
+        print("| help | snatched | lever arm change of held grasps (cm) | tilt change of held "
+              "grasps (deg) | true robustness change (all) | (held) | in-hand robustness "
+              "change (all) | (held) |\n|---|---|---|---|---|---|---|---|")
+        for name in summary["helps"]:
             h = summary[name]
             print(f"| {name} | {h['snatched']:.2f} | {h['lever_arm_change_cm']:+.2f} | "
+                  f"{h['tilt_change_deg']:+.1f} | "
                   f"{h['robustness_change']:+.3f} | {h['robustness_change_held']:+.3f} | "
                   f"{h['in_hand_change']:+.3f} | {h['in_hand_change_held']:+.3f} |")
         if args.out is not None:

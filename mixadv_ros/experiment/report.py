@@ -504,11 +504,17 @@ def _targets_section(results: Sequence[TestResult], records: Sequence[ForceRecor
     voted = [r for r in records if r.learner == MIXED]
     if voted:
         table = classification_table(voted, "intent")
-        low = [f"{row.object} {row.true_label} {_fmt(row.fraction, 3)}" for row in table.rows
-               if not row.fraction >= 0.80]
-        lines.append(f"- Table II on held forces against intent >= 0.80 for both classes on "
-                     f"every object: {'MET' if not low else 'MISSED'}"
-                     + (f" ({'; '.join(low)})" if low else ""))
+        if all(row.total == 0 for row in table.rows):
+            # The paper's random forces carry no intent: there is nothing to score against.
+            lines.append("- Table II on held forces against intent >= 0.80 for both classes "
+                         "on every object: NOT SCORED (the second agent states no intent; "
+                         "Table II has the vote against the true change)")
+        else:
+            low = [f"{row.object} {row.true_label} {_fmt(row.fraction, 3)}"
+                   for row in table.rows if not row.fraction >= 0.80]
+            lines.append(f"- Table II on held forces against intent >= 0.80 for both classes "
+                         f"on every object: {'MET' if not low else 'MISSED'}"
+                         + (f" ({'; '.join(low)})" if low else ""))
     return lines + [""]
 
 
