@@ -323,7 +323,8 @@ def test_forces_without_intent_are_not_scored_against_intent(tmp_path):
     markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
     line = next(x for x in markdown.splitlines() if x.startswith("- Table II on held forces"))
     assert "NOT SCORED" in line and "MISSED" not in line
-    rows = table_after(markdown, "## Table II: force classification on the forces the object survived")
+    rows = table_after(markdown,
+                       "## Table II: force classification on the forces the object survived")
     adversarial = next(r for r in rows if r["object"] == "bar" and r["force"] == adv)
     assert adversarial["vs true change: detected / total"] == "3/3"
     assert adversarial["vs intent: detected / total"] == "0/0"

@@ -519,7 +519,8 @@ def main(argv: list[str] | None = None) -> int:
               f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}, "
               f"(lever arm, in-hand robustness) {summary['corr_lever_arm_in_hand']:+.2f}; "
               f"before the help: true robustness {summary['robustness_before']:.3f}, "
-              f"in hand {summary['in_hand_before']:.3f}; tilt {summary['tilt_before_deg']:.1f} deg, "
+              f"in hand {summary['in_hand_before']:.3f}; "
+              f"tilt {summary['tilt_before_deg']:.1f} deg, "
               f"corr(tilt, in-hand robustness) {summary['corr_tilt_in_hand']:+.2f}")
         print("| help | snatched | lever arm change of held grasps (cm) | tilt change of held "
               "grasps (deg) | true robustness change (all) | (held) | in-hand robustness "
