@@ -47,7 +47,7 @@ def _numbers(run):
 
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
-    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random")
+    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random", "shared")
     config = dataclasses.replace(TINY, seeds=(0, 1), test_force_scales=(("bar", 2.5),),
                                  learners=kinds, random_keep_shares=(("bar", 0.4),))
     run = run_object("bar", config, tmp_path)
@@ -60,6 +60,9 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
     for kind in ("mixed", "baseline"):
         checkpoint = load_checkpoint(tmp_path / f"bar_seed1_person_{kind}.safetensors")
         assert checkpoint.iteration == 3 and checkpoint.seed == 1
+    # "shared" is tested where every learner starts: after the unclassified iterations.
+    assert load_checkpoint(tmp_path / "bar_seed1_person_shared.safetensors").iteration == 1
+    assert not [f for b in run.branches if b.learner == "shared" for f in b.forces]
     assert load_checkpoint(tmp_path / "bar_seed0_prior.safetensors").learner_kind == "prior"
     maps = np.load(tmp_path / "bar_reward_maps.npz")
     assert maps["truth"].shape == maps["predicted"].shape == (285, 285)

@@ -67,6 +67,9 @@ LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
     # ExperimentConfig.random_keep_shares), to tell how many forces the vote keeps from
     # which ones it keeps.
     "mixed_random": ("mixed", "random_keep"),
+    # Not trained beyond the shared, unclassified iterations every learner starts from:
+    # tests what those iterations alone did to the prior.
+    "shared": ("baseline", "vote"),
 }
 
 #: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
@@ -608,10 +611,11 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     agent = make_agent(setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
+    last = config.unclassified_iterations if variant == "shared" else config.iterations
     bar = _progress(None, f"{obj} s{seed} {setting.name} {variant}",
-                    total=config.iterations - branch.iteration)
+                    total=last - branch.iteration)
     with clock.phase("train"), clock.training(branch, policy):
-        while branch.iteration < config.iterations:
+        while branch.iteration < last:
             bar.update(1)
             train_iteration(branch, cell, judge, obj, policy, agent, stage.streams, config,
                             config.train_scale(obj), forces, stage.state)

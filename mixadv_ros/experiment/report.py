@@ -35,6 +35,7 @@ from mixadv_ros.experiment.stats import (
     MIXED,
     MIXED_INTENT,
     MIXED_RANDOM,
+    SHARED,
     MIXED_TRUTH,
     PRIOR,
     ForceRecord,
@@ -56,7 +57,7 @@ logger = logging.getLogger(__name__)
 # The paper's colours: blue with force classification, red without (Figs. 5, 6).
 LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
                                    MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
-                                   MIXED_RANDOM: "tab:olive",
+                                   MIXED_RANDOM: "tab:olive", SHARED: "tab:purple",
                                    PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}
