@@ -113,6 +113,10 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
         ExperimentConfig(learners=("mixed_truth",), label_trials=0)
     with pytest.raises(ValueError, match="test force scale"):
         ExperimentConfig(test_force_scales=(("bar", -1.0),))
+    with pytest.raises(ValueError, match="unknown shared agent"):
+        ExperimentConfig(shared_agent="teacher")
+    with pytest.raises(ValueError, match="unknown agent 'teacher'"):
+        Setting("x", "person", 0.5, ("bar",), ("mixed",), shared_agent="teacher")
     with pytest.raises(ValueError, match="ablation objects"):
         Setting("x", "person", 0.5, ("bar",), ("mixed",), ablation_objects=("bottle",))
     assert variant_name(LearnerConfig(kind="mixed", force_rule="intent_oracle")) == "mixed_intent"
@@ -162,3 +166,27 @@ def test_pretrain_command_writes_a_prior_checkpoint(tmp_path):
     path = pretrain("bar", 10, 2, 0, tmp_path / "prior.safetensors", config)
     checkpoint = load_checkpoint(path)
     assert checkpoint.learner_kind == "prior" and checkpoint.config.patch_size == 48
+
+
+def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path, monkeypatch):
+    """``shared_agent``: the paper refines its prior with random forces, whoever pushes
+    afterwards. The shared stage then asks for that agent, the learners for theirs, and
+    the setting's name (its checkpoints) says so."""
+    import mixadv_ros.experiment.protocol as protocol
+
+    asked: list[str] = []
+    real = protocol.make_agent
+
+    def spy(kind, *args, **kwargs):
+        asked.append(kind)
+        return real(kind, *args, **kwargs)
+
+    monkeypatch.setattr(protocol, "make_agent", spy)
+    config = dataclasses.replace(TINY, seeds=(0,), learners=("baseline",), map_trials=0,
+                                 shared_agent="random")
+    run = run_object("bar", config, tmp_path)
+    assert asked == ["random", "person"]  # the shared stage first, then the learner
+    assert (tmp_path / "bar_seed0_person_shared_random_baseline.safetensors").exists()
+    assert [b.setting for b in run.branches] == ["person_shared_random"]
+    # Without it, the shared stage meets the learners' agent.
+    assert protocol.default_settings(TINY)[0].shared_agent is None

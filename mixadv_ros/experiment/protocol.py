@@ -99,6 +99,9 @@ class ExperimentConfig:
     tests: int = 5
     test_episodes: int = 98
     agent: str = "mixed"  # the second agent during training
+    # The second agent of the shared iterations (None: ``agent``); "random" is the
+    # paper's "refine the network by training it briefly with random external forces".
+    shared_agent: str | None = None
     p_help: float = 0.5  # mixed agent: probability of helping
     label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
@@ -135,6 +138,9 @@ class ExperimentConfig:
             raise ValueError(f"ExperimentConfig.learners repeats a learner: {self.learners}")
         if self.agent not in AGENT_KINDS:
             raise ValueError(f"unknown agent {self.agent!r}: expected {AGENT_KINDS}")
+        if self.shared_agent is not None and self.shared_agent not in AGENT_KINDS:
+            raise ValueError(f"unknown shared agent {self.shared_agent!r}: expected "
+                             f"{AGENT_KINDS}")
         if not 0 <= self.unclassified_iterations <= self.iterations:
             raise ValueError("unclassified_iterations must be within [0, iterations]")
         for name in ("pretrain_episodes", "iterations", "episodes_per_iteration", "tests",
@@ -409,10 +415,14 @@ class Setting:
     ablation_objects: tuple[str, ...] = ()
     ablation_learners: tuple[str, ...] = ()
     group: int = 0
+    # The second agent of the shared, unclassified iterations; None: ``agent``. The paper
+    # refines its prior "briefly with random external forces" whatever comes after.
+    shared_agent: str | None = None
 
     def __post_init__(self) -> None:
-        if self.agent not in AGENT_KINDS:
-            raise ValueError(f"setting {self.name!r}: unknown agent {self.agent!r}")
+        for agent in (self.agent, self.shared_agent or self.agent):
+            if agent not in AGENT_KINDS:
+                raise ValueError(f"setting {self.name!r}: unknown agent {agent!r}")
         for kind in (*self.learners, *self.ablation_learners):
             if kind not in LEARNER_VARIANTS:
                 raise ValueError(f"setting {self.name!r}: unknown learner {kind!r}")
@@ -585,7 +595,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     cell, judge = _cells()
     learner = stage.learner
     policy = _policy(learner.net, config)
-    agent = make_agent(setting.agent, ForceRange(), setting.p_help)
+    agent = make_agent(setting.shared_agent or setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
         for _ in _progress(range(config.unclassified_iterations),
@@ -697,8 +707,12 @@ class _InlineExecutor:
 
 def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
     """One setting: the config's agent, objects and learners."""
-    return (Setting(config.agent if config.agent != "mixed" else f"mixed_p{config.p_help:g}",
-                    config.agent, config.p_help, config.objects, config.learners),)
+    name = config.agent if config.agent != "mixed" else f"mixed_p{config.p_help:g}"
+    shared = config.shared_agent if config.shared_agent != config.agent else None
+    if shared is not None:
+        name += f"_shared_{shared}"
+    return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
+                    shared_agent=shared),)
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
@@ -832,7 +846,9 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
     config = run.config
     extra = [
         f"second agent during training: {setting.agent}"
-        + (f" (p_help {setting.p_help:g})" if setting.agent == "mixed" else ""),
+        + (f" (p_help {setting.p_help:g})" if setting.agent == "mixed" else "")
+        + (f"; in the {config.unclassified_iterations} shared iterations: "
+           f"{setting.shared_agent}" if setting.shared_agent else ""),
         f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
         "1000 + training seed, the same for every learner and the prior",
         f"sizes: {config.pretrain_episodes} prior grasps, {config.pretrain_updates} prior "
@@ -889,6 +905,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--learners", nargs="*", choices=tuple(LEARNER_VARIANTS), default=None)
     parser.add_argument("--agent", choices=AGENT_KINDS, default=None)
     parser.add_argument("--p-help", type=float, default=None)
+    parser.add_argument("--shared-agent", choices=AGENT_KINDS, default=None,
+                        help="the second agent of the shared, unclassified iterations "
+                             "(default: --agent; random = the paper's prior refinement)")
     parser.add_argument("--seeds", type=int, nargs="*", default=None,
                         help="training seeds (default: the profile's)")
     parser.add_argument("--calibration", type=Path, default=None,
@@ -914,6 +933,7 @@ def main(argv: list[str] | None = None) -> int:
     changes = {k: v for k, v in (("objects", tuple(args.objects) if args.objects else None),
                                  ("learners", tuple(args.learners) if args.learners else None),
                                  ("agent", args.agent), ("p_help", args.p_help),
+                                 ("shared_agent", args.shared_agent),
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),
                                  ("update_precision", args.update_precision))
