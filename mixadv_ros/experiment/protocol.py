@@ -68,9 +68,11 @@ LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
     # which ones it keeps.
     "mixed_random": ("mixed", "random_keep"),
     # Not trained beyond the shared, unclassified iterations every learner starts from:
-    # tests what those iterations alone did to the prior.
+    # tests what those iterations alone did to the prior (see UNTRAINED_AFTER_FORK).
     "shared": ("baseline", "vote"),
 }
+#: Variants tested at the fork itself, without iterations of their own.
+UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
 
 #: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
 CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.yaml"
@@ -419,8 +421,13 @@ class Setting:
     # refines its prior "briefly with random external forces" whatever comes after.
     shared_agent: str | None = None
 
+    @property
+    def shared_stage_agent(self) -> str:
+        """The second agent of the shared iterations."""
+        return self.shared_agent or self.agent
+
     def __post_init__(self) -> None:
-        for agent in (self.agent, self.shared_agent or self.agent):
+        for agent in (self.agent, self.shared_stage_agent):
             if agent not in AGENT_KINDS:
                 raise ValueError(f"setting {self.name!r}: unknown agent {agent!r}")
         for kind in (*self.learners, *self.ablation_learners):
@@ -595,7 +602,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     cell, judge = _cells()
     learner = stage.learner
     policy = _policy(learner.net, config)
-    agent = make_agent(setting.shared_agent or setting.agent, ForceRange(), setting.p_help)
+    agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
         for _ in _progress(range(config.unclassified_iterations),
@@ -621,7 +628,8 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     agent = make_agent(setting.agent, ForceRange(), setting.p_help)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
-    last = config.unclassified_iterations if variant == "shared" else config.iterations
+    last = (config.unclassified_iterations if variant in UNTRAINED_AFTER_FORK
+            else config.iterations)
     bar = _progress(None, f"{obj} s{seed} {setting.name} {variant}",
                     total=last - branch.iteration)
     with clock.phase("train"), clock.training(branch, policy):
