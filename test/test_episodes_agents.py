@@ -77,3 +77,39 @@ def test_an_attack_on_a_centred_bar_grasp_keeps_it_held_but_twists_it_off_the_ce
     assert sum(c is not None and c > 0.01 for c in twisted) >= 6, twisted
     at_com = _centred_attacks(0.0, range(8))
     assert sum(c is not None and c > 0.01 for c in at_com) <= 2, at_com
+
+
+class _GraspAtOffset:
+    """A policy that grasps the bar across its axis ``offset`` m from its centre (the bar
+    is 28 cm long: 0.2 m misses it)."""
+
+    def __init__(self, cell: RobotCell, offset: float) -> None:
+        self.cell, self.offset = cell, offset
+
+    def act(self, image, rng, previous_failed=False):
+        from mixadv_ros.learning.policy import Grasp
+
+        pose = self.cell.initial_pose
+        u, v = self.cell.camera.world_to_pixel(pose.x + self.offset * math.cos(pose.yaw),
+                                               pose.y + self.offset * math.sin(pose.yaw), 0.02)
+        return Grasp(u, v, (pose.yaw + math.pi / 2) % math.pi, 0, 0.5, False)
+
+
+def test_an_episode_records_the_lever_arm_of_the_lifted_grasp():
+    from mixadv_ros.experiment.episodes import EpisodeStreams, run_episode
+    from mixadv_ros.learning.agents import RandomAgent
+
+    cell = RobotCell(render=True)
+    arms = {}
+    for offset in (0.01, 0.05):
+        result = run_episode(cell, "bar", _GraspAtOffset(cell, offset),
+                             RandomAgent(ForceRange()), EpisodeStreams.from_seed(3), 0,
+                             scale=SCALE, images=False)
+        assert result.transition.pre_success
+        arms[offset] = result.lever_arm_cm
+    # Measured at the lift, before the force: about the commanded offset, in cm.
+    assert abs(arms[0.01] - 1.0) < 0.6 and abs(arms[0.05] - 5.0) < 0.6
+    missed = run_episode(cell, "bar", _GraspAtOffset(cell, 0.2), RandomAgent(ForceRange()),
+                         EpisodeStreams.from_seed(3), 0, scale=SCALE, images=False)
+    assert not missed.transition.pre_success and missed.lever_arm_cm is None
+    cell.close()

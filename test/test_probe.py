@@ -56,3 +56,57 @@ def test_settle_noise_measures_the_vote_on_an_unchanged_grasp(tmp_path, capsys):
     assert rows[1]["pixel_change"] < rows[0]["pixel_change"]
     assert main(["--weights", str(weights), "--episodes", "3", "--settle-noise", "0.5"]) == 0
     assert "sd of R(s+') - R(s+)" in capsys.readouterr().out
+
+
+def test_picks_replay_the_protocol_tests_and_say_where_each_learner_grasps(tmp_path):
+    import dataclasses
+
+    from mixadv_ros.experiment.probe import PICK_BANDS, picks_table, run_checkpoints
+    from mixadv_ros.experiment.protocol import PROFILES, run_object
+    from mixadv_ros.learning.grasp_net import GraspNetConfig
+
+    config = dataclasses.replace(
+        PROFILES["quick"], objects=("bar",), pretrain_episodes=30, pretrain_updates=10,
+        iterations=2, unclassified_iterations=1, episodes_per_iteration=3,
+        updates_per_iteration=2, tests=1, test_episodes=6, label_trials=0, num_patches=16,
+        map_trials=0, net=GraspNetConfig(patch_size=48), agent="person",
+        learners=("baseline",), seeds=(0,), test_force_scales=(("bar", 2.0),))
+    run = run_object("bar", config, tmp_path)
+    names = [(name, seed) for name, seed, _ in run_checkpoints([tmp_path], "bar")]
+    assert names == [("prior", 0), ("person_baseline", 0)]
+    table, rows = picks_table([tmp_path], "bar")
+    assert "| prior | 0 |" in table and "| person_baseline | 0 |" in table
+    # Each checkpoint's test 1, replayed, gives the protocol's own post-successes.
+    tested = {(t.learner, t.seed): t for t in [*(t for p in run.priors for t in p.tests),
+                                               *(t for b in run.branches for t in b.tests)]}
+    for row, learner in zip(rows, ("prior", "baseline"), strict=True):
+        test = tested[(learner, 0)]
+        assert row["lifted"] == test.pre_success
+        assert sum(r["held"] for r in row["rows"]) == test.post_success
+        arms = [r["lever_arm_cm"] for r in row["rows"] if r["lifted"]]
+        assert all(a is not None and a >= 0 for a in arms)
+        assert all(r["lever_arm_cm"] is None for r in row["rows"] if not r["lifted"])
+        assert len(row["bands"]) == len(PICK_BANDS)
+        if row["lifted"]:
+            assert abs(sum(b["share"] for b in row["bands"]) - 1) < 1e-9
+
+
+def test_picks_summary_bands_the_lifted_grasps_by_lever_arm():
+    from mixadv_ros.experiment.probe import picks_summary
+
+    rows = [{"lifted": False, "lever_arm_cm": None, "held": False},
+            {"lifted": True, "lever_arm_cm": 1.0, "held": True},
+            {"lifted": True, "lever_arm_cm": 3.0, "held": False},
+            {"lifted": True, "lever_arm_cm": 7.0, "held": True},
+            {"lifted": True, "lever_arm_cm": 9.0, "held": False}]
+    summary = picks_summary(rows)
+    assert summary["lifted"] == 4 and summary["robust_rate"] == 0.5
+    assert [b["share"] for b in summary["bands"]] == [0.25, 0.25, 0.5]
+    assert [b["robust_rate"] for b in summary["bands"]] == [1.0, 0.0, 0.5]
+
+
+def test_picks_refuse_a_folder_that_is_not_a_protocol_run(tmp_path):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["--picks", str(tmp_path), "--object", "bar"])

@@ -328,3 +328,39 @@ def test_forces_without_intent_are_not_scored_against_intent(tmp_path):
     adversarial = next(r for r in rows if r["object"] == "bar" and r["force"] == adv)
     assert adversarial["vs true change: detected / total"] == "3/3"
     assert adversarial["vs intent: detected / total"] == "0/0"
+
+
+def test_the_drift_table_shows_the_help_share_rising_where_the_policy_moved(tmp_path):
+    """A learner whose policy moves to grasps the agent always helps: the help share of
+    its forces rises from the first classified half to the second, the lever arm with it.
+    The shared iterations (no vote, nothing ignored) come first in their own block."""
+    adv, col = "adversarial", "collaborative"
+
+    def force(iteration, intent, label, arm, votes=0):
+        return ForceRecord("bottle", MIXED, 0, iteration, intent, False, label,
+                           votes_collaborative=0, votes=votes, lever_arm_cm=arm)
+
+    records = [force(i, adv, adv, 1.0) for i in range(0, 4)]  # shared: no vote
+    records += [force(i, adv, adv, 1.5, votes=17) for i in range(4, 7)]
+    records += [force(7, col, col, 6.0, votes=17)]  # 4-7: one help in four
+    records += [force(i, col, col, 7.0, votes=17) for i in range(8, 12)]  # 8-11: all helps
+    markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
+    rows = table_after(markdown, "### Where the forces fell, by iteration")
+    assert [r["iterations"] for r in rows] == [
+        "0-3 (shared)", "4-7 (classified, first half)", "8-11 (classified, second half)"]
+    assert [r["help share"] for r in rows] == ["0.000", "0.250", "1.000"]
+    assert [r["lever arm cm (median)"] for r in rows] == ["1.00", "1.50", "7.00"]
+    assert [r["forces"] for r in rows] == ["4", "4", "4"]
+
+
+def test_a_classification_csv_from_before_the_lever_arm_column_still_reads(tmp_path):
+    import pandas as pd
+
+    path = tmp_path / "classification.csv"
+    write_report(tmp_path, make_results(), make_records())
+    frame = pd.read_csv(path)
+    assert "lever_arm_cm" in frame.columns
+    frame.drop(columns=["lever_arm_cm"]).to_csv(path, index=False)
+    records = read_classification_csv(path)
+    assert len(records) == len(make_records())
+    assert all(math.isnan(r.lever_arm_cm) for r in records)

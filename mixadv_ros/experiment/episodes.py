@@ -38,6 +38,9 @@ class EpisodeResult:
     held_on_table_after: GraspPose | None = None
     displacement_px: float | None = None
     rotation_rad: float | None = None
+    # Ground truth: |lever arm| (centre of mass to grasp centre, world x-y) in cm when the
+    # object was lifted, before any force; None when the grasp did not lift it.
+    lever_arm_cm: float | None = None
 
     @property
     def intent(self) -> Intent | None:
@@ -189,9 +192,10 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     pose = GraspPose(grasp.u, grasp.v, grasp.theta)
     if not outcome.pre_success:
         return EpisodeResult(Transition(episode, image, pose, False), grasp, None, None, None)
+    lever_arm_cm = 100.0 * float(np.hypot(*cell.lever_arm()))
     if not apply_force:
         t = Transition(episode, image, pose, True, outcome.image, outcome.held_configuration)
-        return EpisodeResult(t, grasp, None, None, None)
+        return EpisodeResult(t, grasp, None, None, None, lever_arm_cm=lever_arm_cm)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
     # The parameter apply_force (bool) shadows the function here: call it by alias.
@@ -224,7 +228,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         force.intent,
     )
     return EpisodeResult(t, grasp, force, before, after, held_on_table,
-                         held_on_table_after, shift, turn)
+                         held_on_table_after, shift, turn, lever_arm_cm)
 
 
 def safe_episode(*args, **kwargs) -> EpisodeResult | None:

@@ -480,6 +480,113 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     return {"rows": rows, "summary": summary}
 
 
+#: Lever-arm bands (cm) of the picks table: near the centre of mass, between, far.
+PICK_BANDS = ((0.0, 2.0), (2.0, 4.0), (4.0, math.inf))
+
+
+def run_checkpoints(run_dirs: list[Path], obj: str) -> list[tuple[str, int, Path]]:
+    """The checkpoints a protocol run left for ``obj``: (weights, seed, path), weights
+    being what follows ``<obj>_seed<N>_`` in the file name (``prior``, or the setting and
+    learner, e.g. ``person_shared_random_mixed``); a name met in an earlier folder wins
+    (runs that share their priors)."""
+    found: dict[tuple[str, int], Path] = {}
+    prefix = f"{obj}_seed"
+    for folder in run_dirs:
+        for path in sorted(Path(folder).glob(f"{prefix}*_*.safetensors")):
+            seed, _, name = path.stem[len(prefix):].partition("_")
+            if seed.isdigit() and name:
+                found.setdefault((name, int(seed)), path)
+    return sorted(((name, seed, path) for (name, seed), path in found.items()),
+                  key=lambda item: (item[1], item[0] != "prior", item[0]))
+
+
+def policy_picks(weights: Path, obj: str, seed: int, config, test: int = 1) -> list[dict]:
+    """Where a learner grasps in the protocol's tests: test ``test`` of training seed
+    ``seed`` replayed exactly as ``protocol.evaluate`` plays it (greedy policy of
+    ``config``, the paper's random forces at the object's test scale, the same streams),
+    with the grasp's lever arm (cm from the centre of mass, at the lift). One row per
+    episode: ``lifted``, ``lever_arm_cm`` (None when not lifted) and ``held`` (the object
+    withstood the test force)."""
+    from mixadv_ros.experiment.episodes import safe_episode
+    from mixadv_ros.experiment.protocol import _policy, _test_seed
+    from mixadv_ros.learning.agents import RandomAgent
+    from mixadv_ros.learning.policy import ExplorationRule
+    from mixadv_ros.seeding import EpisodeStreams
+
+    checkpoint = load_checkpoint(weights)
+    net = GraspNet(checkpoint.config)
+    net.load_state_dict(checkpoint.state_dict)
+    net.eval()
+    policy = _policy(net, config, exploration=ExplorationRule.OFF)
+    agent = RandomAgent(ForceRange())
+    streams = EpisodeStreams.from_seed([_test_seed(seed), test])
+    cell = RobotCell(render=True)
+    rows: list[dict] = []
+    try:
+        while len(rows) < config.test_episodes:
+            result = safe_episode(cell, obj, policy, agent, streams, len(rows),
+                                  scale=config.test_scale(obj), images=False)
+            if result is None:
+                continue
+            t = result.transition
+            rows.append({"lifted": bool(t.pre_success), "lever_arm_cm": result.lever_arm_cm,
+                         "held": bool(t.pre_success and not t.snatched)})
+    finally:
+        cell.close()
+    return rows
+
+
+def picks_summary(rows: list[dict]) -> dict:
+    """Robust rate, lever-arm quartiles of the lifted grasps and, per ``PICK_BANDS`` band,
+    the share of lifted grasps in it and their robust rate."""
+    lifted = [r for r in rows if r["lifted"]]
+    arms = np.array([r["lever_arm_cm"] for r in lifted], float)
+    held = np.array([r["held"] for r in lifted], bool)
+    summary = {"episodes": len(rows), "lifted": len(lifted),
+               "robust_rate": float(held.mean()) if len(lifted) else float("nan"),
+               "lever_arm_quartiles_cm": [float(q) for q in np.percentile(arms, [25, 50, 75])]
+               if len(lifted) else [float("nan")] * 3, "bands": []}
+    for low, high in PICK_BANDS:
+        inside = (arms >= low) & (arms < high)
+        summary["bands"].append({
+            "low_cm": low, "high_cm": high,
+            "share": float(inside.mean()) if len(lifted) else float("nan"),
+            "robust_rate": float(held[inside].mean()) if inside.any() else float("nan")})
+    return summary
+
+
+def picks_table(run_dirs: list[Path], obj: str, test: int = 1) -> tuple[str, list[dict]]:
+    """For every checkpoint of ``obj`` in the runs (the first folder's ``runs.json`` gives
+    the protocol's sizes and test scales), :func:`policy_picks` and a markdown table of
+    their :func:`picks_summary`. Returns the table and the rows (one per checkpoint)."""
+    from mixadv_ros.experiment.protocol import ExperimentConfig
+
+    stored = json.loads((Path(run_dirs[0]) / "runs.json").read_text())["config"]
+    config = ExperimentConfig(
+        objects=(obj,), num_patches=int(stored["num_patches"]),
+        candidates=str(stored["candidates"]), test_episodes=int(stored["test_episodes"]),
+        test_force_scales=tuple((str(n), float(v)) for n, v in stored["test_force_scales"]))
+    bands = " | ".join(f"{low:g}-{high:g} cm: share, robust" if math.isfinite(high)
+                       else f">= {low:g} cm: share, robust" for low, high in PICK_BANDS)
+    lines = [f"Greedy picks on {obj}, test {test} of each training seed (the protocol's "
+             f"streams; random forces at scale {config.test_scale(obj):g}); lever arm at "
+             "the lift, lifted grasps only.", "",
+             f"| weights | seed | lifted | robust rate | lever arm cm (25/50/75 %) | {bands} |",
+             "|---|---|---|---|---|" + "---|" * len(PICK_BANDS)]
+    out = []
+    for name, seed, path in run_checkpoints(run_dirs, obj):
+        rows = policy_picks(path, obj, seed, config, test)
+        summary = picks_summary(rows)
+        out.append({"weights": name, "seed": seed, "path": str(path), **summary, "rows": rows})
+        q = summary["lever_arm_quartiles_cm"]
+        cells = " | ".join(f"{b['share']:.2f}, {b['robust_rate']:.2f}" for b in summary["bands"])
+        lines.append(f"| {name} | {seed} | {summary['lifted']}/{summary['episodes']} | "
+                     f"{summary['robust_rate']:.3f} | {q[0]:.1f} / {q[1]:.1f} / {q[2]:.1f} | "
+                     f"{cells} |")
+        log.info("%s", lines[-1])
+    return "\n".join(lines) + "\n", out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line of the probe."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -504,11 +611,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slide-support", type=float, default=0.0, metavar="SHARE",
                         help="with --slide: also a slide with this share of the object's "
                         "weight carried by a hand under it (0 to 1)")
+    parser.add_argument("--picks", type=Path, nargs="+", default=None, metavar="RUN_DIR",
+                        help="instead of the probe: where each checkpoint of --object in "
+                        "these protocol output folders grasps in test --test of its seed "
+                        "(lever arm of the greedy picks, robust rate by lever arm)")
+    parser.add_argument("--test", type=int, default=1, help="with --picks: which test")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
     configure_cpu(1)
+    if args.picks:
+        if args.test < 1:
+            parser.error("--test must be >= 1")
+        missing = [str(p) for p in args.picks if not (p / "runs.json").is_file()]
+        if missing:
+            parser.error(f"--picks needs protocol output folders (with runs.json): {missing}")
+        table, rows = picks_table(args.picks, args.object, args.test)
+        print(table)
+        if args.out is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+            (args.out / f"picks_{args.object}.md").write_text(table)
+            (args.out / f"picks_{args.object}.json").write_text(json.dumps(rows, indent=1))
+        return 0
     if args.slide:
         if not 0.0 <= args.slide_support <= 1.0:
             parser.error("--slide-support takes a share of the weight in [0, 1]")

@@ -235,6 +235,7 @@ def force_record(obj: str, learner: Learner, iteration: int, result: EpisodeResu
         votes=(c.votes_collaborative + c.votes_adversarial) if voted else 0,
         robustness_before=number(result.robustness_before),
         robustness_after=number(result.robustness_after),
+        lever_arm_cm=number(result.lever_arm_cm),
     )
 
 

@@ -27,6 +27,7 @@ from mixadv_ros.experiment.stats import (
     ADVERSARIAL,
     ALL_OBJECTS,
     BASELINE,
+    COLLABORATIVE,
     FORCE_LABELS,
     KNOWN_LEARNERS,
     LEARNER_TITLES,
@@ -139,6 +140,8 @@ class ReportFiles:
 
 _RESULT_FIELDS = ("object", "learner", "test", "episodes", "pre_success", "post_success")
 _RECORD_FIELDS = tuple(f.name for f in fields(ForceRecord))
+# Columns added after runs were published: a CSV without them reads them as NaN.
+_LATER_RECORD_FIELDS = ("lever_arm_cm",)
 
 
 def write_results_csv(path: Path, results: Sequence[TestResult]) -> Path:
@@ -180,6 +183,9 @@ def read_classification_csv(path: Path) -> list[ForceRecord]:
     """Read ``classification.csv`` back."""
     frame = pd.read_csv(path, dtype={"object": str, "learner": str, "intent": str,
                                      "label": str, "true_label": str})
+    for name in _LATER_RECORD_FIELDS:
+        if name not in frame.columns:
+            frame[name] = float("nan")
     missing = set(_RECORD_FIELDS) - set(frame.columns)
     if missing:
         raise ValueError(f"{path}: missing columns {sorted(missing)}")
@@ -335,6 +341,51 @@ def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
         "",
         *_md_table(["object", "intent", "forces", "median displacement (px)",
                     "moved > 3 px", "true change", "predicted change", "sd"], rows),
+    ]
+
+
+def _drift_table(records: Sequence[ForceRecord]) -> list[str]:
+    """Per object and learner, where the second agent's forces fell as training went on:
+    the iterations in blocks (the shared, unclassified ones, then the classified ones in
+    halves), the share the agent meant as help, the share snatched and the median lever
+    arm of the grasps pushed. A learner whose policy moves to grasps the agent always
+    helps shows as a help share rising towards 1: from then on a rule that ignores the
+    helps learns nothing. The classified iterations of an object start at the first
+    iteration in which one of its learners took a vote or ignored a force."""
+    frame = pd.DataFrame([asdict(r) for r in records if r.intent in FORCE_LABELS])
+    if frame.empty:
+        return []
+    rows = []
+    for name, of_object in frame.groupby("object", sort=False):
+        classified = of_object[(of_object["votes"] > 0) | (of_object["label"] != ADVERSARIAL)]
+        first = int(classified["iteration"].min()) if len(classified) else 0
+        last = int(of_object["iteration"].max())
+        middle = first + (last + 1 - first) // 2
+        blocks = [(0, first - 1, "shared"), (first, middle - 1, "classified, first half"),
+                  (middle, last, "classified, second half")]
+        for learner, cell in of_object.groupby("learner", sort=False):
+            for low, high, what in blocks:
+                part = cell[(cell["iteration"] >= low) & (cell["iteration"] <= high)]
+                if part.empty:
+                    continue
+                rows.append([
+                    str(name), str(learner), f"{low}-{high} ({what})", str(len(part)),
+                    _fmt(float((part["intent"] == COLLABORATIVE).mean()), 3),
+                    _fmt(float(part["snatched"].mean()), 3),
+                    _fmt(float(part["lever_arm_cm"].median()), 2),
+                ])
+    objects = object_order(frame["object"])
+    rows.sort(key=lambda r: (objects.index(r[0]), KNOWN_LEARNERS.index(r[1]),
+                             int(r[2].split("-")[0])))
+    return [
+        "### Where the forces fell, by iteration",
+        "",
+        "Forces of an agent that states its intent, pooled over seeds. Help share: the "
+        "agent's own label; lever arm: the grasp's distance from the centre of mass when "
+        f"the force came (cm, median; {MISSING} for a CSV without the column).",
+        "",
+        *_md_table(["object", "learner", "iterations", "forces", "help share",
+                    "snatched", "lever arm cm (median)"], rows),
     ]
 
 
@@ -585,6 +636,7 @@ def _markdown(
     lines += _table_two(records, paper)
     lines += _motion_table(records)
     lines += _kept_table(records)
+    lines += _drift_table(records)
     lines += ["## Table III: post-successes per test, mean over seeds [95 % CI]", ""]
     lines += _summary_table(results, objects, learners, "post_success", 1, 1.0,
                             paper.post_success, LEARNERS)

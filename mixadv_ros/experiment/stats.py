@@ -204,6 +204,9 @@ class ForceRecord:
     robustness_before, robustness_after:
         Ground-truth robustness of the held configuration before and after (NaN: not
         measured).
+    lever_arm_cm:
+        Ground truth: the grasp's distance from the centre of mass (world x-y, cm) when
+        the force came (NaN: unknown, e.g. a CSV written before the column existed).
     """
 
     object: str
@@ -222,6 +225,7 @@ class ForceRecord:
     votes: int = 0
     robustness_before: float = float("nan")
     robustness_after: float = float("nan")
+    lever_arm_cm: float = float("nan")
 
     def __post_init__(self) -> None:
         if not self.object:
