@@ -5,7 +5,9 @@
   ros__parameters:
     mode: random           # random | adversarial | collaborative | mixed | person | teleop
     p_help: 0.5            # mixed: probability of helping
-    help_lever: 0.04       # person: helps with probability min(1, |lever arm| / help_lever)
+    help_lever: 0.04       # person: helps with probability min(help_cap, |lever arm| / help_lever)
+    help_cap: 1.0          # person: its largest probability of helping (1: every grasp
+                           # beyond help_lever is helped)
     # help_band: [low, high]  # collaborative/mixed/person: a help is U(low, high) x
     #                         # force_base x scale; unset = learning.agents.DEFAULT_HELP_BAND
     seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)

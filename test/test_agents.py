@@ -88,6 +88,23 @@ def test_person_helps_fragile_grasps_and_challenges_robust_ones():
         CollaborativeAgent(FORCES, (2.0, 1.0))
 
 
+def test_a_capped_person_attacks_even_the_most_fragile_grasp_sometimes():
+    from mixadv_ros.learning.agents import PersonAgent
+
+    rng = np.random.default_rng(6)
+    capped = make_agent("person", FORCES, help_cap=0.5)
+    assert isinstance(capped, PersonAgent) and capped.help_cap == 0.5
+    far = np.array([0.07, 0.0])
+    fragile = [capped.act(rng, far, 1.0).intent for _ in range(2000)]
+    assert np.mean([i is Intent.COLLABORATIVE for i in fragile]) == pytest.approx(0.5, abs=0.04)
+    # Below the cap it is the person agent: min(cap, |lever arm| / help_lever).
+    assert capped.help_probability(np.array([0.004, 0.0])) == pytest.approx(0.1)
+    assert make_agent("person", FORCES, help_cap=0.0).help_probability(far) == 0.0
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="help_cap"):
+            PersonAgent(help_cap=bad)
+
+
 def test_agent_force_checks_its_vector():
     from mixadv_ros.learning.agents import AgentForce
 

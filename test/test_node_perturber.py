@@ -273,6 +273,15 @@ def test_person_agent_helps_a_fragile_grasp_and_challenges_a_robust_one(driver):
     assert not refused.successful and "help_lever" in refused.reason
     refused = driver.set("help_band", [2.0, 1.0])
     assert not refused.successful and "help_band" in refused.reason
+    refused = driver.set("help_cap", 1.5)
+    assert not refused.successful and "help_cap" in refused.reason
+    # A person who never helps: the fragile grasp is challenged too.
+    assert driver.set("help_cap", 0.0).successful
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.0, 0.08)
+    driver.held(key)
+    assert 6.0 <= np.linalg.norm(driver.answer(key)) <= 9.0  # adversarial: upper half
+    assert driver.set("help_cap", 1.0).successful
 
 
 def test_the_perturber_loads_neither_torch_nor_mujoco():

@@ -106,6 +106,18 @@ def test_phase_clock_times_wrapped_calls_and_restores_the_object():
     assert "work" not in vars(thing) and clock.seconds["work"] > 0
 
 
+def test_a_capped_person_gets_a_setting_of_its_own():
+    from mixadv_ros.experiment.protocol import default_settings
+
+    config = dataclasses.replace(TINY, agent="person", shared_agent="random", help_cap=0.5)
+    (setting,) = default_settings(config)
+    assert setting.name == "person_cap0.5_shared_random" and setting.help_cap == 0.5
+    (plain,) = default_settings(dataclasses.replace(config, help_cap=1.0))
+    assert plain.name == "person_shared_random"
+    with pytest.raises(ValueError, match="help_cap"):
+        dataclasses.replace(TINY, help_cap=1.5)
+
+
 def test_settings_and_config_refuse_bad_values(tmp_path):
     with pytest.raises(ValueError, match="unknown learner"):
         ExperimentConfig(learners=("mixed", "oracle"))

@@ -105,6 +105,9 @@ class ExperimentConfig:
     # paper's "refine the network by training it briefly with random external forces".
     shared_agent: str | None = None
     p_help: float = 0.5  # mixed agent: probability of helping
+    # Person agent: its largest probability of helping (PersonAgent.help_cap; 1 = helps
+    # every grasp beyond help_lever).
+    help_cap: float = 1.0
     label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
     # The planner's candidates (learning.policy.CandidateMode): "sampled_dense" scores the
@@ -143,6 +146,7 @@ class ExperimentConfig:
         if self.shared_agent is not None and self.shared_agent not in AGENT_KINDS:
             raise ValueError(f"unknown shared agent {self.shared_agent!r}: expected "
                              f"{AGENT_KINDS}")
+        make_agent("person", help_cap=self.help_cap)  # refuses a cap outside [0, 1]
         if not 0 <= self.unclassified_iterations <= self.iterations:
             raise ValueError("unclassified_iterations must be within [0, iterations]")
         for name in ("pretrain_episodes", "iterations", "episodes_per_iteration", "tests",
@@ -421,6 +425,7 @@ class Setting:
     # The second agent of the shared, unclassified iterations; None: ``agent``. The paper
     # refines its prior "briefly with random external forces" whatever comes after.
     shared_agent: str | None = None
+    help_cap: float = 1.0  # the person agent's largest help probability
 
     @property
     def shared_stage_agent(self) -> str:
@@ -603,7 +608,8 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     cell, judge = _cells()
     learner = stage.learner
     policy = _policy(learner.net, config)
-    agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help)
+    agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help,
+                       help_cap=setting.help_cap)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
         for _ in _progress(range(config.unclassified_iterations),
@@ -626,7 +632,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
         branch.config, force_rule=rule,
         random_keep_share=dict(config.random_keep_shares)[obj] if rule == "random_keep" else None)
     policy = _policy(branch.net, config)
-    agent = make_agent(setting.agent, ForceRange(), setting.p_help)
+    agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
     last = (config.unclassified_iterations if variant in UNTRAINED_AFTER_FORK
@@ -717,11 +723,14 @@ class _InlineExecutor:
 def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
     """One setting: the config's agent, objects and learners."""
     name = config.agent if config.agent != "mixed" else f"mixed_p{config.p_help:g}"
+    capped = config.help_cap < 1 and "person" in (config.agent, config.shared_agent)
+    if capped:
+        name += f"_cap{config.help_cap:g}"
     shared = config.shared_agent if config.shared_agent != config.agent else None
     if shared is not None:
         name += f"_shared_{shared}"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
-                    shared_agent=shared),)
+                    shared_agent=shared, help_cap=config.help_cap),)
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
@@ -856,6 +865,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
     extra = [
         f"second agent during training: {setting.agent}"
         + (f" (p_help {setting.p_help:g})" if setting.agent == "mixed" else "")
+        + (f" (help_cap {setting.help_cap:g})" if setting.agent == "person"
+           and setting.help_cap < 1 else "")
         + (f"; in the {config.unclassified_iterations} shared iterations: "
            f"{setting.shared_agent}" if setting.shared_agent else ""),
         f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
@@ -914,6 +925,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--learners", nargs="*", choices=tuple(LEARNER_VARIANTS), default=None)
     parser.add_argument("--agent", choices=AGENT_KINDS, default=None)
     parser.add_argument("--p-help", type=float, default=None)
+    parser.add_argument("--help-cap", type=float, default=None,
+                        help="person agent: its largest probability of helping (default 1: "
+                             "it helps every grasp beyond its help_lever)")
     parser.add_argument("--shared-agent", choices=AGENT_KINDS, default=None,
                         help="the second agent of the shared, unclassified iterations "
                              "(default: --agent; random = the paper's prior refinement)")
@@ -942,6 +956,7 @@ def main(argv: list[str] | None = None) -> int:
     changes = {k: v for k, v in (("objects", tuple(args.objects) if args.objects else None),
                                  ("learners", tuple(args.learners) if args.learners else None),
                                  ("agent", args.agent), ("p_help", args.p_help),
+                                 ("help_cap", args.help_cap),
                                  ("shared_agent", args.shared_agent),
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),

@@ -237,24 +237,31 @@ DEFAULT_HELP_LEVER = 0.04
 @dataclass(frozen=True)
 class PersonAgent:
     """The person of the paper's user study: helps a fragile grasp, challenges a robust
-    one. It helps with probability min(1, |lever arm| / ``help_lever``) (a grasp far from
-    the centre of mass is fragile), else attacks like ``AdversarialAgent``."""
+    one. It helps with probability min(``help_cap``, |lever arm| / ``help_lever``) (a grasp
+    far from the centre of mass is fragile), else attacks like ``AdversarialAgent``.
+    ``help_cap`` < 1 is a person who helps even the most fragile grasp only that often and
+    otherwise attacks it (the paper's participants "occasionally" helped); 1 helps every
+    grasp beyond ``help_lever``."""
 
     help_lever: float = DEFAULT_HELP_LEVER
     forces: ForceRange = ForceRange()
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
     twist_offset: float = DEFAULT_TWIST_OFFSET
+    help_cap: float = 1.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.help_lever) and self.help_lever > 0):
             raise ValueError(f"help_lever must be a positive length (m), got {self.help_lever}")
+        if not (isinstance(self.help_cap, (int, float)) and 0.0 <= self.help_cap <= 1.0):
+            raise ValueError(f"help_cap must be a probability in [0, 1], got {self.help_cap!r}")
         AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
 
     def help_probability(self, lever_arm: np.ndarray | None) -> float:
-        """min(1, |lever arm| / help_lever); 0 when the lever arm is unknown."""
+        """min(help_cap, |lever arm| / help_lever); 0 when the lever arm is unknown."""
         if lever_arm is None:
             return 0.0
-        return min(1.0, float(np.hypot(*np.asarray(lever_arm, float)[:2])) / self.help_lever)
+        return min(float(self.help_cap),
+                   float(np.hypot(*np.asarray(lever_arm, float)[:2])) / self.help_lever)
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
@@ -269,12 +276,14 @@ AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed", "person")
 def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
                help_lever: float = DEFAULT_HELP_LEVER,
                help_band: tuple[float, float] = DEFAULT_HELP_BAND,
-               twist_offset: float = DEFAULT_TWIST_OFFSET) -> SecondAgent:
+               twist_offset: float = DEFAULT_TWIST_OFFSET,
+               help_cap: float = 1.0) -> SecondAgent:
     """Build a second agent by name: random, adversarial, collaborative, mixed or person.
 
     ``twist_offset`` (m) is the adversarial role's application point beyond the centre of
     mass along the lever arm (adversarial, mixed, person); the random agent (the paper's
-    test forces) always pushes at the centre of mass.
+    test forces) always pushes at the centre of mass. ``help_cap``: the person's largest
+    help probability (``PersonAgent``).
 
     Raises
     ------
@@ -291,5 +300,5 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
     if kind == "mixed":
         return MixedAgent(p_help, forces, help_band, twist_offset)
     if kind == "person":
-        return PersonAgent(help_lever, forces, help_band, twist_offset)
+        return PersonAgent(help_lever, forces, help_band, twist_offset, help_cap)
     raise ValueError(f"unknown second agent {kind!r}: expected one of {AGENT_KINDS}")

@@ -76,6 +76,9 @@ class PerturberConfig:
     help_lever: float = setting(DEFAULT_HELP_LEVER, "person: lever arm (m) from which it "
                                 "always helps; it helps with probability min(1, |lever arm| / "
                                 "help_lever)", read_only=False)
+    help_cap: float = setting(1.0, "person: its largest probability of helping; it helps "
+                              "with probability min(help_cap, |lever arm| / help_lever)",
+                              read_only=False)
     help_band: tuple[float, float] = setting(
         DEFAULT_HELP_BAND, "collaborative, mixed, person: a helping push is U(low, high) x "
         "force_base x scale", read_only=False)
@@ -104,13 +107,15 @@ class PerturberConfig:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         check_finite("p_help", self.p_help, 0.0, 1.0)
         check_finite("help_lever", self.help_lever)
+        check_finite("help_cap", self.help_cap, 0.0, 1.0)
         if len(self.help_band) != 2:
             raise ValueError(f"help_band must be [low, high], got {list(self.help_band)}")
         for name in ("force_base", "force_low", "force_high"):
             check_finite(name, getattr(self, name))
         ForceRange(self.force_base, self.force_low, self.force_high)  # low <= high, base > 0
         for kind in ("collaborative", "mixed", "person"):  # each agent checks its own
-            make_agent(kind, self.forces, self.p_help, self.help_lever, self.help_band)
+            make_agent(kind, self.forces, self.p_help, self.help_lever, self.help_band,
+                       help_cap=self.help_cap)
         check_finite("force_scale", self.force_scale, minimum=0.0)
         resolve_object(self.object)
         for name in ("teleop_window", "teleop_gain"):
@@ -221,7 +226,7 @@ class Perturber(Node):
         settings = self.settings
         mode = settings.mode if settings.mode in AGENT_KINDS else "random"
         agent = make_agent(mode, settings.forces, settings.p_help, settings.help_lever,
-                           settings.help_band)
+                           settings.help_band, help_cap=settings.help_cap)
         lever_arm = self._lever_arms.get(key) if mode in NEEDS_LEVER_ARM else None
         if mode in NEEDS_LEVER_ARM and lever_arm is None:
             self.counters["acted_without_lever_arm"] += 1
