@@ -66,6 +66,29 @@ def test_a_supported_slide_carries_the_weight_while_the_object_slides():
     cell.close()
 
 
+def test_a_levelling_hand_keeps_the_sliding_object_from_tipping_over():
+    """The same supported slides with and without a hand that holds the bar upright:
+    where both keep the bar, the levelled one leaves it less tipped in the fingers."""
+    cell = RobotCell(render=True)
+    base = ForceRange().base * resolve_object("bar").force_scale
+    tipped = []
+    for grasp in _off_centre_grasps(cell, 4):
+        tilts = []
+        for level in (False, True):
+            cell.reset("bar", pose=POSE)
+            cell.grasp(*grasp)
+            arm = np.hypot(*cell.lever_arm())
+            before = cell.object_tilt()
+            outcome = cell.slide(-cell.lever_arm() / arm, 3.0 * base, 0.75 * arm,
+                                 ramp=3.0 * base, support=1.0, level=level)
+            tilts.append(cell.object_tilt() - before if outcome.withstood else None)
+        if None not in tilts:
+            tipped.append(tilts)
+    assert tipped, "the bar was snatched in every pair"
+    assert np.mean([levelled - plain for plain, levelled in tipped]) < -10.0
+    cell.close()
+
+
 def test_slide_refuses_bad_settings_and_needs_a_held_object():
     cell = RobotCell(render=True)
     (grasp,) = _off_centre_grasps(cell, 1)
@@ -77,7 +100,8 @@ def test_slide_refuses_bad_settings_and_needs_a_held_object():
                           ({"shift": math.inf}, "shift"),
                           ({"max_duration": -0.1}, "max_duration"),
                           ({"support": 1.5}, "support"),
-                          ({"support": math.nan}, "support")):
+                          ({"support": math.nan}, "support"),
+                          ({"level": 1}, "level")):
         args = {"direction": (1.0, 0.0), "max_force": 5.0, "shift": 0.01} | kwargs
         with pytest.raises(ValueError, match=match):
             cell.slide(**args)

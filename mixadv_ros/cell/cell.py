@@ -221,6 +221,12 @@ def lifted_magnification(config: CellConfig) -> float:
     return table / (table - config.lift_target)
 
 
+#: ``RobotCell.slide(level=True)``: the levelling hand's natural frequency (rad/s), the
+#: lever (m) that caps its torque at the object's weight x LEVEL_ARM, and how long (s) it
+#: keeps holding the object upright after the slide stops.
+LEVEL_RATE, LEVEL_ARM, LEVEL_HOLD = 20.0, 0.10, 0.3
+
+
 def _ease(s: float) -> float:
     """Smooth 0 -> 1 profile (zero velocity at both ends): stiff position actuators
     driven by step set-points would shake the object out of the fingers."""
@@ -483,7 +489,8 @@ class RobotCell:
 
     def slide(self, direction: Sequence[float], max_force: float, shift: float,
               ramp: float | None = None, slide_speed: tuple[float, float] = (0.02, 0.05),
-              max_duration: float = 1.5, support: float = 0.0) -> PerturbOutcome:
+              max_duration: float = 1.5, support: float = 0.0,
+              level: bool = False) -> PerturbOutcome:
         """A guarded push, as a person slides a held object in the fingers: a horizontal
         force at the centre of mass along ``direction`` (world x, y; normalised) that
         rises at ``ramp`` N/s (default ``max_force`` per second) while the object does
@@ -499,6 +506,12 @@ class RobotCell:
         object while it slides: that share of its weight is carried by an upward force
         at the centre of mass until the slide stops. Without it a sliding object pitches
         in the fingers (their friction holds no torsion while they slip).
+
+        ``level`` is a hand that also holds the object upright while it slides: a torque
+        about the centre of mass that turns its up axis back to the vertical (stiffness
+        I w^2 and damping 2 I w with w = ``LEVEL_RATE`` rad/s and I the object's largest
+        principal inertia, capped at its weight x ``LEVEL_ARM`` m, yaw left free), from
+        the start of the slide until ``LEVEL_HOLD`` s after it stops.
 
         The outcome's ``force`` is the peak force applied.
 
@@ -529,23 +542,45 @@ class RobotCell:
         if support > 1.0:
             raise ValueError(f"slide support must be a share of the weight in [0, 1], got "
                              f"{support!r}")
+        if not isinstance(level, bool):
+            raise ValueError(f"slide level must be true or false, got {level!r}")
         if not self._holding:
             raise RuntimeError("slide() needs a held object: the last grasp did not lift it")
         data, body, site = self._data, cell.object_body, cell.grasp_site
-        lift = support * float(cell.model.body_subtreemass[body]) * float(
-            -cell.model.opt.gravity[2])
+        weight = float(cell.model.body_subtreemass[body]) * float(-cell.model.opt.gravity[2])
+        lift = support * weight
         dt = cell.model.opt.timestep * self.config.control_substeps
+        inertia = float(np.max(cell.model.body_inertia[body]))
+        stiffness, damping = inertia * LEVEL_RATE**2, 2.0 * inertia * LEVEL_RATE
+        velocity = np.zeros(6)
+
+        def levelling_torque() -> np.ndarray:
+            up = data.xmat[body].reshape(3, 3)[:, 2]
+            axis = np.cross(up, (0.0, 0.0, 1.0))
+            norm = float(np.linalg.norm(axis))
+            error = axis / norm * math.atan2(norm, up[2]) if norm > 1e-9 else np.zeros(3)
+            mujoco.mj_objectVelocity(cell.model, data, mujoco.mjtObj.mjOBJ_BODY, body,
+                                     velocity, 0)
+            spin = velocity[:3].copy()
+            spin[2] = 0.0  # yaw is left free
+            torque = stiffness * error - damping * spin
+            largest = weight * LEVEL_ARM
+            size = float(np.linalg.norm(torque))
+            return torque * (largest / size) if size > largest else torque
 
         def along() -> float:  # centre of mass relative to the grasp centre, along d
             return float((data.xipos[body][:2] - data.site_xpos[site][:2]) @ d)
 
         start = along()
-        state = {"force": 0.0, "last": start, "done": False, "peak": 0.0}
+        state = {"force": 0.0, "last": start, "done": False, "peak": 0.0, "after": 0.0,
+                 "time": 0.0}
 
         def apply() -> None:
             now = along()
             speed, state["last"] = (now - state["last"]) / dt, now
-            if state["done"] or now - start >= shift:
+            state["time"] += dt  # a levelled push runs LEVEL_HOLD s past max_duration
+            if (state["done"] or now - start >= shift
+                    or (level and state["time"] > max_duration)):
                 state["done"], state["force"] = True, 0.0
             elif speed > high:
                 state["force"] = max(0.0, state["force"] - 2 * ramp * dt)
@@ -554,9 +589,15 @@ class RobotCell:
             state["peak"] = max(state["peak"], state["force"])
             data.xfrc_applied[body, :3] = (*(state["force"] * d),
                                            0.0 if state["done"] else lift)
+            if level:
+                if state["done"]:
+                    state["after"] += dt
+                holding = not state["done"] or state["after"] < LEVEL_HOLD
+                data.xfrc_applied[body, 3:] = levelling_torque() if holding else 0.0
 
         # The force reported is the peak the hand applied, along the direction.
-        return self._push(max_duration, apply, lambda: np.array([*(state["peak"] * d), 0.0]))
+        return self._push(max_duration + (LEVEL_HOLD if level else 0.0), apply,
+                          lambda: np.array([*(state["peak"] * d), 0.0]))
 
     def snapshot(self) -> CellSnapshot:
         """The cell's state now, to ``restore`` later (e.g. to try several forces on one

@@ -374,14 +374,17 @@ SLIDE_KEEP = 0.25
 
 
 def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
-                min_lever_arm: float = 0.02, support: float = 0.0) -> dict:
+                min_lever_arm: float = 0.02, support: float = 0.0,
+                level: bool = False) -> dict:
     """Can a help move a held object to a more robust grasp? For ``grasps`` lifted random
     grasps on the object (at the reset pose; lever arm >= ``min_lever_arm`` m), replay
     the same grasp twice and help it: once with the constant help (``CollaborativeAgent``'s
     push at the centre of mass towards the grasp, 0.3-0.8 base) and once with a guarded
     slide (``RobotCell.slide`` towards the grasp, ``SLIDE_KEEP`` of the lever arm left).
     With ``support`` > 0 a third help, ``supported``, is the same slide with that share
-    of the object's weight carried by a hand under it while it slides. The true
+    of the object's weight carried by a hand under it while it slides. With ``level`` a
+    further help, ``levelled``, is that slide (with ``support``, which may be 0) with a hand
+    that also holds the object upright (``RobotCell.slide(level=True)``). The true
     robustness of each held configuration (``label_trials`` trials, the same forces
     before and after), the lever arm and the object's tilt are measured before and
     after. Returns the rows and, per
@@ -396,7 +399,8 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     cell, judge = RobotCell(render=True), RobotCell(render=False)
     rng = np.random.default_rng(seed)
     pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
-    helps = ("constant", "slide") + (("supported",) if support > 0 else ())
+    helps = (("constant", "slide") + (("supported",) if support > 0 else ())
+             + (("levelled",) if level else ()))
     rows: list[dict] = []
     tries = 0
     while len(rows) < grasps and tries < 50 * grasps:
@@ -429,7 +433,9 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                     outcome = cell.slide(towards, SLIDE_MAX * base,
                                          (1 - SLIDE_KEEP) * float(np.hypot(*arm)),
                                          ramp=SLIDE_RAMP * base,
-                                         support=support if help_name == "supported" else 0.0)
+                                         support=support if help_name in (
+                                             "supported", "levelled") else 0.0,
+                                         level=help_name == "levelled")
                 row[f"{help_name}_held"] = outcome.withstood
                 row[f"{help_name}_peak_force_base"] = float(np.hypot(*outcome.force[:2])) / base
                 if outcome.withstood:
@@ -611,6 +617,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slide-support", type=float, default=0.0, metavar="SHARE",
                         help="with --slide: also a slide with this share of the object's "
                         "weight carried by a hand under it (0 to 1)")
+    parser.add_argument("--slide-level", action="store_true",
+                        help="with --slide: also the slide (with --slide-support) with a "
+                        "hand that holds the object upright while it slides")
     parser.add_argument("--picks", type=Path, nargs="+", default=None, metavar="RUN_DIR",
                         help="instead of the probe: where each checkpoint of --object in "
                         "these protocol output folders grasps in test --test of its seed "
@@ -638,7 +647,7 @@ def main(argv: list[str] | None = None) -> int:
         if not 0.0 <= args.slide_support <= 1.0:
             parser.error("--slide-support takes a share of the weight in [0, 1]")
         result = slide_probe(args.object, args.episodes, args.label_trials, args.seed,
-                             support=args.slide_support)
+                             support=args.slide_support, level=args.slide_level)
         summary = result["summary"]
         print(f"{args.object}: {summary['grasps']} lifted grasps with a lever arm >= 2 cm; "
               f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}, "
