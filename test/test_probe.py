@@ -58,9 +58,14 @@ def test_settle_noise_measures_the_vote_on_an_unchanged_grasp(tmp_path, capsys):
     assert "sd of R(s+') - R(s+)" in capsys.readouterr().out
 
 
-def test_picks_replay_the_protocol_tests_and_say_where_each_learner_grasps(tmp_path):
+def test_picks_replay_the_protocol_tests_and_say_where_each_learner_grasps(tmp_path,
+                                                                          monkeypatch):
     import dataclasses
+    import json
 
+    import pytest
+
+    from mixadv_ros.experiment import probe as probe_module
     from mixadv_ros.experiment.probe import PICK_BANDS, picks_table, run_checkpoints
     from mixadv_ros.experiment.protocol import PROFILES, run_object
     from mixadv_ros.learning.grasp_net import GraspNetConfig
@@ -89,6 +94,26 @@ def test_picks_replay_the_protocol_tests_and_say_where_each_learner_grasps(tmp_p
         assert len(row["bands"]) == len(PICK_BANDS)
         if row["lifted"]:
             assert abs(sum(b["share"] for b in row["bands"]) - 1) < 1e-9
+    # A run still going has no runs.json yet: its calibration file gives the test scales
+    # and the paper profile the sizes (98 episodes a test).
+    (tmp_path / "runs.json").unlink()
+    with pytest.raises(ValueError, match="calibration"):
+        picks_table([tmp_path], "bar")
+    calibration = tmp_path / "calibration.yaml"
+    calibration.write_text("test_force_scale:\n  bar: 2.5\n")
+    seen = []
+
+    def replay(weights, obj, seed, config, test=1):
+        seen.append((weights.name, config.test_episodes, config.test_scale(obj)))
+        return [{"lifted": False, "lever_arm_cm": None, "held": False}]
+
+    monkeypatch.setattr(probe_module, "policy_picks", replay)
+    assert main(["--picks", str(tmp_path), "--object", "bar", "--calibration",
+                 str(calibration), "--out", str(tmp_path / "picks")]) == 0
+    assert seen == [("bar_seed0_prior.safetensors", 98, 2.5),
+                    ("bar_seed0_person_baseline.safetensors", 98, 2.5)]
+    picks = json.loads((tmp_path / "picks" / "picks_bar.json").read_text())
+    assert [p["weights"] for p in picks] == ["prior", "person_baseline"]
 
 
 def test_picks_summary_bands_the_lifted_grasps_by_lever_arm():

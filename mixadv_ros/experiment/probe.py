@@ -561,17 +561,33 @@ def picks_summary(rows: list[dict]) -> dict:
     return summary
 
 
-def picks_table(run_dirs: list[Path], obj: str, test: int = 1) -> tuple[str, list[dict]]:
-    """For every checkpoint of ``obj`` in the runs (the first folder's ``runs.json`` gives
-    the protocol's sizes and test scales), :func:`policy_picks` and a markdown table of
-    their :func:`picks_summary`. Returns the table and the rows (one per checkpoint)."""
-    from mixadv_ros.experiment.protocol import ExperimentConfig
+def picks_table(run_dirs: list[Path], obj: str, test: int = 1,
+                calibration: Path | None = None) -> tuple[str, list[dict]]:
+    """For every checkpoint of ``obj`` in the runs, :func:`policy_picks` and a markdown
+    table of their :func:`picks_summary`. The first folder's ``runs.json`` gives the
+    protocol's sizes and test scales; a run still going (or stopped) has none yet, and
+    then ``calibration`` (the run's ``--calibration`` file) gives the test scales and the
+    paper profile the sizes. Returns the table and the rows (one per checkpoint)."""
+    from mixadv_ros.experiment.protocol import (
+        PROFILES,
+        ExperimentConfig,
+        load_test_force_scales,
+    )
 
-    stored = json.loads((Path(run_dirs[0]) / "runs.json").read_text())["config"]
-    config = ExperimentConfig(
-        objects=(obj,), num_patches=int(stored["num_patches"]),
-        candidates=str(stored["candidates"]), test_episodes=int(stored["test_episodes"]),
-        test_force_scales=tuple((str(n), float(v)) for n, v in stored["test_force_scales"]))
+    stored_file = Path(run_dirs[0]) / "runs.json"
+    if stored_file.is_file():
+        stored = json.loads(stored_file.read_text())["config"]
+        config = ExperimentConfig(
+            objects=(obj,), num_patches=int(stored["num_patches"]),
+            candidates=str(stored["candidates"]), test_episodes=int(stored["test_episodes"]),
+            test_force_scales=tuple((str(n), float(v))
+                                    for n, v in stored["test_force_scales"]))
+    elif calibration is not None:
+        config = dataclasses.replace(PROFILES["paper"], objects=(obj,),
+                                     test_force_scales=load_test_force_scales(calibration))
+    else:
+        raise ValueError(f"{run_dirs[0]}: no runs.json (a run still going?); give the "
+                         "run's calibration file")
     bands = " | ".join(f"{low:g}-{high:g} cm: share, robust" if math.isfinite(high)
                        else f">= {low:g} cm: share, robust" for low, high in PICK_BANDS)
     lines = [f"Greedy picks on {obj}, test {test} of each training seed (the protocol's "
@@ -625,6 +641,9 @@ def main(argv: list[str] | None = None) -> int:
                         "these protocol output folders grasps in test --test of its seed "
                         "(lever arm of the greedy picks, robust rate by lever arm)")
     parser.add_argument("--test", type=int, default=1, help="with --picks: which test")
+    parser.add_argument("--calibration", type=Path, default=None,
+                        help="with --picks, for a run without runs.json yet (still going or "
+                        "stopped): its --calibration file; sizes of the paper profile")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
@@ -633,10 +652,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.picks:
         if args.test < 1:
             parser.error("--test must be >= 1")
-        missing = [str(p) for p in args.picks if not (p / "runs.json").is_file()]
+        missing = [str(p) for p in args.picks if not (p / "runs.json").is_file()
+                   and not ((p / "progress.json").is_file() and args.calibration)]
         if missing:
-            parser.error(f"--picks needs protocol output folders (with runs.json): {missing}")
-        table, rows = picks_table(args.picks, args.object, args.test)
+            parser.error(f"--picks needs protocol output folders (with runs.json, or with "
+                         f"progress.json and --calibration): {missing}")
+        table, rows = picks_table(args.picks, args.object, args.test, args.calibration)
         print(table)
         if args.out is not None:
             args.out.mkdir(parents=True, exist_ok=True)
