@@ -46,7 +46,7 @@ from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
 from mixadv_ros.experiment import episodes as episodes_module
 from mixadv_ros.experiment.episodes import EpisodeResult, EpisodeStreams, safe_episode
 from mixadv_ros.experiment.stats import ForceRecord, TestResult
-from mixadv_ros.learning.agents import AGENT_KINDS, RandomAgent, make_agent
+from mixadv_ros.learning.agents import AGENT_KINDS, PersonAgent, RandomAgent, make_agent
 from mixadv_ros.learning.algorithm import Decision, Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
@@ -146,7 +146,7 @@ class ExperimentConfig:
         if self.shared_agent is not None and self.shared_agent not in AGENT_KINDS:
             raise ValueError(f"unknown shared agent {self.shared_agent!r}: expected "
                              f"{AGENT_KINDS}")
-        make_agent("person", help_cap=self.help_cap)  # refuses a cap outside [0, 1]
+        PersonAgent(help_cap=self.help_cap)  # refuses a cap outside [0, 1]
         if not 0 <= self.unclassified_iterations <= self.iterations:
             raise ValueError("unclassified_iterations must be within [0, iterations]")
         for name in ("pretrain_episodes", "iterations", "episodes_per_iteration", "tests",
