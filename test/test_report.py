@@ -364,3 +364,29 @@ def test_a_classification_csv_from_before_the_lever_arm_column_still_reads(tmp_p
     records = read_classification_csv(path)
     assert len(records) == len(make_records())
     assert all(math.isnan(r.lever_arm_cm) for r in records)
+
+
+def test_a_stopped_run_reports_whole_comparisons_only(tmp_path):
+    """A run stopped while it went: on one object only the prior and the baseline had
+    finished. The combined report leaves that object out and says so."""
+    import json
+
+    from mixadv_ros.experiment.report import combine_runs
+
+    results = [r for r in make_results() if r.object in ("bottle", "bar")]
+    results += [r for r in make_results() if r.object == "t_shape" and r.learner != MIXED]
+    jobs = {"priors": [], "branches": []}
+    for r in results:
+        job = {"object": r.object, "seed": r.seed, "learner": r.learner,
+               "tests": [{"object": r.object, "learner": r.learner, "test": r.test,
+                          "episodes": r.episodes, "pre_success": r.pre_success,
+                          "post_success": r.post_success, "seed": r.seed}], "forces": []}
+        jobs["branches"].append(job)
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "progress.json").write_text(json.dumps({"wall_seconds": 1.0, "workers": 1, **jobs}))
+    files = combine_runs([run], tmp_path / "out")
+    markdown = files.report_md.read_text("utf-8")
+    left_out = "left out, not finished in the runs (a run stopped or still going): t_shape seed 0"
+    assert left_out in markdown
+    assert {r.object for r in read_results_csv(files.results_csv)} == {"bottle", "bar"}

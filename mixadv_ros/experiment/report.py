@@ -944,9 +944,27 @@ def combine_runs(run_dirs: Sequence[Path | str], out_dir: Path | str,
         trained |= {(r.object, r.learner, r.seed) for r in forces}
     lines = [f"Combined from {', '.join(str(r) for r in run_dirs)} "
              f"(`python -m mixadv_ros.experiment.report`).", *extra]
-    seeds = sorted({r.seed for r in results.values()})
-    return write_report(out_dir, list(results.values()), records,
+    kept, partial = whole_comparisons(list(results.values()))
+    if partial:
+        lines.append("left out, not finished in the runs (a run stopped or still going): "
+                     + ", ".join(f"{o} seed {s}" for o, s in partial))
+    records = [r for r in records if (r.object, r.seed) not in set(partial)]
+    seeds = sorted({r.seed for r in kept})
+    return write_report(out_dir, kept, records,
                         seeds={"training": ",".join(map(str, seeds))}, extra=lines)
+
+
+def whole_comparisons(results: Sequence[TestResult]
+                      ) -> tuple[list[TestResult], list[tuple[str, int]]]:
+    """The tests of the (object, seed) pairs on which every learner of the runs has
+    finished its tests, and the pairs left out (sorted): a run that stopped, or is still
+    going, reports whole comparisons only."""
+    learners = {r.learner for r in results}
+    done: dict[tuple[str, int], set[str]] = {}
+    for r in results:
+        done.setdefault((r.object, r.seed), set()).add(r.learner)
+    partial = sorted(key for key, kinds in done.items() if kinds != learners)
+    return [r for r in results if (r.object, r.seed) not in set(partial)], partial
 
 
 def _run_tables(run: Path) -> tuple[list[TestResult], list[ForceRecord]]:
