@@ -513,33 +513,23 @@ def policy_picks(weights: Path, obj: str, seed: int, config, test: int = 1) -> l
     with the grasp's lever arm (cm from the centre of mass, at the lift). One row per
     episode: ``lifted``, ``lever_arm_cm`` (None when not lifted) and ``held`` (the object
     withstood the test force)."""
-    from mixadv_ros.experiment.episodes import safe_episode
-    from mixadv_ros.experiment.protocol import _policy, _test_seed
-    from mixadv_ros.learning.agents import RandomAgent
+    from mixadv_ros.experiment.protocol import _policy, _test_seed, play_test
     from mixadv_ros.learning.policy import ExplorationRule
-    from mixadv_ros.seeding import EpisodeStreams
 
     checkpoint = load_checkpoint(weights)
     net = GraspNet(checkpoint.config)
     net.load_state_dict(checkpoint.state_dict)
     net.eval()
     policy = _policy(net, config, exploration=ExplorationRule.OFF)
-    agent = RandomAgent(ForceRange())
-    streams = EpisodeStreams.from_seed([_test_seed(seed), test])
     cell = RobotCell(render=True)
-    rows: list[dict] = []
     try:
-        while len(rows) < config.test_episodes:
-            result = safe_episode(cell, obj, policy, agent, streams, len(rows),
-                                  scale=config.test_scale(obj), images=False)
-            if result is None:
-                continue
-            t = result.transition
-            rows.append({"lifted": bool(t.pre_success), "lever_arm_cm": result.lever_arm_cm,
-                         "held": bool(t.pre_success and not t.snatched)})
+        played = play_test(policy, cell, obj, config, config.test_scale(obj),
+                           _test_seed(seed), test)
     finally:
         cell.close()
-    return rows
+    return [{"lifted": bool(r.transition.pre_success), "lever_arm_cm": r.lever_arm_cm,
+             "held": bool(r.transition.pre_success and not r.transition.snatched)}
+            for r in played]
 
 
 def picks_summary(rows: list[dict]) -> dict:

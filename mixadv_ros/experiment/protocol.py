@@ -312,25 +312,33 @@ def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig,
     ``seed`` seeds the tests (test k plays the streams of ``[seed, k]``, the same for
     every learner); ``training_seed`` is recorded on the results."""
     policy = _policy(net, config, exploration=ExplorationRule.OFF)
-    agent = RandomAgent(ForceRange())
     outcomes = []
     for test in range(1, config.tests + 1):
-        streams = EpisodeStreams.from_seed([seed, test])
-        pre = post = done = 0
-        while done < config.test_episodes:
-            result = safe_episode(cell, obj, policy, agent, streams, done, scale=scale,
-                                  images=False)
-            if result is None:
-                continue
-            done += 1
-            t = result.transition
-            pre += t.pre_success
-            post += bool(t.pre_success and not t.snatched)
+        played = [result.transition for result in
+                  play_test(policy, cell, obj, config, scale, seed, test)]
+        pre = sum(t.pre_success for t in played)
+        post = sum(bool(t.pre_success and not t.snatched) for t in played)
         outcomes.append(TestResult(obj, learner, test, config.test_episodes, pre, post,
                                    seed=training_seed))
         log.info("%s %s seed %d test %d: pre %d post %d of %d", obj, learner, training_seed,
                  test, pre, post, config.test_episodes)
     return outcomes
+
+
+def play_test(policy: GraspPolicy, cell: RobotCell, obj: str, config: ExperimentConfig,
+              scale: float, seed: int, test: int) -> list[EpisodeResult]:
+    """Test ``test`` of the tests seeded by ``seed``: ``test_episodes`` valid episodes of
+    ``policy`` against the paper's random forces at ``scale`` (an episode that went
+    unstable is played again on the next draw of the same streams)."""
+    agent = RandomAgent(ForceRange())
+    streams = EpisodeStreams.from_seed([seed, test])
+    played: list[EpisodeResult] = []
+    while len(played) < config.test_episodes:
+        result = safe_episode(cell, obj, policy, agent, streams, len(played), scale=scale,
+                              images=False)
+        if result is not None:
+            played.append(result)
+    return played
 
 
 # ----------------------------------------------------------------------- time by phase
