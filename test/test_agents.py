@@ -105,6 +105,35 @@ def test_a_capped_person_attacks_even_the_most_fragile_grasp_sometimes():
             PersonAgent(help_cap=bad)
 
 
+def test_a_reseating_helper_makes_the_same_draws_as_the_pushing_one():
+    """help_mode reseat turns the helper's push into the second hand's help
+    (AgentForce.reseat) towards the grasp, from the same random draws; attacks and the
+    random agent never reseat."""
+    from mixadv_ros.learning.agents import PersonAgent
+
+    arm = np.array([0.05, 0.02])
+    for kind in ("collaborative", "mixed", "person"):
+        push = make_agent(kind, FORCES, p_help=0.5, help_cap=0.5)
+        reseat = make_agent(kind, FORCES, p_help=0.5, help_cap=0.5, help_mode="reseat")
+        a, b = np.random.default_rng(3), np.random.default_rng(3)
+        for _ in range(50):
+            pushed, helped = push.act(a, arm, 1.0), reseat.act(b, arm, 1.0)
+            assert np.array_equal(pushed.force, helped.force)
+            assert pushed.intent is helped.intent and not pushed.reseat
+            assert helped.reseat == (helped.intent is Intent.COLLABORATIVE)
+    for _ in range(20):  # a grasp at the centre of mass: nothing to move, a gentle push
+        centred = make_agent("collaborative", FORCES, help_mode="reseat").act(
+            np.random.default_rng(1), np.zeros(2), 1.0)
+        assert not centred.reseat
+    assert not any(make_agent("random", FORCES, help_mode="reseat").act(
+        np.random.default_rng(k), arm, 1.0).reseat for k in range(20))
+    for bad in ("slide", "", None):
+        with pytest.raises(ValueError, match="help_mode"):
+            PersonAgent(help_mode=bad)
+        with pytest.raises(ValueError, match="help_mode"):
+            make_agent("mixed", FORCES, help_mode=bad)
+
+
 def test_agent_force_checks_its_vector():
     from mixadv_ros.learning.agents import AgentForce
 

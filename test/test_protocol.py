@@ -118,6 +118,22 @@ def test_a_capped_person_gets_a_setting_of_its_own():
         dataclasses.replace(TINY, help_cap=1.5)
 
 
+def test_a_reseating_helper_gets_a_setting_of_its_own():
+    from mixadv_ros.experiment.protocol import default_settings
+
+    config = dataclasses.replace(TINY, agent="person", shared_agent="random", help_cap=0.5,
+                                 help_mode="reseat")
+    (setting,) = default_settings(config)
+    assert setting.name == "person_cap0.5_reseat_shared_random"
+    assert setting.help_mode == "reseat"
+    # An agent that never helps has no help mode to name.
+    (plain,) = default_settings(dataclasses.replace(config, agent="adversarial",
+                                                    shared_agent=None))
+    assert plain.name == "adversarial"
+    with pytest.raises(ValueError, match="help_mode"):
+        dataclasses.replace(TINY, help_mode="shove")
+
+
 def test_settings_and_config_refuse_bad_values(tmp_path):
     with pytest.raises(ValueError, match="unknown learner"):
         ExperimentConfig(learners=("mixed", "oracle"))

@@ -225,6 +225,41 @@ def lifted_magnification(config: CellConfig) -> float:
 #: lever (m) that caps its torque at the object's weight x LEVEL_ARM, and how long (s) it
 #: keeps holding the object upright after the slide stops.
 LEVEL_RATE, LEVEL_ARM, LEVEL_HOLD = 20.0, 0.10, 0.3
+#: ``RobotCell.reseat``: the share of the lever arm left when the hand is done, the speed
+#: (m/s) at which it slides the object through the fingers, and how long (s) it holds the
+#: object still before it lets go. Fixed before any protocol run with the reseat help.
+RESEAT_KEEP, RESEAT_SPEED, RESEAT_HOLD = 0.25, 0.03, 0.2
+
+
+def _upright(quat: np.ndarray) -> np.ndarray:
+    """The orientation nearest ``quat`` (w, x, y, z) with the body's up axis vertical: the
+    shortest turn that sets it upright, so the yaw is kept (objects rest with their body z
+    axis up)."""
+    frame = np.zeros(9)
+    mujoco.mju_quat2Mat(frame, quat)
+    up = frame.reshape(3, 3)[:, 2]
+    axis = np.cross(up, (0.0, 0.0, 1.0))
+    norm = float(np.linalg.norm(axis))
+    if norm < 1e-12:  # upright already (or upside down: no shortest turn; left as is)
+        return np.array(quat, float)
+    turn = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(turn, axis / norm, math.atan2(norm, float(up[2])))
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, turn, np.asarray(quat, float))
+    return out
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    """Spherical interpolation between unit quaternions a (s = 0) and b (s = 1)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    dot = float(a @ b)
+    if dot < 0.0:
+        b, dot = -b, -dot
+    angle = math.acos(min(1.0, dot))
+    if angle < 1e-9:
+        return a.copy()
+    out = (math.sin((1.0 - s) * angle) * a + math.sin(s * angle) * b) / math.sin(angle)
+    return out / np.linalg.norm(out)
 
 
 def _ease(s: float) -> float:
@@ -598,6 +633,92 @@ class RobotCell:
         # The force reported is the peak the hand applied, along the direction.
         return self._push(max_duration + (LEVEL_HOLD if level else 0.0), apply,
                           lambda: np.array([*(state["peak"] * d), 0.0]))
+
+    def reseat(self, keep: float = RESEAT_KEEP, speed: float = RESEAT_SPEED,
+               hold: float = RESEAT_HOLD) -> PerturbOutcome:
+        """A person's help with a second hand: the hand takes the held object, slides it
+        through the fingers towards its centre of mass and sets it upright, holds it still
+        for ``hold`` s and lets go; then, as after ``perturb``, the cell waits
+        ``post_force_time`` and checks whether the object is still held.
+
+        The slide runs in the object's own frame: the grasp centre's point on the object
+        moves along the object's horizontal plane (its resting plane) towards the centre
+        of mass until ``keep`` of that lever arm is left, while the object turns, about
+        that point, back to its resting orientation (its up axis vertical, yaw kept), at
+        ``speed`` m/s along the object (eased, at least 0.2 s). The gripper does not move
+        and keeps squeezing with its force limit: the object slides against the pads'
+        friction. The hand is a kinematic body welded to the object (MuJoCo's soft
+        equality constraint at its default stiffness), so it pulls as hard as the pads'
+        friction asks; the contacts decide whether the fingers keep the object. The
+        outcome's ``force`` is the peak horizontal force the hand applied.
+
+        Raises
+        ------
+        ValueError
+            For a ``keep`` outside [0, 1], or a speed or hold that is not a finite
+            positive (speed) or non-negative (hold) number.
+        RuntimeError
+            If no object is held.
+        SimulationError
+            If the physics went unstable (the episode is invalid).
+        """
+        cell = self._require_reset()
+        for name, value, low in (("keep", keep, 0.0), ("speed", speed, None),
+                                 ("hold", hold, 0.0)):
+            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
+                    and (value > 0 if low is None else value >= low)):
+                raise ValueError(f"reseat {name} must be a finite number "
+                                 f"{'> 0' if low is None else '>= 0'}, got {value!r}")
+        if keep > 1.0:
+            raise ValueError(f"reseat keep must be a share of the lever arm in [0, 1], got "
+                             f"{keep!r}")
+        if not self._holding:
+            raise RuntimeError("reseat() needs a held object: the last grasp did not lift it")
+        model, data, body = cell.model, self._data, cell.object_body
+        weld, mocap = cell.helper_weld, cell.helper_mocap
+        grip = data.site_xpos[cell.grasp_site].copy()  # the gripper stays where it is
+        start_pos, start_quat = data.xpos[body].copy(), data.xquat[body].copy()
+        rot = data.xmat[body].reshape(3, 3)
+        grip_local = rot.T @ (grip - start_pos)  # the grasp centre's point on the object
+        arm_local = rot.T @ (data.xipos[body] - grip)
+        arm_local[2] = 0.0  # along the object's resting plane
+        end_local = grip_local + (1.0 - keep) * arm_local
+        upright = _upright(start_quat)
+        duration = max(float(np.linalg.norm(end_local - grip_local)) / speed, 0.2)
+        dt = model.opt.timestep * self.config.control_substeps
+        # The weld aligns the object's body frame with the hand's (identity relative pose).
+        model.eq_data[weld, :] = 0.0
+        model.eq_data[weld, 6] = 1.0  # relative orientation quaternion (1, 0, 0, 0)
+        model.eq_data[weld, 10] = 1.0  # torque scale
+        data.mocap_pos[mocap], data.mocap_quat[mocap] = start_pos, start_quat
+        data.eq_active[weld] = 1
+        state = {"time": 0.0, "peak": np.zeros(3), "rows": None}
+        frame = np.zeros(9)
+
+        def apply() -> None:
+            rows = np.flatnonzero((data.efc_type[: data.nefc]
+                                   == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                                  & (data.efc_id[: data.nefc] == weld))
+            if len(rows) >= 3:
+                pull = np.array([*data.efc_force[rows[:2]], 0.0])
+                if np.hypot(*pull[:2]) > np.hypot(*state["peak"][:2]):
+                    state["peak"] = pull
+            state["time"] += dt
+            if state["time"] > duration + hold:
+                data.eq_active[weld] = 0
+                return
+            s = _ease(state["time"] / duration)
+            quat = _slerp(start_quat, upright, s)
+            mujoco.mju_quat2Mat(frame, quat)
+            data.mocap_quat[mocap] = quat
+            # the grasp centre stays on the point grip_local -> end_local of the object
+            data.mocap_pos[mocap] = grip - frame.reshape(3, 3) @ (
+                grip_local + (end_local - grip_local) * s)
+
+        try:
+            return self._push(duration + hold + dt, apply, lambda: state["peak"])
+        finally:
+            data.eq_active[weld] = 0
 
     def snapshot(self) -> CellSnapshot:
         """The cell's state now, to ``restore`` later (e.g. to try several forces on one

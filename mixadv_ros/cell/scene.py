@@ -14,6 +14,10 @@ FINGER_JOINTS = ("finger_left", "finger_right")
 PAD_GEOMS = ("pad_left", "pad_right")
 GRIPPER_GEOM_GROUP = 3
 OBJECT_PREFIX = "object/"  # names of the attached object's elements start with this
+#: A person's second hand (``RobotCell.reseat``): a kinematic (mocap) body without geoms,
+#: and a weld between it and the object that is off except while the hand holds it.
+HELPER_HAND = "helper_hand"
+HELPER_WELD = "helper_weld"
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,8 @@ class CellModel:
     pad_geoms: np.ndarray
     grasp_site: int
     camera: int
+    helper_mocap: int  # mocap index of HELPER_HAND
+    helper_weld: int  # equality index of HELPER_WELD (inactive at reset)
     resting_height: float  # free-joint z that puts the object's lowest point on the table
 
 
@@ -92,6 +98,12 @@ def build_cell_model(obj: ObjectSpec, params: SceneParameters | None = None) -> 
     free_joint.name = "object_free"
     for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
         geom.friction = np.array([params.object_friction, *geom.friction[1:]])
+    # Off while inactive: no geom to collide, no constraint row (the physics of every
+    # other action is unchanged; test_cell_reseat.py checks it).
+    spec.worldbody.add_body(name=HELPER_HAND, mocap=True, pos=[0.0, 0.0, -1.0])
+    spec.add_equality(name=HELPER_WELD, type=mujoco.mjtEq.mjEQ_WELD, name1=HELPER_HAND,
+                      name2=OBJECT_PREFIX + OBJECT_BODY, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                      active=False)
     try:
         model = spec.compile()
     except Exception as exc:
@@ -125,6 +137,9 @@ def build_cell_model(obj: ObjectSpec, params: SceneParameters | None = None) -> 
         ),
         grasp_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "grasp_centre"),
         camera=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "top"),
+        helper_mocap=int(model.body_mocapid[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HELPER_HAND)]),
+        helper_weld=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, HELPER_WELD),
         resting_height=0.0,
     )
     return _with_resting_height(cell)

@@ -141,7 +141,10 @@ def _moved(before: GraspPose, after: GraspPose,
 
 def apply_force(cell: RobotCell, force: AgentForce) -> PerturbOutcome:
     """Push the held object with the agent's force: at the centre of mass, or at the
-    material point com + offset (contract C1)."""
+    material point com + offset (contract C1); or, for ``force.reseat``, the second
+    hand's help (``RobotCell.reseat``)."""
+    if force.reseat:
+        return cell.reseat()
     point = None
     if force.offset is not None:
         com = cell.centre_of_mass()

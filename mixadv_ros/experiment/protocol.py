@@ -46,7 +46,13 @@ from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
 from mixadv_ros.experiment import episodes as episodes_module
 from mixadv_ros.experiment.episodes import EpisodeResult, EpisodeStreams, safe_episode
 from mixadv_ros.experiment.stats import ForceRecord, TestResult
-from mixadv_ros.learning.agents import AGENT_KINDS, PersonAgent, RandomAgent, make_agent
+from mixadv_ros.learning.agents import (
+    AGENT_KINDS,
+    HELP_MODES,
+    PersonAgent,
+    RandomAgent,
+    make_agent,
+)
 from mixadv_ros.learning.algorithm import Decision, Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
@@ -73,6 +79,8 @@ LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
 }
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
+#: The agents that help at times, so that their help mode matters.
+HELPING_AGENTS: frozenset[str] = frozenset({"collaborative", "mixed", "person"})
 
 #: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
 CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.yaml"
@@ -108,6 +116,9 @@ class ExperimentConfig:
     # Person agent: its largest probability of helping (PersonAgent.help_cap; 1 = helps
     # every grasp beyond help_lever).
     help_cap: float = 1.0
+    # How the helping agents help (learning.agents.HELP_MODES): "push" at the centre of
+    # mass, or "reseat" with a second hand (RobotCell.reseat).
+    help_mode: str = "push"
     label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
     # The planner's candidates (learning.policy.CandidateMode): "sampled_dense" scores the
@@ -146,7 +157,7 @@ class ExperimentConfig:
         if self.shared_agent is not None and self.shared_agent not in AGENT_KINDS:
             raise ValueError(f"unknown shared agent {self.shared_agent!r}: expected "
                              f"{AGENT_KINDS}")
-        PersonAgent(help_cap=self.help_cap)  # refuses a cap outside [0, 1]
+        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
         if not 0 <= self.unclassified_iterations <= self.iterations:
             raise ValueError("unclassified_iterations must be within [0, iterations]")
         for name in ("pretrain_episodes", "iterations", "episodes_per_iteration", "tests",
@@ -434,6 +445,7 @@ class Setting:
     # refines its prior "briefly with random external forces" whatever comes after.
     shared_agent: str | None = None
     help_cap: float = 1.0  # the person agent's largest help probability
+    help_mode: str = "push"  # how the helping agents help (learning.agents.HELP_MODES)
 
     @property
     def shared_stage_agent(self) -> str:
@@ -617,7 +629,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     learner = stage.learner
     policy = _policy(learner.net, config)
     agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help,
-                       help_cap=setting.help_cap)
+                       help_cap=setting.help_cap, help_mode=setting.help_mode)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
         for _ in _progress(range(config.unclassified_iterations),
@@ -640,7 +652,8 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
         branch.config, force_rule=rule,
         random_keep_share=dict(config.random_keep_shares)[obj] if rule == "random_keep" else None)
     policy = _policy(branch.net, config)
-    agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap)
+    agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
+                       help_mode=setting.help_mode)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
     last = (config.unclassified_iterations if variant in UNTRAINED_AFTER_FORK
@@ -734,11 +747,14 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
     capped = config.help_cap < 1 and "person" in (config.agent, config.shared_agent)
     if capped:
         name += f"_cap{config.help_cap:g}"
+    if config.help_mode != "push" and {config.agent, config.shared_agent} & HELPING_AGENTS:
+        name += f"_{config.help_mode}"
     shared = config.shared_agent if config.shared_agent != config.agent else None
     if shared is not None:
         name += f"_shared_{shared}"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
-                    shared_agent=shared, help_cap=config.help_cap),)
+                    shared_agent=shared, help_cap=config.help_cap,
+                    help_mode=config.help_mode),)
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
@@ -875,6 +891,7 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         + (f" (p_help {setting.p_help:g})" if setting.agent == "mixed" else "")
         + (f" (help_cap {setting.help_cap:g})" if setting.agent == "person"
            and setting.help_cap < 1 else "")
+        + (f"; its helps: {setting.help_mode}" if setting.agent in HELPING_AGENTS else "")
         + (f"; in the {config.unclassified_iterations} shared iterations: "
            f"{setting.shared_agent}" if setting.shared_agent else ""),
         f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
@@ -936,6 +953,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--help-cap", type=float, default=None,
                         help="person agent: its largest probability of helping (default 1: "
                              "it helps every grasp beyond its help_lever)")
+    parser.add_argument("--help-mode", choices=HELP_MODES, default=None,
+                        help="how the helping agents help: push (at the centre of mass, "
+                             "the default) or reseat (a second hand slides the object "
+                             "through the fingers towards its centre of mass)")
     parser.add_argument("--shared-agent", choices=AGENT_KINDS, default=None,
                         help="the second agent of the shared, unclassified iterations "
                              "(default: --agent; random = the paper's prior refinement)")
@@ -965,6 +986,7 @@ def main(argv: list[str] | None = None) -> int:
                                  ("learners", tuple(args.learners) if args.learners else None),
                                  ("agent", args.agent), ("p_help", args.p_help),
                                  ("help_cap", args.help_cap),
+                                 ("help_mode", args.help_mode),
                                  ("shared_agent", args.shared_agent),
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),

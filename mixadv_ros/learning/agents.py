@@ -21,6 +21,12 @@ mixadv_ros.experiment.probe agents``):
   half of the range, as before, moved the object in 4 % of the helps), so the helper
   pushes in a band around that threshold (``help_band``, multiples of the object's base
   force); a push that overshoots it can still snatch the object.
+  With ``help_mode="reseat"`` the helper uses a second hand instead
+  (``RobotCell.reseat``): it takes the held object, slides it through the fingers towards
+  its centre of mass and sets it upright, then lets go. Measured on 20 lifted random
+  grasps per object (lever arm >= 2 cm): none snatched, and the held grasps' true
+  robustness rises on every object (bar 0.79 -> 0.90, in the hand 0.71 -> 0.92; the
+  ``probe --slide --slide-reseat`` rows in ``docs/results/slide_probe/reseat/``).
 * ``MixedAgent`` helps with probability ``p_help`` and is adversarial otherwise.
 * ``PersonAgent`` is the person of the paper's user study ("sometimes they challenge
   each other, other times they give a helping hand"): it helps a fragile grasp and
@@ -66,6 +72,11 @@ class AgentForce:
     a push at the centre of mass. ``direction`` is the paper's direction nearest to the
     force (exact for the random agent) and ``magnitude`` its norm. ``intent`` is the
     agent's own label, what the paper's experimenter wrote down.
+
+    ``reseat`` is a help with the person's second hand instead of a push
+    (``RobotCell.reseat``: the hand slides the object through the fingers towards its
+    centre of mass and sets it upright); ``force`` then only records the direction it
+    moves the object in (towards the grasp), and the cell reports the force it took.
     """
 
     direction: Direction
@@ -73,6 +84,7 @@ class AgentForce:
     intent: Intent
     force: np.ndarray = field(default=None)  # type: ignore[assignment]
     offset: np.ndarray | None = None
+    reseat: bool = False
 
     def __post_init__(self) -> None:
         if self.force is None:
@@ -93,11 +105,12 @@ class AgentForce:
 
     @classmethod
     def push(cls, force: np.ndarray, intent: Intent,
-             offset: np.ndarray | None = None) -> AgentForce:
-        """A push of any horizontal force vector (fx, fy) in N."""
+             offset: np.ndarray | None = None, reseat: bool = False) -> AgentForce:
+        """A push of any horizontal force vector (fx, fy) in N (or, with ``reseat``, the
+        second hand's help in that direction)."""
         vector = np.array([force[0], force[1], 0.0], dtype=float)
         return cls(nearest_direction(vector), float(np.linalg.norm(vector)), intent, vector,
-                   offset)
+                   offset, reseat)
 
     @property
     def torque(self) -> float:
@@ -182,20 +195,33 @@ class AdversarialAgent:
 #: 1.5 base at a 8 cm lever arm, 2.3 base at 6 cm, no slide below 2.6 base at 3 cm).
 DEFAULT_HELP_BAND = (0.3, 0.8)
 
+#: How a helper helps: ``push`` (the constant push at the centre of mass towards the
+#: grasp) or ``reseat`` (the second hand, ``RobotCell.reseat``).
+HELP_MODES = ("push", "reseat")
+
+
+def _check_help_mode(help_mode: str) -> None:
+    if help_mode not in HELP_MODES:
+        raise ValueError(f"help_mode must be one of {HELP_MODES}, got {help_mode!r}")
+
 
 @dataclass(frozen=True)
 class CollaborativeAgent:
     """Helps: pushes the centre of mass straight towards the grasp (no torque about it),
     hard enough to slide the object in the fingers (``help_band``, multiples of the base
-    force x scale), so the grasp ends nearer the centre of mass."""
+    force x scale), so the grasp ends nearer the centre of mass. With ``help_mode``
+    ``reseat`` the same draw becomes the second hand's help (``AgentForce.reseat``)
+    towards the grasp; a grasp at the centre of mass still gets the gentle push."""
 
     forces: ForceRange = ForceRange()
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
+    help_mode: str = "push"
 
     def __post_init__(self) -> None:
         low, high = self.help_band
         if not (np.isfinite(low) and np.isfinite(high) and 0 <= low <= high):
             raise ValueError(f"help_band must be 0 <= low <= high, got {self.help_band}")
+        _check_help_mode(self.help_mode)
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
@@ -206,7 +232,8 @@ class CollaborativeAgent:
             f_min, _ = self.forces.bounds(scale)
             direction = list(Direction)[int(rng.integers(4))]
             return AgentForce(direction, f_min, Intent.COLLABORATIVE)
-        return AgentForce.push(-magnitude * arm[0], Intent.COLLABORATIVE)
+        return AgentForce.push(-magnitude * arm[0], Intent.COLLABORATIVE,
+                               reseat=self.help_mode == "reseat")
 
 
 @dataclass(frozen=True)
@@ -217,16 +244,19 @@ class MixedAgent:
     forces: ForceRange = ForceRange()
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
     twist_offset: float = DEFAULT_TWIST_OFFSET
+    help_mode: str = "push"
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
+        _check_help_mode(self.help_mode)
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
         if rng.random() < self.p_help:
-            return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
+            return CollaborativeAgent(self.forces, self.help_band,
+                                      self.help_mode).act(rng, lever_arm, scale)
         return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
 
 
@@ -248,6 +278,7 @@ class PersonAgent:
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
     twist_offset: float = DEFAULT_TWIST_OFFSET
     help_cap: float = 1.0
+    help_mode: str = "push"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.help_lever) and self.help_lever > 0):
@@ -255,6 +286,7 @@ class PersonAgent:
         if not (isinstance(self.help_cap, (int, float)) and 0.0 <= self.help_cap <= 1.0):
             raise ValueError(f"help_cap must be a probability in [0, 1], got {self.help_cap!r}")
         AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
+        _check_help_mode(self.help_mode)
 
     def help_probability(self, lever_arm: np.ndarray | None) -> float:
         """min(help_cap, |lever arm| / help_lever); 0 when the lever arm is unknown."""
@@ -266,7 +298,8 @@ class PersonAgent:
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
         if rng.random() < self.help_probability(lever_arm):
-            return CollaborativeAgent(self.forces, self.help_band).act(rng, lever_arm, scale)
+            return CollaborativeAgent(self.forces, self.help_band,
+                                      self.help_mode).act(rng, lever_arm, scale)
         return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
 
 
@@ -277,13 +310,14 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
                help_lever: float = DEFAULT_HELP_LEVER,
                help_band: tuple[float, float] = DEFAULT_HELP_BAND,
                twist_offset: float = DEFAULT_TWIST_OFFSET,
-               help_cap: float = 1.0) -> SecondAgent:
+               help_cap: float = 1.0, help_mode: str = "push") -> SecondAgent:
     """Build a second agent by name: random, adversarial, collaborative, mixed or person.
 
     ``twist_offset`` (m) is the adversarial role's application point beyond the centre of
     mass along the lever arm (adversarial, mixed, person); the random agent (the paper's
     test forces) always pushes at the centre of mass. ``help_cap``: the person's largest
-    help probability (``PersonAgent``).
+    help probability (``PersonAgent``). ``help_mode``: how the helping roles help
+    (collaborative, mixed, person): ``push`` or ``reseat`` (``HELP_MODES``).
 
     Raises
     ------
@@ -296,9 +330,9 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
     if kind == "adversarial":
         return AdversarialAgent(forces, twist_offset)
     if kind == "collaborative":
-        return CollaborativeAgent(forces, help_band)
+        return CollaborativeAgent(forces, help_band, help_mode)
     if kind == "mixed":
-        return MixedAgent(p_help, forces, help_band, twist_offset)
+        return MixedAgent(p_help, forces, help_band, twist_offset, help_mode)
     if kind == "person":
-        return PersonAgent(help_lever, forces, help_band, twist_offset, help_cap)
+        return PersonAgent(help_lever, forces, help_band, twist_offset, help_cap, help_mode)
     raise ValueError(f"unknown second agent {kind!r}: expected one of {AGENT_KINDS}")
