@@ -132,6 +132,8 @@ def test_a_reseating_helper_gets_a_setting_of_its_own():
     assert plain.name == "adversarial"
     with pytest.raises(ValueError, match="help_mode"):
         dataclasses.replace(TINY, help_mode="shove")
+    with pytest.raises(ValueError, match="label_trials"):
+        dataclasses.replace(TINY, label_trials=-1)
 
 
 def test_settings_and_config_refuse_bad_values(tmp_path):

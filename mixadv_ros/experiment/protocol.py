@@ -171,6 +171,9 @@ class ExperimentConfig:
                 raise ValueError(f"test force scale of {name!r} must be positive, got {scale}")
         GraspPolicyConfig(candidates=self.candidates)  # refuses an unknown mode
         LearnerConfig(update_precision=self.update_precision)  # refuses an unknown one
+        if not (isinstance(self.label_trials, int) and self.label_trials >= 0):
+            raise ValueError(f"ExperimentConfig.label_trials must be an integer >= 0, got "
+                             f"{self.label_trials!r}")
         if "mixed_truth" in self.learners and self.label_trials < 1:
             raise ValueError("learner 'mixed_truth' needs ground-truth labels: label_trials >= 1")
         shares = dict(self.random_keep_shares)
@@ -977,6 +980,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--train-at-test-scale", action="store_true",
                         help="the second agent's training forces at the test forces' scale "
                              "(default: the object's own force_scale)")
+    parser.add_argument("--label-trials", type=int, default=None, metavar="N",
+                        help="ground-truth robustness trials per configuration for Table "
+                             "II's true-change column (default: the profile's; 0: none, "
+                             "the training is the same)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -990,7 +997,8 @@ def main(argv: list[str] | None = None) -> int:
                                  ("shared_agent", args.shared_agent),
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),
-                                 ("update_precision", args.update_precision))
+                                 ("update_precision", args.update_precision),
+                                 ("label_trials", args.label_trials))
                if v is not None}
     if args.calibration is not None:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
