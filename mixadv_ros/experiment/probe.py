@@ -375,7 +375,7 @@ SLIDE_KEEP = 0.25
 
 def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                 min_lever_arm: float = 0.02, support: float = 0.0,
-                level: bool = False) -> dict:
+                level: bool = False, reseat: bool = False) -> dict:
     """Can a help move a held object to a more robust grasp? For ``grasps`` lifted random
     grasps on the object (at the reset pose; lever arm >= ``min_lever_arm`` m), replay
     the same grasp twice and help it: once with the constant help (``CollaborativeAgent``'s
@@ -384,7 +384,9 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     With ``support`` > 0 a third help, ``supported``, is the same slide with that share
     of the object's weight carried by a hand under it while it slides. With ``level`` a
     further help, ``levelled``, is that slide (with ``support``, which may be 0) with a hand
-    that also holds the object upright (``RobotCell.slide(level=True)``). The true
+    that also holds the object upright (``RobotCell.slide(level=True)``). With ``reseat``
+    the last help, ``reseat``, is the person's second hand (``RobotCell.reseat``, the
+    ``help_mode="reseat"`` of the agents). The true
     robustness of each held configuration (``label_trials`` trials, the same forces
     before and after), the lever arm and the object's tilt are measured before and
     after. Returns the rows and, per
@@ -400,7 +402,7 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
     rng = np.random.default_rng(seed)
     pose = ObjectPose(0.0, 0.0, 0.0, 0.0)
     helps = (("constant", "slide") + (("supported",) if support > 0 else ())
-             + (("levelled",) if level else ()))
+             + (("levelled",) if level else ()) + (("reseat",) if reseat else ()))
     rows: list[dict] = []
     tries = 0
     while len(rows) < grasps and tries < 50 * grasps:
@@ -429,6 +431,8 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
                 if help_name == "constant":
                     magnitude = float(np.random.default_rng(trial_seed).uniform(0.3, 0.8))
                     outcome = cell.perturb(magnitude * base * towards)
+                elif help_name == "reseat":
+                    outcome = cell.reseat()
                 else:
                     outcome = cell.slide(towards, SLIDE_MAX * base,
                                          (1 - SLIDE_KEEP) * float(np.hypot(*arm)),
@@ -471,6 +475,10 @@ def slide_probe(obj: str, grasps: int, label_trials: int = 6, seed: int = 1,
             "robustness_change_held": float(change[held].mean()) if held.any() else float("nan"),
             "in_hand_change": float(in_hand.mean()) if len(rows) else float("nan"),
             "in_hand_change_held": float(in_hand[held].mean()) if held.any() else float("nan"),
+            "peak_force_base": float(np.mean([r[f"{help_name}_peak_force_base"]
+                                              for r in rows])) if rows else float("nan"),
+            "peak_force_base_max": float(np.max([r[f"{help_name}_peak_force_base"]
+                                                 for r in rows])) if rows else float("nan"),
         }
     arms = np.array([r["lever_arm_cm"] for r in rows])
     robust = np.array([r["robustness"] for r in rows])
@@ -623,6 +631,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slide-support", type=float, default=0.0, metavar="SHARE",
                         help="with --slide: also a slide with this share of the object's "
                         "weight carried by a hand under it (0 to 1)")
+    parser.add_argument("--slide-reseat", action="store_true",
+                        help="with --slide: also the person's second hand (RobotCell.reseat: "
+                        "slides the object through the fingers and sets it upright)")
     parser.add_argument("--slide-level", action="store_true",
                         help="with --slide: also the slide (with --slide-support) with a "
                         "hand that holds the object upright while it slides")
@@ -658,7 +669,8 @@ def main(argv: list[str] | None = None) -> int:
         if not 0.0 <= args.slide_support <= 1.0:
             parser.error("--slide-support takes a share of the weight in [0, 1]")
         result = slide_probe(args.object, args.episodes, args.label_trials, args.seed,
-                             support=args.slide_support, level=args.slide_level)
+                             support=args.slide_support, level=args.slide_level,
+                             reseat=args.slide_reseat)
         summary = result["summary"]
         print(f"{args.object}: {summary['grasps']} lifted grasps with a lever arm >= 2 cm; "
               f"corr(lever arm, true robustness) {summary['corr_lever_arm_robustness']:+.2f}, "
@@ -669,13 +681,15 @@ def main(argv: list[str] | None = None) -> int:
               f"corr(tilt, in-hand robustness) {summary['corr_tilt_in_hand']:+.2f}")
         print("| help | snatched | lever arm change of held grasps (cm) | tilt change of held "
               "grasps (deg) | true robustness change (all) | (held) | in-hand robustness "
-              "change (all) | (held) |\n|---|---|---|---|---|---|---|---|")
+              "change (all) | (held) | peak force, mean (max), x base |"
+              "\n|---|---|---|---|---|---|---|---|---|")
         for name in summary["helps"]:
             h = summary[name]
             print(f"| {name} | {h['snatched']:.2f} | {h['lever_arm_change_cm']:+.2f} | "
                   f"{h['tilt_change_deg']:+.1f} | "
                   f"{h['robustness_change']:+.3f} | {h['robustness_change_held']:+.3f} | "
-                  f"{h['in_hand_change']:+.3f} | {h['in_hand_change_held']:+.3f} |")
+                  f"{h['in_hand_change']:+.3f} | {h['in_hand_change_held']:+.3f} | "
+                  f"{h['peak_force_base']:.1f} ({h['peak_force_base_max']:.1f}) |")
         if args.out is not None:
             args.out.mkdir(parents=True, exist_ok=True)
             (args.out / f"slide_{args.object}.json").write_text(json.dumps(result, indent=2))
