@@ -8,6 +8,8 @@
     help_lever: 0.04       # person: helps with probability min(help_cap, |lever arm| / help_lever)
     help_cap: 1.0          # person: its largest probability of helping (1: every grasp
                            # beyond help_lever is helped)
+    help_mode: push        # collaborative/mixed/person: push (at the centre of mass) or
+                           # reseat (the second hand; wrench_command in frame helper_hand)
     # help_band: [low, high]  # collaborative/mixed/person: a help is U(low, high) x
     #                         # force_base x scale; unset = learning.agents.DEFAULT_HELP_BAND
     seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)

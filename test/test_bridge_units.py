@@ -45,6 +45,33 @@ def test_push_from_msg_refuses_what_the_cell_cannot_apply(values, reason):
         contract.push_from_msg(msg)
 
 
+def test_the_second_hand_travels_in_its_own_frame_and_a_push_is_not_taken_for_it():
+    help_ = AgentForce.push(np.array([0.0, -2.0]), Intent.COLLABORATIVE, reseat=True)
+    msg = contract.wrench_to_msg(help_.force, stamp_from_key(3),
+                                 frame_id=contract.HELPER_HAND_FRAME)
+    assert contract.is_reseat(msg)
+    assert contract.reseat_from_msg(msg) == pytest.approx([0.0, -2.0, 0.0])
+    with pytest.raises(ValueError, match="frame"):
+        contract.push_from_msg(msg)  # a push reader refuses the hand
+    push = contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]), stamp_from_key(3))
+    assert not contract.is_reseat(push)
+    with pytest.raises(ValueError, match="reseat frame"):
+        contract.reseat_from_msg(push)
+    for force, torque_z, reason in (((0.0, 0.0, 0.0), 0.0, "zero"),
+                                    ((150.0, 0.0, 0.0), 0.0, "limit"),
+                                    ((1.0, 0.0, 0.0), 0.2, "without torque"),
+                                    ((float("nan"), 0.0, 0.0), 0.0, "non-finite")):
+        bad = contract.wrench_to_msg(np.array(force), stamp_from_key(3),
+                                     frame_id=contract.HELPER_HAND_FRAME, torque_z=torque_z)
+        with pytest.raises(ValueError, match=reason):
+            contract.reseat_from_msg(bad)
+    # episode/wrench: the peak force the hand applied may be large or zero.
+    peak = contract.wrench_to_msg(np.array([0.0, 150.0, 0.0]), stamp_from_key(3),
+                                  frame_id=contract.HELPER_HAND_FRAME)
+    assert contract.applied_from_msg(peak)[0] == pytest.approx([0.0, 150.0, 0.0])
+    assert contract.applied_from_msg(push)[0] == pytest.approx([1.0, 0.0, 0.0])
+
+
 @pytest.mark.parametrize("name, settings", [("sim_bridge", SimBridgeConfig),
                                             ("perturber", PerturberConfig)])
 def test_the_shipped_parameter_file_matches_the_settings(name, settings):

@@ -284,6 +284,28 @@ def test_person_agent_helps_a_fragile_grasp_and_challenges_a_robust_one(driver):
     assert driver.set("help_cap", 1.0).successful
 
 
+def test_a_reseating_person_sends_the_second_hand_for_a_fragile_grasp(driver):
+    """help_mode reseat: the help is a wrench_command in frame helper_hand towards the
+    grasp (contract C2), the attack still a push in world; a bad mode is refused."""
+    assert driver.set("mode", "person").successful
+    assert driver.set("help_mode", "reseat").successful
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.0, 0.08)  # fragile: always helped
+    driver.held(key)
+    assert driver.spin_until(lambda: driver.answers(key), 3.0)
+    (msg,) = driver.answers(key)
+    assert contract.is_reseat(msg)
+    direction = contract.reseat_from_msg(msg)
+    assert direction[:2] / np.linalg.norm(direction) == pytest.approx([0.0, -1.0])
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.0, 0.0)  # robust: challenged with a push
+    driver.held(key)
+    assert 6.0 <= np.linalg.norm(driver.answer(key)) <= 9.0
+    refused = driver.set("help_mode", "shove")
+    assert not refused.successful and "help_mode" in refused.reason
+    assert driver.set("help_mode", "push").successful
+
+
 def test_the_perturber_loads_neither_torch_nor_mujoco():
     code = ("import sys, mixadv_ros.nodes.perturber; "
             "print(sorted(m for m in ('torch', 'mujoco') if m in sys.modules))")

@@ -332,3 +332,36 @@ def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
     assert (applied.wrench.force.x, applied.wrench.force.y) == pytest.approx((2.0, -2.0))
     assert applied.wrench.torque.z == pytest.approx(0.05, abs=1e-9)
     assert driver.spin_until(lambda: driver.terminals(key), 3.0)
+
+
+def test_a_wrench_command_in_helper_hand_is_the_second_hand_not_a_push(driver, bridge):
+    """Contract C2's second hand: a wrench_command in frame helper_hand runs
+    RobotCell.reseat; episode/wrench comes back in helper_hand with the hand's peak
+    force; a reseat command with a torque is dropped with the reason, and the episode
+    waits for a valid one."""
+    camera = contract.camera_from_msgs(driver.msgs[contract.CAMERA_INFO][0],
+                                       driver.msgs[contract.CAMERA_POSE][0])
+    for _ in range(3):
+        key = driver.reset()
+        image = contract.image_from_msg(driver.stamped(contract.EPISODE_STATE, key)[0])
+        driver.grasp_pub.publish(contract.pose_to_msg(*grasp_on_object(image, camera),
+                                                      stamp_from_key(key)))
+        if driver.spin_until(lambda k=key: driver.stamped(contract.EPISODE_HELD, k)
+                             or driver.terminals(k), 5.0) and not driver.terminals(key):
+            break
+    else:
+        pytest.fail("no grasp lifted the bar")
+    bad = contract.wrench_to_msg(np.array([0.0, 1.0, 0.0]), stamp_from_key(key),
+                                 frame_id=contract.HELPER_HAND_FRAME, torque_z=0.1)
+    driver.wrench_pub.publish(bad)
+    assert driver.spin_until(lambda: "without torque" in log_text(bridge), 3.0)
+    assert not driver.stamped(contract.EPISODE_WRENCH, key)
+    driver.wrench_pub.publish(contract.wrench_to_msg(
+        np.array([0.0, 1.0, 0.0]), stamp_from_key(key), frame_id=contract.HELPER_HAND_FRAME))
+    applied = driver.wait_for(contract.EPISODE_WRENCH, key)
+    assert contract.is_reseat(applied)
+    peak = contract.reseat_from_msg(applied, max_force=None)
+    assert np.isfinite(peak).all() and applied.wrench.torque.z == 0.0
+    assert driver.spin_until(lambda: driver.terminals(key), 5.0)
+    assert driver.terminals(key) == [contract.EPISODE_WITHSTOOD]
+    assert driver.stamped(contract.EPISODE_AFTER_FORCE, key)

@@ -41,7 +41,7 @@ from mixadv_ros.experiment.episodes import (
     in_hand_motion,
     in_hand_robustness,
 )
-from mixadv_ros.learning.agents import AGENT_KINDS, Intent, make_agent
+from mixadv_ros.learning.agents import AGENT_KINDS, HELP_MODES, Intent, make_agent
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
 from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu
@@ -80,13 +80,14 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 
 def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
           seed: int, out: Path, forces: ForceRange | None = None,
-          null_push: bool = True) -> Path:
+          null_push: bool = True, help_mode: str = "push") -> Path:
     """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``.
 
     With ``null_push`` every episode first holds the object still for one force duration
     (a zero push) to measure the CNN's noise on an unchanged grasp; the agent's force
     then acts on a grasp that has hung longer than in the protocol, so the agents table
-    is the protocol's only with ``null_push=False`` (no noise table then).
+    is the protocol's only with ``null_push=False`` (no noise table then). ``help_mode``:
+    how the helping agents help (``learning.agents.HELP_MODES``).
     """
     forces = forces or ForceRange()
     checkpoint = load_checkpoint(weights)
@@ -98,7 +99,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     magnification = lifted_magnification(config)
     cell, judge = RobotCell(config, render=True), RobotCell(config, render=False)
     scale = resolve_object(obj).force_scale
-    made = {kind: make_agent(kind, forces) for kind in agents}
+    made = {kind: make_agent(kind, forces, help_mode=help_mode) for kind in agents}
     rng = np.random.default_rng(seed)
     predict = policy.predict_rewards
     rows: list[dict] = []
@@ -617,6 +618,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--agents", nargs="+", default=["collaborative", "adversarial"],
                         choices=AGENT_KINDS)
     parser.add_argument("--label-trials", type=int, default=6)
+    parser.add_argument("--help-mode", choices=HELP_MODES, default="push",
+                        help="how the helping agents help: push or reseat (second hand)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/probe"))
     parser.add_argument("--no-null-push", dest="null_push", action="store_false",
@@ -707,7 +710,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{row['sd']:.4f} | {row['share_ge']:.2f} |")
         return 0
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
-                 args.seed, args.out, null_push=args.null_push)
+                 args.seed, args.out, null_push=args.null_push, help_mode=args.help_mode)
     print(path.read_text())
     return 0
 

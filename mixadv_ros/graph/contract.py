@@ -21,6 +21,9 @@ from mixadv_ros.cell.camera import TopCamera
 
 WORLD_FRAME = "world"
 CAMERA_FRAME = "top_camera_optical"
+# A wrench_command in this frame is the person's second hand (RobotCell.reseat), not a
+# push: its force gives only the direction of the help (msg_docs: Wrenches).
+HELPER_HAND_FRAME = "helper_hand"
 
 # --- topics, relative to a cell's namespace (e.g. /cell0) ------------------------------
 CAMERA_IMAGE = "camera/image_raw"
@@ -214,6 +217,58 @@ def push_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE,
 
 
 # --- camera model ----------------------------------------------------------------------------
+def is_reseat(msg: WrenchStamped) -> bool:
+    """Whether a ``wrench_command`` or ``episode/wrench`` is the second hand's help (frame
+    ``helper_hand``) rather than a push (frame ``world``)."""
+    return msg.header.frame_id == HELPER_HAND_FRAME
+
+
+def reseat_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FORCE
+                    ) -> np.ndarray:
+    """``WrenchStamped`` in ``helper_hand`` -> the direction (fx, fy, 0) of the second
+    hand's help as sent (a ``wrench_command``: non-zero, at most ``max_force``) or the
+    peak force it applied (``episode/wrench``: ``max_force=None``, zero allowed).
+
+    Raises
+    ------
+    ValueError
+        For another frame, non-finite values, a vertical force or any torque, or (with
+        ``max_force``) a zero force or one above it.
+    """
+    if msg.header.frame_id != HELPER_HAND_FRAME:
+        raise ValueError(f"reseat frame is {msg.header.frame_id!r}, expected "
+                         f"{HELPER_HAND_FRAME!r}")
+    f, t = msg.wrench.force, msg.wrench.torque
+    values = (f.x, f.y, f.z, t.x, t.y, t.z)
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"reseat wrench has non-finite values: {values}")
+    if abs(f.z) > 1e-6 or any(abs(v) > 1e-6 for v in (t.x, t.y, t.z)):
+        raise ValueError("reseat wrench must be a horizontal force without torque (force.z "
+                         "and torque must be 0)")
+    magnitude = math.hypot(f.x, f.y)
+    if max_force is not None:
+        if magnitude > max_force:
+            raise ValueError(f"reseat force {magnitude:.1f} N exceeds the limit of "
+                             f"{max_force} N")
+        if magnitude == 0.0:
+            raise ValueError("reseat force is zero: it gives the help's direction")
+    return np.array([f.x, f.y, 0.0])
+
+
+def applied_from_msg(msg: WrenchStamped) -> tuple[np.ndarray, float]:
+    """``episode/wrench`` -> (force, torque.z): a push as ``push_from_msg`` checks it, or
+    the second hand's peak force (frame ``helper_hand``, torque 0).
+
+    Raises
+    ------
+    ValueError
+        As ``push_from_msg`` or ``reseat_from_msg``.
+    """
+    if is_reseat(msg):
+        return reseat_from_msg(msg, max_force=None), 0.0
+    return push_from_msg(msg)
+
+
 def camera_info_msg(camera: TopCamera, stamp: Time) -> CameraInfo:
     """``CameraInfo`` of the top camera (plumb-bob model without distortion)."""
     msg = CameraInfo()

@@ -623,7 +623,7 @@ def _build(episode: _Episode, camera: _Camera, index: int,
     state, grasp = images[contract.EPISODE_STATE], poses[contract.EPISODE_GRASP]
     if episode.terminal == contract.EPISODE_GRASP_FAILED:
         return Transition(index, state, grasp, False)
-    contract.push_from_msg(episode.parts[contract.EPISODE_WRENCH])
+    contract.applied_from_msg(episode.parts[contract.EPISODE_WRENCH])
     snatched = episode.terminal == contract.EPISODE_SNATCHED
     return Transition(
         index, state, grasp, True,

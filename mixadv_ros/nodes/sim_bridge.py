@@ -22,7 +22,9 @@ force (fx, fy) N in any direction, and its ``torque.z`` (the torque about the ob
 centre of mass of a push off the centre of mass) as the application point
 com + (F x tau) / |F|^2, through ``RobotCell.perturb(F, None, None, point)``. The paper's
 four directions are only how its random agent samples. ``episode/wrench`` records the
-force and torque actually applied.
+force and torque actually applied. A ``wrench_command`` in frame ``helper_hand`` is the
+person's second hand instead (``RobotCell.reseat``); ``episode/wrench`` then carries the
+hand's peak force in that frame.
 
 Stamps: commands and learner acknowledgements stamped more than ``max_clock_skew`` s from
 this node's clock are refused (``graph.stamps.EpisodeStampGate``); the rest must name the
@@ -486,22 +488,31 @@ class SimBridge(Node):
         stamp = msg.header.stamp
         if not self._check_episode("wrench_command", stamp, Phase.WAIT_FORCE):
             return
+        reseat = contract.is_reseat(msg)
         try:
-            force, torque_z = contract.push_from_msg(msg)
-            com = self.cell.data.xipos[self._object_body].copy()
-            point = application_point(com, force, torque_z)
-            outcome = self.cell.perturb(force, None, None, point)
+            if reseat:  # the person's second hand (frame helper_hand), not a push
+                contract.reseat_from_msg(msg)
+                outcome = self.cell.reseat()
+            else:
+                force, torque_z = contract.push_from_msg(msg)
+                com = self.cell.data.xipos[self._object_body].copy()
+                point = application_point(com, force, torque_z)
+                outcome = self.cell.perturb(force, None, None, point)
         except ValueError as exc:
             self._drop("wrench_command", stamp, str(exc))
             return  # keep waiting for a valid command until force_timeout
         except SimulationError as exc:
             self._finish(contract.EPISODE_ABORTED, str(exc))
             return
-        # The torque of the push about the centre of mass at its start, from the point.
-        applied_torque = 0.0 if point is None else float(
-            np.cross(point - com, outcome.force)[2])
-        self._wrench_pub.publish(contract.wrench_to_msg(outcome.force, stamp,
-                                                        torque_z=applied_torque))
+        if reseat:  # the hand's peak force, in its frame
+            self._wrench_pub.publish(contract.wrench_to_msg(
+                outcome.force, stamp, frame_id=contract.HELPER_HAND_FRAME))
+        else:
+            # The torque of the push about the centre of mass at its start, from the point.
+            applied_torque = 0.0 if point is None else float(
+                np.cross(point - com, outcome.force)[2])
+            self._wrench_pub.publish(contract.wrench_to_msg(outcome.force, stamp,
+                                                            torque_z=applied_torque))
         self._image_pub.publish(contract.image_to_msg(outcome.image,
                                                       self.get_clock().now().to_msg()))
         self._after_pub.publish(contract.image_to_msg(outcome.image, stamp))
