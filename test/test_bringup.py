@@ -35,3 +35,13 @@ def test_bringup_trains_both_learners_through_the_graph_and_compares_them(tmp_pa
     assert "Classification probe of the mixed learner: 6 fresh episodes" in text
     assert "| adversarial |" in text and "| collaborative |" in text
     assert (out / "results.png").stat().st_size > 1000
+
+
+def test_bringup_refuses_a_bad_help_setting():
+    import pytest
+
+    assert BringupConfig(help_cap=0.5, help_mode="reseat").help_mode == "reseat"
+    with pytest.raises(ValueError, match="help_mode"):
+        BringupConfig(help_mode="shove")
+    with pytest.raises(ValueError, match="help_cap"):
+        BringupConfig(help_cap=2.0)

@@ -60,6 +60,10 @@ class BringupConfig:
         "help": "the perturber's mode during training: the person-like mixed agent of the "
                 "paper's user study (helps fragile grasps, challenges robust ones)"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
+    help_cap: float = field(default=1.0, metadata={
+        "help": "person agent: its largest probability of helping"})
+    help_mode: str = field(default="push", metadata={
+        "help": "how the helping agents help: push, or reseat (the person's second hand)"})
     episodes_per_iteration: int = field(default=10, metadata={
         "help": "M: episodes per update of W"})
     unclassified_iterations: int = field(default=5, metadata={
@@ -98,6 +102,9 @@ class BringupConfig:
             raise ValueError("unclassified_iterations and probe_episodes must be >= 0")
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
+        from mixadv_ros.learning.agents import PersonAgent
+
+        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
 
     @property
     def learner_kinds(self) -> tuple[str, ...]:
@@ -167,7 +174,8 @@ def classification_probe(path: Path, config: BringupConfig) -> ProbeResult:
     cell_config, forces = load_cell_settings()
     cell = RobotCell(cell_config, render=True)
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=128))
-    agent = make_agent(config.agent, forces, config.p_help)
+    agent = make_agent(config.agent, forces, config.p_help, help_cap=config.help_cap,
+                       help_mode=config.help_mode)
     streams = EpisodeStreams.from_seed([config.seed, 2000])
     scale = resolve_object(config.object).force_scale
     probe, failed, k = ProbeResult(), True, 0
@@ -240,7 +248,9 @@ def write_results(config: BringupConfig, evaluations: dict, training: dict[str, 
         rows.append(f"| {label} | {pre:.3f} | {post:.3f} | {robust:.3f} |")
     table = "\n".join(rows + _probe_lines(probe))
     trained = "\n".join(f"- {kind}: {line}" for kind, line in training.items())
-    text = (f"# mixadv_ros run: {config.object}, {config.cells} cell(s), agent {config.agent}, "
+    agent = config.agent + (f" (help_cap {config.help_cap:g})" if config.help_cap < 1 else "") \
+        + (f" (helps: {config.help_mode})" if config.help_mode != "push" else "")
+    text = (f"# mixadv_ros run: {config.object}, {config.cells} cell(s), agent {agent}, "
             f"learners {', '.join(config.learner_kinds)}, {config.minutes:g} min each\n\n"
             f"Training through the graph:\n{trained}\n\n"
             f"The paper's tests ({config.tests} x {config.test_episodes} episodes, greedy, "
@@ -322,6 +332,7 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
                 "episodes_per_iteration": -(-config.episodes_per_iteration // config.cells)})
             group.start("perturber", cell, {
                 "mode": config.agent, "p_help": config.p_help, "object": config.object,
+                "help_cap": config.help_cap, "help_mode": config.help_mode,
                 "seed": config.seed + i})
         deadline = time.monotonic() + 60.0 * config.minutes
         while time.monotonic() < deadline:
