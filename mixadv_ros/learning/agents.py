@@ -23,10 +23,10 @@ mixadv_ros.experiment.probe agents``):
   force); a push that overshoots it can still snatch the object.
   With ``help_mode="reseat"`` the helper uses a second hand instead
   (``RobotCell.reseat``): it takes the held object, slides it through the fingers towards
-  its centre of mass and sets it upright, then lets go. Measured on 20 lifted random
-  grasps per object (lever arm >= 2 cm): none snatched, and the held grasps' true
-  robustness rises on every object (bar 0.79 -> 0.90, in the hand 0.71 -> 0.92; the
-  ``probe --slide --slide-reseat`` rows in ``docs/results/slide_probe/reseat/``).
+  its centre of mass and sets it upright, then lets go. Measured on 30 lifted random
+  grasps per object (lever arm >= 2 cm; ``probe --slide --slide-reseat``,
+  ``docs/results/slide_probe/reseat/``): 1 of 150 snatched, and the held grasps' true
+  robustness rises on every object (in the hand +0.014 to +0.167; bar +0.167).
 * ``MixedAgent`` helps with probability ``p_help`` and is adversarial otherwise.
 * ``PersonAgent`` is the person of the paper's user study ("sometimes they challenge
   each other, other times they give a helping hand"): it helps a fragile grasp and
