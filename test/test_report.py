@@ -353,6 +353,29 @@ def test_the_drift_table_shows_the_help_share_rising_where_the_policy_moved(tmp_
     assert [r["forces"] for r in rows] == ["4", "4", "4"]
 
 
+def test_table_two_by_lever_arm_scores_the_helps_of_fragile_grasps_apart(tmp_path):
+    """The vote right on the helps far from the centre of mass and wrong near it: the
+    band table shows both, against intent; snatched and unvoted forces are left out."""
+    adv, col = "adversarial", "collaborative"
+
+    def force(intent, label, arm, snatched=False, votes=17):
+        return ForceRecord("bar", MIXED, 0, 40, intent, snatched, label, None, 3.0, 0.0,
+                           0.5, 0.6 if label == col else 0.4, min(9, votes), votes,
+                           lever_arm_cm=arm)
+
+    records = [force(col, col, 5.0)] * 3 + [force(col, adv, 5.0)]  # far: 3 of 4 right
+    records += [force(col, adv, 1.0)] * 2  # near: 0 of 2
+    records += [force(adv, adv, 1.0)] * 2 + [force(adv, adv, 3.0, snatched=True)]
+    records += [force(adv, adv, 3.0, votes=0)]  # shared stage: not voted on
+    markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
+    rows = {(r["intent"], r["lever arm (cm)"]): r for r in table_after(
+        markdown, "### Table II by the grasp's lever arm when the force came (mixed learner)")}
+    assert rows[(col, "≥ 4")]["vote right / voted"] == "3/4"
+    assert rows[(col, "0–2")]["vote right / voted"] == "0/2"
+    assert rows[(adv, "0–2")]["fraction"] == "1.000"
+    assert (adv, "2–4") not in rows  # snatched or not voted on
+
+
 def test_a_classification_csv_from_before_the_lever_arm_column_still_reads(tmp_path):
     import pandas as pd
 

@@ -344,6 +344,49 @@ def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
     ]
 
 
+#: Lever-arm bands (cm) of the grasp when the force came: near the centre of mass,
+#: between, far (fragile).
+LEVER_BANDS = ((0.0, 2.0), (2.0, 4.0), (4.0, math.inf))
+
+
+def _band_table(records: Sequence[ForceRecord]) -> list[str]:
+    """Table II against intent split by how far from the centre of mass the grasp was
+    when the force came: the vote on the helps of fragile grasps (the ones a help can
+    change) apart from those of grasps that are robust anyway."""
+    frame = pd.DataFrame([asdict(r) for r in records if r.learner == MIXED
+                          and not r.snatched and r.intent in FORCE_LABELS
+                          and r.votes > 0])
+    if frame.empty or frame["lever_arm_cm"].isna().all():
+        return []
+    frame["right"] = frame["label"] == frame["intent"]
+    frame["predicted_change"] = frame["predicted_after"] - frame["predicted_before"]
+    rows = []
+    for (name, intent), cell in frame.groupby(["object", "intent"], sort=False):
+        for low, high in LEVER_BANDS:
+            part = cell[(cell["lever_arm_cm"] >= low) & (cell["lever_arm_cm"] < high)]
+            if part.empty:
+                continue
+            band = f"≥ {low:g}" if math.isinf(high) else f"{low:g}–{high:g}"
+            rows.append([str(name), str(intent), band,
+                         f"{int(part['right'].sum())}/{len(part)}",
+                         _fmt(float(part["right"].mean()), 3),
+                         _fmt(float(part["displacement_px"].median()), 2),
+                         _fmt(float(part["predicted_change"].mean()), 4)])
+    objects = object_order(frame["object"])
+    rows.sort(key=lambda r: (objects.index(r[0]), r[1]))
+    return [
+        "### Table II by the grasp's lever arm when the force came (mixed learner)",
+        "",
+        "Held forces that were voted on, against intent, pooled over seeds; lever arm: the "
+        "grasp's distance from the centre of mass at the lift (cm). A help can only change "
+        "a fragile grasp much; near the centre of mass it has little to change.",
+        "",
+        *_md_table(["object", "intent", "lever arm (cm)", "vote right / voted",
+                    "fraction", "median displacement (px)", "predicted change (mean)"],
+                   rows),
+    ]
+
+
 def _drift_table(records: Sequence[ForceRecord]) -> list[str]:
     """Per object and learner, where the second agent's forces fell as training went on:
     the iterations in blocks (the shared, unclassified ones, then the classified ones in
@@ -635,6 +678,7 @@ def _markdown(
     lines += _table_one(results, objects, learners, paper)
     lines += _table_two(records, paper)
     lines += _motion_table(records)
+    lines += _band_table(records)
     lines += _kept_table(records)
     lines += _drift_table(records)
     lines += ["## Table III: post-successes per test, mean over seeds [95 % CI]", ""]
