@@ -312,8 +312,9 @@ def test_bad_parameters_are_refused_with_a_reason(driver):
     assert set_one("grasp_timeout", 2).successful  # seconds may be given as an integer
 
 
-def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
-    """Contract C2: any horizontal force and its torque about the centre of mass."""
+def lift_the_bar(driver) -> int:
+    """A new episode whose grasp across the bar's middle lifted it (a rare slip retried);
+    returns its key, waiting for a wrench_command."""
     camera = contract.camera_from_msgs(driver.msgs[contract.CAMERA_INFO][0],
                                        driver.msgs[contract.CAMERA_POSE][0])
     for _ in range(3):  # a grasp across the bar's middle lifts it; retry a rare slip
@@ -326,6 +327,12 @@ def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
             break
     else:
         pytest.fail("no grasp lifted the bar")
+    return key
+
+
+def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
+    """Contract C2: any horizontal force and its torque about the centre of mass."""
+    key = lift_the_bar(driver)
     driver.wrench_pub.publish(contract.wrench_to_msg(np.array([2.0, -2.0, 0.0]),
                                                      stamp_from_key(key), torque_z=0.05))
     applied = driver.wait_for(contract.EPISODE_WRENCH, key)
@@ -339,18 +346,7 @@ def test_a_wrench_command_in_helper_hand_is_the_second_hand_not_a_push(driver, b
     RobotCell.reseat; episode/wrench comes back in helper_hand with the hand's peak
     force; a reseat command with a torque is dropped with the reason, and the episode
     waits for a valid one."""
-    camera = contract.camera_from_msgs(driver.msgs[contract.CAMERA_INFO][0],
-                                       driver.msgs[contract.CAMERA_POSE][0])
-    for _ in range(3):
-        key = driver.reset()
-        image = contract.image_from_msg(driver.stamped(contract.EPISODE_STATE, key)[0])
-        driver.grasp_pub.publish(contract.pose_to_msg(*grasp_on_object(image, camera),
-                                                      stamp_from_key(key)))
-        if driver.spin_until(lambda k=key: driver.stamped(contract.EPISODE_HELD, k)
-                             or driver.terminals(k), 5.0) and not driver.terminals(key):
-            break
-    else:
-        pytest.fail("no grasp lifted the bar")
+    key = lift_the_bar(driver)
     bad = contract.wrench_to_msg(np.array([0.0, 1.0, 0.0]), stamp_from_key(key),
                                  frame_id=contract.HELPER_HAND_FRAME, torque_z=0.1)
     driver.wrench_pub.publish(bad)
