@@ -63,6 +63,44 @@ def test_mixed_learner_ignores_a_force_that_raised_the_predicted_reward():
     assert learner.observe(reverse).reward.total == 1
 
 
+def test_the_prior_vote_compares_a_frozen_copy_of_the_prior_not_the_trained_net():
+    """vote_weights "prior": the vote's predicted rewards are those of the net given to
+    Learner.vote_with, as it was then, however the learner's own net trains; forks keep
+    it; without vote_with the learner refuses to classify."""
+    from mixadv_ros.learning.policy import predict_rewards
+
+    torch.manual_seed(0)
+    learner = Learner(GraspNet(NET), LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                                   vote_weights="prior", seed=0))
+    after = IMAGE.copy()
+    after[:40] = 30
+    t = Transition(0, IMAGE, GRASP, True, IMAGE, GRASP, True, after, GRASP, False)
+    with pytest.raises(ValueError, match="vote_with"):
+        learner.observe(t)
+    prior = GraspNet(NET)
+    learner.vote_with(prior)
+    with torch.no_grad():  # the trained net and the given one change after the copy
+        for net in (learner.net, prior):
+            for parameter in net.parameters():
+                parameter.add_(0.5 * torch.randn_like(parameter))
+    child = learner.fork("mixed")
+    for who in (learner, child):
+        evidence = who.classify(t)
+        frozen = who._vote_net
+        assert frozen is not None and frozen is not prior
+        want = predict_rewards(frozen, IMAGE, np.array([GRASP.u]), np.array([GRASP.v]),
+                               np.array([GRASP.theta]))[0]
+        trained = predict_rewards(who.net, IMAGE, np.array([GRASP.u]), np.array([GRASP.v]),
+                                  np.array([GRASP.theta]))[0]
+        assert abs(want - trained) > 1e-6
+        # The vote's samples lie around the held configuration: their mean R(s+) is the
+        # frozen net's, not the trained one's.
+        assert abs(evidence.mean_predicted_before - want) < abs(
+            evidence.mean_predicted_before - trained)
+    with pytest.raises(ValueError, match="vote_weights"):
+        LearnerConfig(vote_weights="latest")
+
+
 def test_mixed_learner_treats_all_forces_as_adversarial_during_the_prior_phase():
     learner = _learner("mixed", rising, unclassified=2)
     after = IMAGE.copy()

@@ -47,7 +47,8 @@ def _numbers(run):
 
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
-    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random", "shared")
+    kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random",
+             "mixed_prior_vote", "shared")
     config = dataclasses.replace(TINY, seeds=(0, 1), test_force_scales=(("bar", 2.5),),
                                  learners=kinds, random_keep_shares=(("bar", 0.4),))
     run = run_object("bar", config, tmp_path)
@@ -151,6 +152,7 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
         Setting("x", "person", 0.5, ("bar",), ("mixed",), ablation_objects=("bottle",))
     assert variant_name(LearnerConfig(kind="mixed", force_rule="intent_oracle")) == "mixed_intent"
     assert variant_name(LearnerConfig(kind="baseline")) == "baseline"
+    assert variant_name(LearnerConfig(vote_weights="prior")) == "mixed_prior_vote"
     assert variant_name(LearnerConfig(force_rule="random_keep", random_keep_share=0.3)
                         ) == "mixed_random"
     with pytest.raises(ValueError, match="random_keep_share for"):

@@ -369,7 +369,7 @@ def test_table_two_by_lever_arm_scores_the_helps_of_fragile_grasps_apart(tmp_pat
     records += [force(adv, adv, 3.0, votes=0)]  # shared stage: not voted on
     markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
     rows = {(r["intent"], r["lever arm (cm)"]): r for r in table_after(
-        markdown, "### Table II by the grasp's lever arm when the force came (mixed learner)")}
+        markdown, "### Table II by the grasp's lever arm when the force came (voting learners)")}
     assert rows[(col, "≥ 4")]["vote right / voted"] == "3/4"
     assert rows[(col, "0–2")]["vote right / voted"] == "0/2"
     assert rows[(adv, "0–2")]["fraction"] == "1.000"

@@ -73,10 +73,15 @@ LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
     # ExperimentConfig.random_keep_shares), to tell how many forces the vote keeps from
     # which ones it keeps.
     "mixed_random": ("mixed", "random_keep"),
+    # The vote as printed, but comparing the R^R prior's predicted reward (a frozen copy)
+    # instead of the trained net's (LearnerConfig.vote_weights "prior"; VOTE_WEIGHTS_OF).
+    "mixed_prior_vote": ("mixed", "vote"),
     # Not trained beyond the shared, unclassified iterations every learner starts from:
     # tests what those iterations alone did to the prior (see UNTRAINED_AFTER_FORK).
     "shared": ("baseline", "vote"),
 }
+#: Variants whose vote compares another net's predicted reward (LearnerConfig.vote_weights).
+VOTE_WEIGHTS_OF: dict[str, str] = {"mixed_prior_vote": "prior"}
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
 #: The agents that help at times, so that their help mode matters.
@@ -89,7 +94,9 @@ CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.
 def variant_name(config: LearnerConfig) -> str:
     """The protocol's name of a learner configuration (``LEARNER_VARIANTS`` key)."""
     for name, (kind, rule) in LEARNER_VARIANTS.items():
-        if config.kind == kind and (kind == "baseline" or config.force_rule == rule):
+        if config.kind == kind and (kind == "baseline" or (
+                config.force_rule == rule
+                and config.vote_weights == VOTE_WEIGHTS_OF.get(name, "current"))):
             return name
     raise ValueError(f"no learner variant for kind {config.kind!r}, rule {config.force_rule!r}")
 
@@ -612,6 +619,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
              clock.seconds["prior_episodes"] + clock.seconds["prior_updates"])
     save_checkpoint(out_dir / f"{obj}_seed{seed}_prior.safetensors", net, iteration=0,
                     learner_kind="prior", seed=seed)
+    learner.vote_with(net)  # a frozen copy, for the learners that vote with the prior
     tests: list[TestResult] = []
     if config.test_prior:
         with clock.phase("prior_tests"):
@@ -652,7 +660,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     kind, rule = LEARNER_VARIANTS[variant]
     branch = stage.learner.fork(kind)
     branch.config = dataclasses.replace(
-        branch.config, force_rule=rule,
+        branch.config, force_rule=rule, vote_weights=VOTE_WEIGHTS_OF.get(variant, "current"),
         random_keep_share=dict(config.random_keep_shares)[obj] if rule == "random_keep" else None)
     policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,

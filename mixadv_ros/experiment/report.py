@@ -35,6 +35,7 @@ from mixadv_ros.experiment.stats import (
     MEASURES,
     MIXED,
     MIXED_INTENT,
+    MIXED_PRIOR_VOTE,
     MIXED_RANDOM,
     MIXED_TRUTH,
     PRIOR,
@@ -58,8 +59,8 @@ logger = logging.getLogger(__name__)
 # The paper's colours: blue with force classification, red without (Figs. 5, 6).
 LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
                                    MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
-                                   MIXED_RANDOM: "tab:olive", SHARED: "tab:purple",
-                                   PRIOR: "0.6"}
+                                   MIXED_RANDOM: "tab:olive", MIXED_PRIOR_VOTE: "tab:orange",
+                                   SHARED: "tab:purple", PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}
 
@@ -289,6 +290,22 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
     voted = [r for r in records if r.learner == MIXED]
     if len(voted) == 0:
         return lines + ["No force records were given.", ""]
+    lines += _classification_rows(voted, paper)
+    prior_voted = [r for r in records if r.learner == MIXED_PRIOR_VOTE]
+    if prior_voted:
+        lines += [f"### Table II of the vote with the prior's predicted reward "
+                  f"({MIXED_PRIOR_VOTE})", ""]
+        lines += _classification_rows(prior_voted, paper)
+    snatches = snatch_table(voted)
+    lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
+    lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
+                       [[s.object, s.intent, f"{s.snatched}/{s.total}", _fmt(s.fraction, 3)]
+                        for s in snatches])
+    return lines
+
+
+def _classification_rows(voted: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
+    """Table II's rows of one voting learner's forces."""
     by_intent = classification_table(voted, "intent")
     by_truth = classification_table(voted, "true_label")
     rows = []
@@ -303,13 +320,7 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
     header = ["object", "force", "vs intent: detected / total", "fraction (intent)",
               "vs true change: detected / total", "fraction (true change)",
               "paper (vs experimenter)"]
-    lines += _md_table(header, rows)
-    snatches = snatch_table(voted)
-    lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
-    lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
-                       [[s.object, s.intent, f"{s.snatched}/{s.total}", _fmt(s.fraction, 3)]
-                        for s in snatches])
-    return lines
+    return _md_table(header, rows)
 
 
 def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
@@ -353,7 +364,8 @@ def _band_table(records: Sequence[ForceRecord]) -> list[str]:
     """Table II against intent split by how far from the centre of mass the grasp was
     when the force came: the vote on the helps of fragile grasps (the ones a help can
     change) apart from those of grasps that are robust anyway."""
-    frame = pd.DataFrame([asdict(r) for r in records if r.learner == MIXED
+    frame = pd.DataFrame([asdict(r) for r in records
+                          if r.learner in (MIXED, MIXED_PRIOR_VOTE)
                           and not r.snatched and r.intent in FORCE_LABELS
                           and r.votes > 0])
     if frame.empty or frame["lever_arm_cm"].isna().all():
@@ -361,27 +373,28 @@ def _band_table(records: Sequence[ForceRecord]) -> list[str]:
     frame["right"] = frame["label"] == frame["intent"]
     frame["predicted_change"] = frame["predicted_after"] - frame["predicted_before"]
     rows = []
-    for (name, intent), cell in frame.groupby(["object", "intent"], sort=False):
+    for (name, learner, intent), cell in frame.groupby(["object", "learner", "intent"],
+                                                       sort=False):
         for low, high in LEVER_BANDS:
             part = cell[(cell["lever_arm_cm"] >= low) & (cell["lever_arm_cm"] < high)]
             if part.empty:
                 continue
             band = f"≥ {low:g}" if math.isinf(high) else f"{low:g}–{high:g}"
-            rows.append([str(name), str(intent), band,
+            rows.append([str(name), str(learner), str(intent), band,
                          f"{int(part['right'].sum())}/{len(part)}",
                          _fmt(float(part["right"].mean()), 3),
                          _fmt(float(part["displacement_px"].median()), 2),
                          _fmt(float(part["predicted_change"].mean()), 4)])
     objects = object_order(frame["object"])
-    rows.sort(key=lambda r: (objects.index(r[0]), r[1]))
+    rows.sort(key=lambda r: (objects.index(r[0]), KNOWN_LEARNERS.index(r[1]), r[2]))
     return [
-        "### Table II by the grasp's lever arm when the force came (mixed learner)",
+        "### Table II by the grasp's lever arm when the force came (voting learners)",
         "",
         "Held forces that were voted on, against intent, pooled over seeds; lever arm: the "
         "grasp's distance from the centre of mass at the lift (cm). A help can only change "
         "a fragile grasp much; near the centre of mass it has little to change.",
         "",
-        *_md_table(["object", "intent", "lever arm (cm)", "vote right / voted",
+        *_md_table(["object", "learner", "intent", "lever arm (cm)", "vote right / voted",
                     "fraction", "median displacement (px)", "predicted change (mean)"],
                    rows),
     ]
@@ -635,13 +648,16 @@ def _paired_results(results: Sequence[TestResult], pair: Sequence[str]) -> list[
 
 
 def _pairs(learners: Sequence[str]) -> list[tuple[str, str]]:
-    """The comparisons the report makes: every trained learner against the baseline, and
-    the vote against the random control (same share of forces kept, chosen at random)."""
+    """The comparisons the report makes: every trained learner against the baseline, the
+    vote against the random control (same share of forces kept, chosen at random) and
+    the prior's vote against the trained net's."""
     if BASELINE not in learners:
         return []
     pairs = [(le, BASELINE) for le in learners if le not in (BASELINE, PRIOR)]
     if MIXED in learners and MIXED_RANDOM in learners:
         pairs.append((MIXED, MIXED_RANDOM))
+    if MIXED in learners and MIXED_PRIOR_VOTE in learners:
+        pairs.append((MIXED_PRIOR_VOTE, MIXED))
     return pairs
 
 

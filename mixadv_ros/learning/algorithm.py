@@ -40,6 +40,8 @@ log = logging.getLogger(__name__)
 
 LEARNER_KINDS = ("mixed", "baseline")
 FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle", "random_keep")
+#: Whose predicted reward the vote compares (LearnerConfig.vote_weights).
+VOTE_WEIGHTS = ("current", "prior")
 #: The stream of the "random_keep" rule's draws: (seed, this, episode) seeds each one, so
 #: a draw depends on the episode alone, not on what the vote consumed before it.
 RANDOM_KEEP_STREAM = 1_726
@@ -134,6 +136,13 @@ class LearnerConfig:
     # from which forces it keeps).
     force_rule: str = "vote"
     random_keep_share: float | None = None  # the "random_keep" rule's share, in [0, 1]
+    # Whose predicted reward R the vote compares: "current", the net being trained
+    # (Algorithm 1 as printed), or "prior", a frozen copy of the R^R prior, the robot's
+    # own network before it met the second agent (Learner.vote_with). Measured with the
+    # second hand's helps (docs/results/reseat_vote_probe/): the prior's vote tells helps
+    # from attacks on the bottle (0.85 / 0.89) where the trained net's does not (0.47 /
+    # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape.
+    vote_weights: str = "current"
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
     # Arithmetic of the training steps (UPDATE_PRECISIONS): "float32", the arithmetic of
@@ -155,6 +164,9 @@ class LearnerConfig:
             raise ValueError(f"vote_min_gain must be None or >= 0, got {self.vote_min_gain}")
         if self.force_rule not in FORCE_RULES:
             raise ValueError(f"unknown force_rule {self.force_rule!r}: expected {FORCE_RULES}")
+        if self.vote_weights not in VOTE_WEIGHTS:
+            raise ValueError(f"unknown vote_weights {self.vote_weights!r}: expected "
+                             f"{VOTE_WEIGHTS}")
         share = self.random_keep_share
         if (self.force_rule == "random_keep") != (share is not None):
             raise ValueError("LearnerConfig: random_keep_share goes with force_rule "
@@ -257,13 +269,29 @@ class Learner:
         self.torch_generator = torch.Generator().manual_seed(self.config.seed)
         self.optimizer = torch.optim.Adam(net.parameters(), lr=self.config.learning_rate,
                                           weight_decay=self.config.weight_decay)
-        self._voting = VotingForceClassifier(predictor or reward_predictor(net),
-                                             self.config.vote_samples,
-                                             self.config.vote_sigma_px,
-                                             min_gain=self.config.vote_min_gain,
-                                             rescale=self.config.vote_rescale,
-                                             tolerance=self.config.vote_tolerance)
+        self._voting = self._vote_classifier(predictor or reward_predictor(net))
         self._always = AlwaysAdversarial()
+        self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
+        self._prior_voting: VotingForceClassifier | None = None
+
+    def _vote_classifier(self, predict: RewardPredictor) -> VotingForceClassifier:
+        return VotingForceClassifier(predict, self.config.vote_samples,
+                                     self.config.vote_sigma_px,
+                                     min_gain=self.config.vote_min_gain,
+                                     rescale=self.config.vote_rescale,
+                                     tolerance=self.config.vote_tolerance)
+
+    def vote_with(self, net: GraspNet) -> None:
+        """Keep a frozen copy of ``net`` (e.g. the R^R prior) for the vote: with
+        ``config.vote_weights == "prior"`` the vote compares that net's predicted reward,
+        not the trained one's. The copy is kept by forks; training never changes it."""
+        import copy
+
+        frozen = copy.deepcopy(net).eval()
+        for parameter in frozen.parameters():
+            parameter.requires_grad_(False)
+        self._vote_net = frozen
+        self._prior_voting = self._vote_classifier(reward_predictor(frozen))
 
     def fork(self, kind: str) -> Learner:
         """An independent copy (net, optimizer, data, iteration) that continues as
@@ -281,6 +309,8 @@ class Learner:
         child.data = copy.deepcopy(self.data)
         child.stats = copy.deepcopy(self.stats)
         child.rng = copy.deepcopy(self.rng)
+        if self._vote_net is not None:
+            child.vote_with(self._vote_net)
         return child
 
     # ------------------------------------------------------------- Algorithm 1
@@ -294,6 +324,11 @@ class Learner:
         """The evidence on the force of ``t``: the vote (Algorithm 1, lines 9-17) while
         classifying, else the baseline's "adversarial"."""
         classifier = self._voting if self.classifying else self._always
+        if self.classifying and self.config.vote_weights == "prior":
+            if self._prior_voting is None:
+                raise ValueError("vote_weights 'prior' needs the prior's net: call "
+                                 "Learner.vote_with(prior) before classifying")
+            classifier = self._prior_voting
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
             raise ValueError(f"episode {t.episode}: classifying a force needs the images "
