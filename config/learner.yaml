@@ -26,4 +26,5 @@
     vote_min_gain: -1.0           # collaborative only if R(s++) > R(s+) + this; < 0: >=
     vote_tolerance: -1.0          # collaborative if R(s++) >= R(s+) - this; < 0: none
     vote_rescale: 1.0             # magnification of s+, s++ undone before the vote; 1: none
+    vote_weights: current         # the vote's R: current (trained net) | prior (initial_weights)
     force_rule: vote              # the oracle rules need data no topic carries

@@ -86,7 +86,7 @@ def test_the_prior_vote_compares_a_frozen_copy_of_the_prior_not_the_trained_net(
     child = learner.fork("mixed")
     for who in (learner, child):
         evidence = who.classify(t)
-        frozen = who._vote_net
+        frozen = who.vote_net
         assert frozen is not None and frozen is not prior
         want = predict_rewards(frozen, IMAGE, np.array([GRASP.u]), np.array([GRASP.v]),
                                np.array([GRASP.theta]))[0]
@@ -192,3 +192,25 @@ def test_update_precision_is_a_learner_setting():
     assert LearnerConfig(update_precision="bfloat16").update_precision == "bfloat16"
     with _pytest.raises(ValueError, match="update_precision"):
         LearnerConfig(update_precision="float16")
+
+
+def test_a_learning_run_votes_with_its_initial_weights_when_asked(tmp_path):
+    """RunConfig with vote_weights "prior": the run's learner votes with a frozen copy of
+    initial_weights, new or resumed; without initial_weights the config is refused."""
+    from mixadv_ros.learning.checkpoints import save_checkpoint
+    from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig
+
+    torch.manual_seed(3)
+    prior = GraspNet(NET)
+    path = tmp_path / "prior.safetensors"
+    save_checkpoint(path, prior, iteration=0, learner_kind="prior", seed=0)
+    config = RunConfig(LearnerConfig(kind="mixed", vote_weights="prior"), 4, str(path))
+    store = LearnerStore(tmp_path / "learner.safetensors")
+    for _ in range(2):  # new, then resumed from the store
+        run = LearningRun(config, store)
+        frozen = run.learner.vote_net
+        assert frozen is not None
+        for mine, theirs in zip(frozen.parameters(), prior.parameters(), strict=True):
+            assert torch.equal(mine, theirs)
+    with pytest.raises(ValueError, match="initial_weights"):
+        RunConfig(LearnerConfig(kind="mixed", vote_weights="prior"), 4, "")

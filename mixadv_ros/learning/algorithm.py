@@ -281,6 +281,11 @@ class Learner:
                                      rescale=self.config.vote_rescale,
                                      tolerance=self.config.vote_tolerance)
 
+    @property
+    def vote_net(self) -> GraspNet | None:
+        """The frozen net of :meth:`vote_with`, or ``None``."""
+        return self._vote_net
+
     def vote_with(self, net: GraspNet) -> None:
         """Keep a frozen copy of ``net`` (e.g. the R^R prior) for the vote: with
         ``config.vote_weights == "prior"`` the vote compares that net's predicted reward,

@@ -176,6 +176,9 @@ class LearnerNodeConfig:
                                   "s, undone before the vote ((H - grasp plane) / (H - grasp "
                                   "plane - lift) for the cell's camera); 1 = the paper's "
                                   "unscaled views")
+    vote_weights: str = setting(LearnerConfig.vote_weights, "whose predicted reward the vote "
+                                "compares: current (the net being trained, Algorithm 1) or "
+                                "prior (a frozen copy of initial_weights, which must be set)")
     force_rule: str = setting(LearnerConfig.force_rule, "rule for a force the object "
                               "survived: vote (Algorithm 1). The oracle rules of the "
                               "ablations need the agent's intent or the true label, which "
@@ -227,7 +230,8 @@ class LearnerNodeConfig:
             vote_min_gain=None if self.vote_min_gain < 0 else float(self.vote_min_gain),
             vote_tolerance=None if self.vote_tolerance < 0 else float(self.vote_tolerance),
             vote_rescale=None if self.vote_rescale == 1 else float(self.vote_rescale),
-            force_rule=self.force_rule, augment=self.augment, seed=self.seed)
+            vote_weights=self.vote_weights, force_rule=self.force_rule, augment=self.augment,
+            seed=self.seed)
 
     def run_config(self) -> RunConfig:
         """What ``learning.run.LearningRun`` takes."""
