@@ -10,15 +10,15 @@ from mixadv_ros.tools.bringup import BringupConfig, run
 
 
 def test_bringup_trains_both_learners_through_the_graph_and_compares_them(tmp_path: Path):
-    config = BringupConfig(minutes=0.3, prior_episodes=30, prior_updates=10, tests=1,
+    config = BringupConfig(minutes=0.45, prior_episodes=30, prior_updates=10, tests=1,
                            test_episodes=4, episodes_per_iteration=4,
                            unclassified_iterations=1, probe_episodes=6, out=tmp_path / "run")
     assert config.learner_kinds == ("baseline", "mixed") and config.agent == "person"
     assert run(config) == 0
     out = config.out
     text = (out / "results.md").read_text()
-    assert text.startswith("# mixadv_ros run: bar, 1 cell(s), agent person, learners "
-                           "baseline, mixed")
+    assert text.startswith("# mixadv_ros run: bar, 1 cell(s), agent person (help_cap 0.5) "
+                           "(helps: reseat), learners baseline, mixed")
     for kind in ("baseline", "mixed"):
         checkpoint = load_checkpoint(out / f"learner_{kind}.safetensors")
         assert checkpoint.learner_kind == kind and checkpoint.iteration >= 2

@@ -367,3 +367,27 @@ def test_repeated_warnings_are_logged_once_then_summarised(caplog):
     warnings.flush(force=True)  # at a stop, nothing stays uncounted
     lines = [r.getMessage() for r in caplog.records if r.name == "test"]
     assert len(lines) == 4 and lines[3].startswith("2 more like this")
+
+
+def test_an_episode_helped_by_the_second_hand_is_assembled_like_a_push():
+    """episode/wrench in frame helper_hand (the hand's peak force, which may exceed the
+    push limit) is a valid part: the episode becomes its transition; a malformed one
+    (a torque) still drops it."""
+    first, second = make_episodes(2, seed=3, outcomes=("withstood",))
+    assembler = TransitionAssembler()
+    feed(assembler, camera_messages())
+
+    def with_hand(episode, torque_z: float):
+        out = []
+        for topic, msg in episode.messages():
+            if topic == contract.EPISODE_WRENCH:
+                msg = contract.wrench_to_msg(np.array([0.0, 150.0, 0.0]), msg.header.stamp,
+                                             frame_id=contract.HELPER_HAND_FRAME,
+                                             torque_z=torque_z)
+            out.append((topic, msg))
+        return out
+
+    (assembled,) = feed(assembler, with_hand(first, 0.0))
+    assert_same(assembled.transition, first.transition(0))
+    assert feed(assembler, with_hand(second, 0.3)) == []
+    assert assembler.stats.dropped_malformed > 0 and assembler.stats.emitted == 1

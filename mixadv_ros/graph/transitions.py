@@ -581,7 +581,8 @@ def _stamp(key: int) -> str:
 _CHECKS: dict[type, Callable[[Any], object]] = {
     Image: contract.image_from_msg,
     PoseStamped: contract.pose_from_msg,
-    WrenchStamped: contract.push_from_msg,  # C2: torque.z = a push off the centre of mass
+    # C2: a push (torque.z = off the centre of mass) or the second hand (frame helper_hand)
+    WrenchStamped: contract.applied_from_msg,
 }
 
 

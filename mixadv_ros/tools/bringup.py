@@ -5,7 +5,9 @@ The paper's tests then compare them with the prior.
 1. The R^R prior for the object (in-process, ``experiment.pretrain``), unless given.
 2. For each learner in turn (``--learners``, default ``baseline,mixed``): the graph — a
    learner, a recorder, and per cell a sim_bridge, a grasp_planner and a perturber with
-   the person-like second agent (``--agent``) — each its own process with DDS on
+   the person-like second agent (``--agent``; by default it helps at most half the time,
+   ``--help-cap 0.5``, with its second hand, ``--help-mode reseat``, the setting of
+   ``docs/results/paper_person_reseat/``) — each its own process with DDS on
    loopback, trains from the prior for ``--minutes``, with progress lines from the one
    monitor (``mixadv_ros.tools.monitor``: the nodes' ``/diagnostics`` and the learner's
    ``episode/learned`` acknowledgements). The two learners run one after the other, from
@@ -60,10 +62,12 @@ class BringupConfig:
         "help": "the perturber's mode during training: the person-like mixed agent of the "
                 "paper's user study (helps fragile grasps, challenges robust ones)"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
-    help_cap: float = field(default=1.0, metadata={
-        "help": "person agent: its largest probability of helping"})
-    help_mode: str = field(default="push", metadata={
-        "help": "how the helping agents help: push, or reseat (the person's second hand)"})
+    help_cap: float = field(default=0.5, metadata={
+        "help": "person agent: its largest probability of helping (0.5: every grasp "
+                "meets attacks at least half the time; 1: it helps every fragile grasp)"})
+    help_mode: str = field(default="reseat", metadata={
+        "help": "how the helping agents help: reseat (the person's second hand slides the "
+                "object towards its centre of mass) or push (at the centre of mass)"})
     episodes_per_iteration: int = field(default=10, metadata={
         "help": "M: episodes per update of W"})
     unclassified_iterations: int = field(default=5, metadata={
