@@ -213,4 +213,10 @@ def test_a_learning_run_votes_with_its_initial_weights_when_asked(tmp_path):
         for mine, theirs in zip(frozen.parameters(), prior.parameters(), strict=True):
             assert torch.equal(mine, theirs)
     with pytest.raises(ValueError, match="initial_weights"):
-        RunConfig(LearnerConfig(kind="mixed", vote_weights="prior"), 4, "")
+        LearningRun(RunConfig(LearnerConfig(kind="mixed", vote_weights="prior"), 4, ""))
+    from mixadv_ros.nodes.learner import LearnerNodeConfig
+
+    assert LearnerNodeConfig(vote_weights="prior", initial_weights=str(path)
+                             ).learner_config().vote_weights == "prior"
+    with pytest.raises(ValueError, match="initial_weights"):
+        LearnerNodeConfig(vote_weights="prior")

@@ -76,9 +76,6 @@ class RunConfig:
                 raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
         if not isinstance(self.initial_weights, str):
             raise ValueError(f"initial_weights must be a path or '', got {self.initial_weights!r}")
-        if self.learner.vote_weights == "prior" and not self.initial_weights:
-            raise ValueError("vote_weights 'prior' votes with the initial weights: give "
-                             "initial_weights (the R^R prior)")
 
     @property
     def kind(self) -> str:
@@ -346,6 +343,9 @@ class LearningRun:
             self.pending, self._first_pending = 0, len(learner.data)
         if config.learner.vote_weights == "prior" and self.learner.vote_net is None:
             # Resumed or new: the vote compares the prior's predicted reward.
+            if not config.initial_weights:
+                raise ValueError("vote_weights 'prior' votes with the initial weights: give "
+                                 "initial_weights (the R^R prior)")
             self.learner.vote_with(initial_net(config.initial_weights, config.seed))
         if not self.resumed and store is not None:
             store.save_iteration(self.learner, config.seed)

@@ -218,6 +218,9 @@ class LearnerNodeConfig:
                              "carries (the agent's intent or the true label); the learner "
                              "node runs 'vote'")
         self.learner_config()  # LearnerConfig's own checks (e.g. an unknown force_rule)
+        if self.vote_weights == "prior" and not self.initial_weights:
+            raise ValueError("vote_weights 'prior' votes with initial_weights: set it to the "
+                             "R^R prior's checkpoint")
 
     def learner_config(self) -> LearnerConfig:
         """The ``LearnerConfig`` of Algorithm 1."""
