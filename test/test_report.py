@@ -376,6 +376,21 @@ def test_table_two_by_lever_arm_scores_the_helps_of_fragile_grasps_apart(tmp_pat
     assert (adv, "2–4") not in rows  # snatched or not voted on
 
 
+def test_the_prior_vote_has_a_table_two_of_its_own(tmp_path):
+    from mixadv_ros.experiment.stats import MIXED_PRIOR_VOTE
+
+    adv, col = "adversarial", "collaborative"
+    records = [ForceRecord("bar", MIXED, 0, 40, col, False, adv, None, 3.0, 0.0, 0.5, 0.4,
+                           2, 17, lever_arm_cm=5.0)]
+    records += [ForceRecord("bar", MIXED_PRIOR_VOTE, 0, 40, col, False, col, None, 3.0, 0.0,
+                            0.5, 0.6, 12, 17, lever_arm_cm=5.0)] * 3
+    markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
+    rows = table_after(markdown, "### Table II of the vote with the prior's predicted reward "
+                                 "(mixed_prior_vote)")
+    (help_row,) = [r for r in rows if r["force"] == col]
+    assert help_row["vs intent: detected / total"] == "3/3"
+
+
 def test_a_classification_csv_from_before_the_lever_arm_column_still_reads(tmp_path):
     import pandas as pd
 

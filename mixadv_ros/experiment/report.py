@@ -295,7 +295,7 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
     if prior_voted:
         lines += [f"### Table II of the vote with the prior's predicted reward "
                   f"({MIXED_PRIOR_VOTE})", ""]
-        lines += _classification_rows(prior_voted, paper)
+        lines += _classification_rows(prior_voted, paper, MIXED_PRIOR_VOTE)
     snatches = snatch_table(voted)
     lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
     lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
@@ -304,10 +304,11 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
     return lines
 
 
-def _classification_rows(voted: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
+def _classification_rows(voted: Sequence[ForceRecord], paper: PaperTables,
+                         learner: str = MIXED) -> list[str]:
     """Table II's rows of one voting learner's forces."""
-    by_intent = classification_table(voted, "intent")
-    by_truth = classification_table(voted, "true_label")
+    by_intent = classification_table(voted, "intent", learner)
+    by_truth = classification_table(voted, "true_label", learner)
     rows = []
     for row in by_intent.rows:
         truth = by_truth.row(row.object, row.true_label)
