@@ -5,13 +5,12 @@ hand is off otherwise (no constraint), and bad settings are refused."""
 import mujoco
 import numpy as np
 import pytest
+from test_cell_slide import POSE, _off_centre_grasps
 
-from mixadv_ros.cell.cell import ObjectPose, RobotCell
+from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.experiment.episodes import in_hand_robustness, lifting_object_grasps
-
-POSE = ObjectPose(0.0, 0.0, 0.0, 0.0)
+from mixadv_ros.experiment.episodes import in_hand_robustness
 
 
 def _weld_rows(cell: RobotCell) -> int:
@@ -21,11 +20,8 @@ def _weld_rows(cell: RobotCell) -> int:
     return int(rows.sum())
 
 
-def _bar_grasps(cell: RobotCell, count: int, min_arm: float = 0.035):
-    found = lifting_object_grasps(cell, "bar", POSE, np.random.default_rng(2), count,
-                                  lambda c: np.hypot(*c.lever_arm()) >= min_arm, 300)
-    assert len(found) == count
-    return found
+def _bar_grasps(cell: RobotCell, count: int):
+    return _off_centre_grasps(cell, count, min_arm=0.035, seed=2, tries=300)
 
 
 def test_the_helper_hand_is_off_unless_it_reseats():

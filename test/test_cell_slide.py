@@ -14,10 +14,11 @@ from mixadv_ros.experiment.episodes import lifting_object_grasps
 POSE = ObjectPose(0.0, 0.0, 0.0, 0.0)
 
 
-def _off_centre_grasps(cell: RobotCell, count: int, min_arm: float = 0.03):
+def _off_centre_grasps(cell: RobotCell, count: int, min_arm: float = 0.03, seed: int = 1,
+                       tries: int = 200):
     """Lifted random grasps on the bar with a lever arm >= ``min_arm`` (seeded)."""
-    found = lifting_object_grasps(cell, "bar", POSE, np.random.default_rng(1), count,
-                                  lambda c: np.hypot(*c.lever_arm()) >= min_arm, 200)
+    found = lifting_object_grasps(cell, "bar", POSE, np.random.default_rng(seed), count,
+                                  lambda c: np.hypot(*c.lever_arm()) >= min_arm, tries)
     assert len(found) == count
     return found
 
