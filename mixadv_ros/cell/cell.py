@@ -692,7 +692,7 @@ class RobotCell:
         model.eq_data[weld, 10] = 1.0  # torque scale
         data.mocap_pos[mocap], data.mocap_quat[mocap] = start_pos, start_quat
         data.eq_active[weld] = 1
-        state = {"time": 0.0, "peak": np.zeros(3), "rows": None}
+        state = {"time": 0.0, "peak": np.zeros(3)}
         frame = np.zeros(9)
 
         def apply() -> None:

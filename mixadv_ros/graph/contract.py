@@ -183,6 +183,33 @@ MAX_WRENCH_OFFSET = 0.5  # m: a push whose line of action passes farther from th
 # of mass than this (|torque.z| / |force|) misses any object of the cell: refused
 
 
+def _horizontal_force(msg: WrenchStamped, frame: str, what: str, torque_z: bool,
+                      max_force: float | None, allow_zero: bool) -> tuple[float, float, float]:
+    """The checks every wrench of contract C2 shares: its frame, finite values, a
+    horizontal force (force.z, torque.x and torque.y 0; torque.z too unless
+    ``torque_z``), at most ``max_force`` (None: no limit) and, unless ``allow_zero``,
+    not zero. Returns (fx, fy, torque.z); raises ``ValueError`` naming ``what``."""
+    if msg.header.frame_id != frame:
+        raise ValueError(f"{what} frame is {msg.header.frame_id!r}, expected {frame!r}")
+    f, t = msg.wrench.force, msg.wrench.torque
+    values = (f.x, f.y, f.z, t.x, t.y, t.z)
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what} has non-finite values: {values}")
+    if torque_z:
+        if abs(f.z) > 1e-6 or abs(t.x) > 1e-6 or abs(t.y) > 1e-6:
+            raise ValueError(f"{what} must be a horizontal force (force.z, torque.x and "
+                             "torque.y must be 0)")
+    elif abs(f.z) > 1e-6 or any(abs(v) > 1e-6 for v in (t.x, t.y, t.z)):
+        raise ValueError(f"{what} must be a horizontal force without torque (force.z "
+                         "and torque must be 0)")
+    magnitude = math.hypot(f.x, f.y)
+    if max_force is not None and magnitude > max_force:
+        raise ValueError(f"{what} force {magnitude:.1f} N exceeds the limit of {max_force} N")
+    if magnitude == 0.0 and not allow_zero:
+        raise ValueError(f"{what} force is zero: there is nothing to apply")
+    return f.x, f.y, t.z
+
+
 def push_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE,
                   max_offset: float = MAX_WRENCH_OFFSET) -> tuple[np.ndarray, float]:
     """``WrenchStamped`` -> (horizontal force (fx, fy, 0) N, torque.z N m about the centre
@@ -195,28 +222,15 @@ def push_from_msg(msg: WrenchStamped, max_force: float = MAX_WRENCH_FORCE,
         about x or y, a zero force, a force above ``max_force``, or a torque whose lever
         |torque.z| / |force| exceeds ``max_offset``.
     """
-    if msg.header.frame_id != WORLD_FRAME:
-        raise ValueError(f"wrench frame is {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
-    f, t = msg.wrench.force, msg.wrench.torque
-    values = (f.x, f.y, f.z, t.x, t.y, t.z)
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"wrench has non-finite values: {values}")
-    if abs(f.z) > 1e-6 or abs(t.x) > 1e-6 or abs(t.y) > 1e-6:
-        raise ValueError("wrench must be a horizontal force (force.z, torque.x and torque.y "
-                         "must be 0)")
-    magnitude = math.hypot(f.x, f.y)
-    if magnitude > max_force:
-        raise ValueError(f"wrench force {magnitude:.1f} N exceeds the limit of {max_force} N")
-    if magnitude == 0.0:
-        raise ValueError("wrench force is zero: there is no push to apply")
-    if abs(t.z) > max_offset * magnitude:
-        raise ValueError(f"wrench torque.z {t.z:.3g} N m puts the push "
-                         f"{abs(t.z) / magnitude:.3g} m from the centre of mass (limit "
+    fx, fy, torque_z = _horizontal_force(msg, WORLD_FRAME, "wrench", True, max_force, False)
+    magnitude = math.hypot(fx, fy)
+    if abs(torque_z) > max_offset * magnitude:
+        raise ValueError(f"wrench torque.z {torque_z:.3g} N m puts the push "
+                         f"{abs(torque_z) / magnitude:.3g} m from the centre of mass (limit "
                          f"{max_offset} m)")
-    return np.array([f.x, f.y, 0.0]), float(t.z)
+    return np.array([fx, fy, 0.0]), float(torque_z)
 
 
-# --- camera model ----------------------------------------------------------------------------
 def is_reseat(msg: WrenchStamped) -> bool:
     """Whether a ``wrench_command`` or ``episode/wrench`` is the second hand's help (frame
     ``helper_hand``) rather than a push (frame ``world``)."""
@@ -235,24 +249,9 @@ def reseat_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FOR
         For another frame, non-finite values, a vertical force or any torque, or (with
         ``max_force``) a zero force or one above it.
     """
-    if msg.header.frame_id != HELPER_HAND_FRAME:
-        raise ValueError(f"reseat frame is {msg.header.frame_id!r}, expected "
-                         f"{HELPER_HAND_FRAME!r}")
-    f, t = msg.wrench.force, msg.wrench.torque
-    values = (f.x, f.y, f.z, t.x, t.y, t.z)
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"reseat wrench has non-finite values: {values}")
-    if abs(f.z) > 1e-6 or any(abs(v) > 1e-6 for v in (t.x, t.y, t.z)):
-        raise ValueError("reseat wrench must be a horizontal force without torque (force.z "
-                         "and torque must be 0)")
-    magnitude = math.hypot(f.x, f.y)
-    if max_force is not None:
-        if magnitude > max_force:
-            raise ValueError(f"reseat force {magnitude:.1f} N exceeds the limit of "
-                             f"{max_force} N")
-        if magnitude == 0.0:
-            raise ValueError("reseat force is zero: it gives the help's direction")
-    return np.array([f.x, f.y, 0.0])
+    fx, fy, _ = _horizontal_force(msg, HELPER_HAND_FRAME, "reseat", False,
+                                  max_force, max_force is None)
+    return np.array([fx, fy, 0.0])
 
 
 def applied_from_msg(msg: WrenchStamped) -> tuple[np.ndarray, float]:
@@ -269,6 +268,7 @@ def applied_from_msg(msg: WrenchStamped) -> tuple[np.ndarray, float]:
     return push_from_msg(msg)
 
 
+# --- camera model ----------------------------------------------------------------------------
 def camera_info_msg(camera: TopCamera, stamp: Time) -> CameraInfo:
     """``CameraInfo`` of the top camera (plumb-bob model without distortion)."""
     msg = CameraInfo()
