@@ -61,27 +61,34 @@ from mixadv_ros.learning.run import LearningRun
 
 log = logging.getLogger(__name__)
 
-#: The learners a protocol can train: name -> (LearnerConfig.kind, LearnerConfig.force_rule).
-#: "mixed" is Algorithm 1 with the vote; the two oracles replace the vote on the forces
-#: the object survived (issue 7's ablation: they bound what any classifier can gain).
-LEARNER_VARIANTS: dict[str, tuple[str, str]] = {
-    "mixed": ("mixed", "vote"),
-    "baseline": ("baseline", "vote"),
-    "mixed_intent": ("mixed", "intent_oracle"),
-    "mixed_truth": ("mixed", "true_change_oracle"),
+@dataclass(frozen=True)
+class Variant:
+    """What a protocol learner sets in ``LearnerConfig``."""
+
+    kind: str  # LearnerConfig.kind
+    force_rule: str = "vote"  # LearnerConfig.force_rule
+    vote_weights: str = "current"  # LearnerConfig.vote_weights
+
+
+#: The learners a protocol can train. "mixed" is Algorithm 1 with the vote; the two
+#: oracles replace the vote on the forces the object survived (issue 7's ablation: they
+#: bound what any classifier can gain).
+LEARNER_VARIANTS: dict[str, Variant] = {
+    "mixed": Variant("mixed"),
+    "baseline": Variant("baseline"),
+    "mixed_intent": Variant("mixed", "intent_oracle"),
+    "mixed_truth": Variant("mixed", "true_change_oracle"),
     # A control: keeps a random share of the forces the object survived (per object,
     # ExperimentConfig.random_keep_shares), to tell how many forces the vote keeps from
     # which ones it keeps.
-    "mixed_random": ("mixed", "random_keep"),
+    "mixed_random": Variant("mixed", "random_keep"),
     # The vote as printed, but comparing the R^R prior's predicted reward (a frozen copy)
-    # instead of the trained net's (LearnerConfig.vote_weights "prior"; VOTE_WEIGHTS_OF).
-    "mixed_prior_vote": ("mixed", "vote"),
+    # instead of the trained net's.
+    "mixed_prior_vote": Variant("mixed", vote_weights="prior"),
     # Not trained beyond the shared, unclassified iterations every learner starts from:
     # tests what those iterations alone did to the prior (see UNTRAINED_AFTER_FORK).
-    "shared": ("baseline", "vote"),
+    "shared": Variant("baseline"),
 }
-#: Variants whose vote compares another net's predicted reward (LearnerConfig.vote_weights).
-VOTE_WEIGHTS_OF: dict[str, str] = {"mixed_prior_vote": "prior"}
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
 #: The agents that help at times, so that their help mode matters.
@@ -93,10 +100,9 @@ CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.
 
 def variant_name(config: LearnerConfig) -> str:
     """The protocol's name of a learner configuration (``LEARNER_VARIANTS`` key)."""
-    for name, (kind, rule) in LEARNER_VARIANTS.items():
-        if config.kind == kind and (kind == "baseline" or (
-                config.force_rule == rule
-                and config.vote_weights == VOTE_WEIGHTS_OF.get(name, "current"))):
+    for name, v in LEARNER_VARIANTS.items():
+        if config.kind == v.kind and (v.kind == "baseline" or (
+                config.force_rule == v.force_rule and config.vote_weights == v.vote_weights)):
             return name
     raise ValueError(f"no learner variant for kind {config.kind!r}, rule {config.force_rule!r}")
 
@@ -595,9 +601,10 @@ def _setting_key(setting: Setting) -> int:
     return int(np.random.SeedSequence(list(setting.name.encode())).generate_state(1)[0])
 
 
-def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
-              ) -> tuple[PriorRun, StageState]:
-    """The R^R prior of (object, seed) and its tests."""
+def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
+              freeze: bool = False) -> tuple[PriorRun, StageState]:
+    """The R^R prior of (object, seed) and its tests; with ``freeze`` the learner keeps a
+    frozen copy of it for the learners that vote with the prior."""
     _seed_torch([seed, _object_index(obj)])
     cell, _ = _cells()
     streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
@@ -619,7 +626,8 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path
              clock.seconds["prior_episodes"] + clock.seconds["prior_updates"])
     save_checkpoint(out_dir / f"{obj}_seed{seed}_prior.safetensors", net, iteration=0,
                     learner_kind="prior", seed=seed)
-    learner.vote_with(net)  # a frozen copy, for the learners that vote with the prior
+    if freeze:
+        learner.vote_with(net)
     tests: list[TestResult] = []
     if config.test_prior:
         with clock.phase("prior_tests"):
@@ -657,11 +665,13 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     _seed_torch([seed, _object_index(obj), _setting_key(setting),
                  list(LEARNER_VARIANTS).index(variant)])
     cell, judge = _cells()
-    kind, rule = LEARNER_VARIANTS[variant]
+    v = LEARNER_VARIANTS[variant]
+    kind = v.kind
     branch = stage.learner.fork(kind)
     branch.config = dataclasses.replace(
-        branch.config, force_rule=rule, vote_weights=VOTE_WEIGHTS_OF.get(variant, "current"),
-        random_keep_share=dict(config.random_keep_shares)[obj] if rule == "random_keep" else None)
+        branch.config, force_rule=v.force_rule, vote_weights=v.vote_weights,
+        random_keep_share=(dict(config.random_keep_shares)[obj]
+                           if v.force_rule == "random_keep" else None))
     policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
                        help_mode=setting.help_mode)
@@ -796,11 +806,13 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
     def push(key: tuple, fn, args: tuple, tag: tuple) -> None:
         heapq.heappush(ready, (key, next(count), fn, args, tag))
 
+    freeze = any(LEARNER_VARIANTS[v].vote_weights == "prior"
+                 for s in settings for v in s.all_learners)
     for seed_index, seed in enumerate(seeds):
         for obj in objects:
             group = min(s.group for s in settings if obj in s.objects)
             push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
-                 (obj, seed, config, out_dir), ("prior",))
+                 (obj, seed, config, out_dir, freeze), ("prior",))
     in_flight: dict[Future, tuple] = {}
     try:
         while ready or in_flight:

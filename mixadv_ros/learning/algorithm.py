@@ -272,7 +272,6 @@ class Learner:
         self._voting = self._vote_classifier(predictor or reward_predictor(net))
         self._always = AlwaysAdversarial()
         self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
-        self._prior_voting: VotingForceClassifier | None = None
 
     def _vote_classifier(self, predict: RewardPredictor) -> VotingForceClassifier:
         return VotingForceClassifier(predict, self.config.vote_samples,
@@ -289,14 +288,13 @@ class Learner:
     def vote_with(self, net: GraspNet) -> None:
         """Keep a frozen copy of ``net`` (e.g. the R^R prior) for the vote: with
         ``config.vote_weights == "prior"`` the vote compares that net's predicted reward,
-        not the trained one's. The copy is kept by forks; training never changes it."""
+        not the trained one's. Forks share the copy; training never changes it."""
         import copy
 
         frozen = copy.deepcopy(net).eval()
         for parameter in frozen.parameters():
             parameter.requires_grad_(False)
         self._vote_net = frozen
-        self._prior_voting = self._vote_classifier(reward_predictor(frozen))
 
     def fork(self, kind: str) -> Learner:
         """An independent copy (net, optimizer, data, iteration) that continues as
@@ -314,8 +312,7 @@ class Learner:
         child.data = copy.deepcopy(self.data)
         child.stats = copy.deepcopy(self.stats)
         child.rng = copy.deepcopy(self.rng)
-        if self._vote_net is not None:
-            child.vote_with(self._vote_net)
+        child._vote_net = self._vote_net  # frozen: shared, never trained
         return child
 
     # ------------------------------------------------------------- Algorithm 1
@@ -330,10 +327,10 @@ class Learner:
         classifying, else the baseline's "adversarial"."""
         classifier = self._voting if self.classifying else self._always
         if self.classifying and self.config.vote_weights == "prior":
-            if self._prior_voting is None:
+            if self._vote_net is None:
                 raise ValueError("vote_weights 'prior' needs the prior's net: call "
                                  "Learner.vote_with(prior) before classifying")
-            classifier = self._prior_voting
+            classifier = self._vote_classifier(reward_predictor(self._vote_net))
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
             raise ValueError(f"episode {t.episode}: classifying a force needs the images "
