@@ -64,6 +64,9 @@ LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}
 
+#: The learners that vote (Table II is theirs), the printed vote first.
+VOTING_LEARNERS = (MIXED, MIXED_PRIOR_VOTE)
+
 MISSING = "n/a"
 
 
@@ -291,11 +294,11 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
     if len(voted) == 0:
         return lines + ["No force records were given.", ""]
     lines += _classification_rows(voted, paper)
-    prior_voted = [r for r in records if r.learner == MIXED_PRIOR_VOTE]
-    if prior_voted:
-        lines += [f"### Table II of the vote with the prior's predicted reward "
-                  f"({MIXED_PRIOR_VOTE})", ""]
-        lines += _classification_rows(prior_voted, paper, MIXED_PRIOR_VOTE)
+    for learner in VOTING_LEARNERS[1:]:
+        own = [r for r in records if r.learner == learner]
+        if own:
+            lines += [f"### Table II of {LEARNER_TITLES[learner]} ({learner})", ""]
+            lines += _classification_rows(own, paper, learner)
     snatches = snatch_table(voted)
     lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
     lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
@@ -366,7 +369,7 @@ def _band_table(records: Sequence[ForceRecord]) -> list[str]:
     when the force came: the vote on the helps of fragile grasps (the ones a help can
     change) apart from those of grasps that are robust anyway."""
     frame = pd.DataFrame([asdict(r) for r in records
-                          if r.learner in (MIXED, MIXED_PRIOR_VOTE)
+                          if r.learner in VOTING_LEARNERS
                           and not r.snatched and r.intent in FORCE_LABELS
                           and r.votes > 0])
     if frame.empty or frame["lever_arm_cm"].isna().all():
