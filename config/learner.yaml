@@ -27,4 +27,5 @@
     vote_tolerance: -1.0          # collaborative if R(s++) >= R(s+) - this; < 0: none
     vote_rescale: 1.0             # magnification of s+, s++ undone before the vote; 1: none
     vote_weights: current         # the vote's R: current (trained net) | prior (initial_weights)
+    lifted_views: false           # also learn each recorded force's outcome on s+ at a^{R+}
     force_rule: vote              # the oracle rules need data no topic carries

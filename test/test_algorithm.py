@@ -63,6 +63,36 @@ def test_mixed_learner_ignores_a_force_that_raised_the_predicted_reward():
     assert learner.observe(reverse).reward.total == 1
 
 
+def test_lifted_views_record_the_outcome_on_s_plus_at_the_held_configuration():
+    """lifted_views: a recorded force adds (s+, a^{R+}, r) beside (s, a^R, r); a force
+    the vote ignores adds neither, a failed grasp only its table sample."""
+    torch.manual_seed(0)
+    learner = Learner(GraspNet(NET), LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                                   lifted_views=True, seed=0), rising)
+    lifted = IMAGE.copy()
+    lifted[20:40, 50:70] = 7  # the object seen lifted, where the held grasp is
+    held = GraspPose(60.0, 30.0, 0.5)
+    after = lifted.copy()
+    after[0, 0] = 90  # R(s++) = R(s+): the printed ">=" would call it collaborative
+    snatched = Transition(0, IMAGE, GRASP, True, lifted, held, True, after, None, True)
+    decision = learner.observe(snatched)
+    assert decision.recorded and decision.rule == "snatched"
+    assert learner.data.targets().tolist() == [0.5, 0.5]  # r = 0 on s and on s+
+    patches, _, _ = learner.data.arrays()
+    assert (patches[0] == 120).all()  # the table's patch at a^R
+    assert (patches[1] == 7).any() and (patches[1][24, 24] == 7).all()  # s+ at a^{R+}
+    assert learner.stats.recorded == 2 and learner.stats.recorded_lifted == 1
+    rise = lifted.copy()
+    rise[0, 0] = 200
+    helped = Transition(1, IMAGE, GRASP, True, lifted, held, True, rise, held, False)
+    assert not learner.observe(helped).recorded and len(learner.data) == 2
+    learner.observe(Transition(2, IMAGE, GRASP, False))
+    assert len(learner.data) == 3 and learner.stats.recorded_lifted == 1
+    plain = _learner("baseline")
+    plain.observe(snatched)
+    assert len(plain.data) == 1 and plain.stats.recorded_lifted == 0
+
+
 def test_the_prior_vote_compares_a_frozen_copy_of_the_prior_not_the_trained_net():
     """vote_weights "prior": the vote's predicted rewards are those of the net given to
     Learner.vote_with, as it was then, however the learner's own net trains; forks keep

@@ -215,10 +215,14 @@ def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path
 
     monkeypatch.setattr(protocol, "make_agent", spy)
     config = dataclasses.replace(TINY, seeds=(0,), learners=("baseline",), map_trials=0,
-                                 shared_agent="random")
+                                 shared_agent="random", lifted_views=True)
     run = run_object("bar", config, tmp_path)
     assert asked == ["random", "person"]  # the shared stage first, then the learner
-    assert (tmp_path / "bar_seed0_person_shared_random_baseline.safetensors").exists()
-    assert [b.setting for b in run.branches] == ["person_shared_random"]
+    assert (tmp_path / "bar_seed0_person_shared_random_lifted_baseline.safetensors").exists()
+    assert [b.setting for b in run.branches] == ["person_shared_random_lifted"]
+    # lifted_views from the shared stage on: the baseline records every force, so every
+    # force (shared stage and its own) adds a lifted view beside its table sample.
+    training = run.branches[0].training
+    assert training["recorded_lifted"] == training["forces"] > 0
     # Without it, the shared stage meets the learners' agent.
     assert protocol.default_settings(TINY)[0].shared_agent is None

@@ -155,6 +155,10 @@ class ExperimentConfig:
     # Train (shared and learner iterations) at the test forces' scale instead of the
     # object's own force_scale; the prior is the same either way (it meets no force).
     train_at_test_scale: bool = False
+    # Every learner of the run (from the shared iterations on) also records each force's
+    # outcome on the lifted view s+ (LearnerConfig.lifted_views); the setting is named
+    # ``..._lifted``. The prior is the same either way (it meets no force).
+    lifted_views: bool = False
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
@@ -462,6 +466,7 @@ class Setting:
     shared_agent: str | None = None
     help_cap: float = 1.0  # the person agent's largest help probability
     help_mode: str = "push"  # how the helping agents help (learning.agents.HELP_MODES)
+    lifted_views: bool = False  # LearnerConfig.lifted_views of every learner, shared stage on
 
     @property
     def shared_stage_agent(self) -> str:
@@ -646,6 +651,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     _seed_torch([seed, _object_index(obj), _setting_key(setting)])
     cell, judge = _cells()
     learner = stage.learner
+    learner.config = dataclasses.replace(learner.config, lifted_views=setting.lifted_views)
     policy = _policy(learner.net, config)
     agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help,
                        help_cap=setting.help_cap, help_mode=setting.help_mode)
@@ -773,9 +779,11 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
     shared = config.shared_agent if config.shared_agent != config.agent else None
     if shared is not None:
         name += f"_shared_{shared}"
+    if config.lifted_views:
+        name += "_lifted"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
                     shared_agent=shared, help_cap=config.help_cap,
-                    help_mode=config.help_mode),)
+                    help_mode=config.help_mode, lifted_views=config.lifted_views),)
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
@@ -925,7 +933,9 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"{config.updates_per_iteration} updates each; {config.tests} tests x "
         f"{config.test_episodes} episodes; Ng = {config.num_patches} ({config.candidates} "
         f"candidates); CNN updates in {config.update_precision}; "
-        f"{config.label_trials} ground-truth trials per configuration",
+        f"{config.label_trials} ground-truth trials per configuration"
+        + ("; every learner also learns each recorded force's outcome on the lifted view "
+           "s+ (lifted_views)" if setting.lifted_views else ""),
         "test force scale per object: " + ", ".join(
             f"{o} {config.test_scale(o):g} (training {config.train_scale(o):g})"
             for o in setting.objects),
@@ -1004,6 +1014,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="ground-truth robustness trials per configuration for Table "
                              "II's true-change column (default: the profile's; 0: none, "
                              "the training is the same)")
+    parser.add_argument("--lifted-views", action="store_true",
+                        help="every learner also records each force's outcome on the "
+                             "lifted view s+ at the held configuration (the CNN then learns "
+                             "the views its vote compares); setting name ..._lifted")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -1024,6 +1038,8 @@ def main(argv: list[str] | None = None) -> int:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
     if args.train_at_test_scale:
         changes["train_at_test_scale"] = True
+    if args.lifted_views:
+        changes["lifted_views"] = True
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(

@@ -143,6 +143,12 @@ class LearnerConfig:
     # from attacks on the bottle (0.85 / 0.89) where the trained net's does not (0.47 /
     # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape.
     vote_weights: str = "current"
+    # False: the paper's data set, (s, a^R, r) only. True: a force's outcome is also
+    # recorded on the lifted view it was applied in, (s+, a^{R+}, r), so the CNN learns
+    # what the vote asks of it (the robustness of a held configuration seen lifted) and
+    # not only of grasps on the table (issue 7, item 2: "the CNN never trains on lifted
+    # views"). Only where the force is recorded at all: a collaborative one adds nothing.
+    lifted_views: bool = False
     augment: bool = True  # mirror patches (exact symmetries of a top-down grasp)
     seed: int = 0
     # Arithmetic of the training steps (UPDATE_PRECISIONS): "float32", the arithmetic of
@@ -241,6 +247,7 @@ class LearnerStats:
     ignored_collaborative: int = 0
     forces: int = 0
     labelled_adversarial: int = 0
+    recorded_lifted: int = 0  # of ``recorded``: lifted views (LearnerConfig.lifted_views)
     losses: list[float] = field(default_factory=list)
 
 
@@ -387,10 +394,15 @@ class Learner:
         self.stats.labelled_adversarial += 1
         reward = robot_reward(True, bool(t.snatched), self.config.alpha)
         self.record(t.image, t.grasp, reward)
+        if self.config.lifted_views:
+            if t.image_lifted is None:
+                raise ValueError(f"episode {t.episode}: lifted_views needs the image s+")
+            self.record(t.image_lifted, t.held_before, reward)
+            self.stats.recorded_lifted += 1
         return Decision(label, classification, reward, True, rule)
 
     def record(self, image: np.ndarray, grasp: GraspPose, reward: Reward) -> None:
-        """Record (s, a^R, r) (line 21)."""
+        """Record (s, a^R, r) (line 21), or (s+, a^{R+}, r) with ``lifted_views``."""
         patch = extract_patches(image, np.array([[grasp.u, grasp.v]]), self.net.patch_size)[0]
         angle = nearest_angle_index(grasp.theta, self.net.num_angles)
         self.data.add(patch, angle, reward_to_target(reward.total))

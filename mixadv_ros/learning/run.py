@@ -55,7 +55,9 @@ _LOG = logging.getLogger(__name__)
 DATA_FORMAT = "mixadv_ros.learner_data"
 DATA_FORMAT_VERSION = "1"
 _STATS_COUNTERS = ("observed", "recorded", "ignored_collaborative", "forces",
-                   "labelled_adversarial")
+                   "labelled_adversarial", "recorded_lifted")
+#: Counters that stores written before them lack (read as 0).
+_LATER_COUNTERS = frozenset({"recorded_lifted"})
 
 
 @dataclass(frozen=True)
@@ -262,7 +264,8 @@ class LearnerStore:
                 seed=int(meta["seed"]), observed_since_update=int(meta["observed_since_update"]),
                 patches=tensors["patches"].numpy(), angles=tensors["angles"].numpy(),
                 targets=tensors["targets"].numpy(), losses=tensors["losses"].tolist(),
-                counters={name: int(meta[name]) for name in _STATS_COUNTERS},
+                counters={name: int(meta[name] if name not in _LATER_COUNTERS
+                                    else meta.get(name, "0")) for name in _STATS_COUNTERS},
                 numpy_rng=json.loads(meta["numpy_rng"]), torch_rng=tensors["torch_rng"])
         except (KeyError, ValueError, TypeError) as error:
             raise CheckpointError(f"{path}: corrupt learner data: {error}") from error

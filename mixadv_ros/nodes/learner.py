@@ -179,6 +179,10 @@ class LearnerNodeConfig:
     vote_weights: str = setting(LearnerConfig.vote_weights, "whose predicted reward the vote "
                                 "compares: current (the net being trained, Algorithm 1) or "
                                 "prior (a frozen copy of initial_weights, which must be set)")
+    lifted_views: bool = setting(LearnerConfig.lifted_views, "also record each recorded "
+                                 "force's outcome on the lifted view s+ at the held "
+                                 "configuration, so the CNN learns the views the vote "
+                                 "compares (false: the paper's data set, s only)")
     force_rule: str = setting(LearnerConfig.force_rule, "rule for a force the object "
                               "survived: vote (Algorithm 1). The oracle rules of the "
                               "ablations need the agent's intent or the true label, which "
@@ -205,8 +209,9 @@ class LearnerNodeConfig:
                 self.max_clock_skew, (int, float)) or not self.max_clock_skew > 0:
             raise ValueError(f"max_clock_skew must be > 0 s (or .inf), got "
                              f"{self.max_clock_skew!r}")
-        if not isinstance(self.augment, bool):
-            raise ValueError(f"augment must be true or false, got {self.augment!r}")
+        for name in ("augment", "lifted_views"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if not isinstance(self.checkpoint, str) or not self.checkpoint.strip():
             raise ValueError("checkpoint must be a file path")
         if not isinstance(self.initial_weights, str):
@@ -234,7 +239,7 @@ class LearnerNodeConfig:
             vote_tolerance=None if self.vote_tolerance < 0 else float(self.vote_tolerance),
             vote_rescale=None if self.vote_rescale == 1 else float(self.vote_rescale),
             vote_weights=self.vote_weights, force_rule=self.force_rule, augment=self.augment,
-            seed=self.seed)
+            lifted_views=self.lifted_views, seed=self.seed)
 
     def run_config(self) -> RunConfig:
         """What ``learning.run.LearningRun`` takes."""
@@ -421,6 +426,7 @@ class LearnerNode(Node):
             "records": len(self.run.learner.data), "observed": stats.observed,
             "forces": stats.forces, "ignored_collaborative": stats.ignored_collaborative,
             "labelled_adversarial": stats.labelled_adversarial,
+            "recorded_lifted": stats.recorded_lifted,
             "last_loss": "" if loss is None else f"{loss:.6f}",
             "done": self.run.done, "open_episodes": self.assembler.open_episodes,
             "queued": queued, "episodes_learned": learned,
