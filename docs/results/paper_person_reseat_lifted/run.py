@@ -1,0 +1,49 @@
+"""The lifted-views run on this machine, with its s-only twin in the same run (shared
+priors and tests): the reseat run's setting (docs/results/paper_person_reseat/) on the
+bottle and the bar, seeds 0-2, CNN updates in float32, no ground-truth map.
+
+    python docs/results/paper_person_reseat_lifted/run.py [--out DIR]
+
+Setting 1 (s only, Algorithm 1's data set): the mixed learner. Setting 2 (``_lifted``,
+every recorded force also on s+): the mixed learner and the baseline. Both settings start
+from the same prior of each (object, seed) and are tested on the same test streams.
+"""
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+from mixadv_ros.experiment.protocol import (
+    CALIBRATION_FILE,
+    PROFILES,
+    default_settings,
+    load_test_force_scales,
+    run_experiment,
+)
+
+CONFIG = dataclasses.replace(
+    PROFILES["paper"], seeds=(0, 1, 2), agent="person", help_cap=0.5, help_mode="reseat",
+    shared_agent="random", label_trials=0, objects=("bottle", "bar"),
+    test_force_scales=load_test_force_scales(CALIBRATION_FILE), update_precision="float32",
+    learners=("mixed", "baseline"), map_trials=0)
+
+
+def settings():
+    (s_only,) = default_settings(dataclasses.replace(CONFIG, learners=("mixed",)))
+    (lifted,) = default_settings(dataclasses.replace(CONFIG, lifted_views=True))
+    return s_only, lifted
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("out/paper_person_reseat_lifted"))
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    run_experiment(CONFIG, args.out, args.workers, settings=settings())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
