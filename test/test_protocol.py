@@ -119,6 +119,24 @@ def test_a_capped_person_gets_a_setting_of_its_own():
         dataclasses.replace(TINY, help_cap=1.5)
 
 
+def test_auto_precision_is_bfloat16_only_where_the_cpu_computes_it_natively(monkeypatch):
+    """The protocol's default update_precision "auto": emulated bfloat16 (an AVX2-only
+    CPU) costs ~9x float32, native (AMX) saves ~1/3; the config names the one it uses."""
+    import mixadv_ros.experiment.protocol as protocol
+    from mixadv_ros.learning import algorithm
+
+    for native, expected in ((True, "bfloat16"), (False, "float32")):
+        monkeypatch.setattr(algorithm, "native_bfloat16", lambda n=native: n)
+        config = dataclasses.replace(TINY, update_precision="auto")
+        assert config.update_precision == expected
+        assert dataclasses.replace(config, update_precision="bfloat16"
+                                   ).update_precision == "bfloat16"
+    assert protocol.ExperimentConfig.update_precision == "auto"
+    assert algorithm.fastest_update_precision() in algorithm.UPDATE_PRECISIONS
+    with pytest.raises(ValueError, match="update_precision"):
+        dataclasses.replace(TINY, update_precision="float16")
+
+
 def test_a_reseating_helper_gets_a_setting_of_its_own():
     from mixadv_ros.experiment.protocol import default_settings
 

@@ -53,7 +53,12 @@ from mixadv_ros.learning.agents import (
     RandomAgent,
     make_agent,
 )
-from mixadv_ros.learning.algorithm import Decision, Learner, LearnerConfig
+from mixadv_ros.learning.algorithm import (
+    Decision,
+    Learner,
+    LearnerConfig,
+    fastest_update_precision,
+)
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
 from mixadv_ros.learning.policy import ExplorationRule, GraspPolicy, GraspPolicyConfig
@@ -139,8 +144,10 @@ class ExperimentConfig:
     # equivalent, ~6x cheaper); "sampled" is the paper's patch-by-patch policy.
     candidates: str = "sampled_dense"
     # Arithmetic of the CNN updates (learning.algorithm.UPDATE_PRECISIONS): "bfloat16"
-    # autocast (~2x cheaper) or "float32".
-    update_precision: str = "bfloat16"
+    # autocast (~2x cheaper where the CPU has AMX, ~9x dearer where it emulates it) or
+    # "float32"; "auto" (the default) becomes the cheaper of the two on this CPU
+    # (learning.algorithm.fastest_update_precision), so a config always names the one used.
+    update_precision: str = "auto"
     map_trials: int = 20  # grasps per point of the ground-truth map of Fig. 4 (0: no map)
     map_grid_step: int = 10  # px between its grid points
     seed: int = 0  # the training seed when ``seeds`` is empty
@@ -187,6 +194,8 @@ class ExperimentConfig:
             if not (math.isfinite(scale) and scale > 0):
                 raise ValueError(f"test force scale of {name!r} must be positive, got {scale}")
         GraspPolicyConfig(candidates=self.candidates)  # refuses an unknown mode
+        if self.update_precision == "auto":
+            object.__setattr__(self, "update_precision", fastest_update_precision())
         LearnerConfig(update_precision=self.update_precision)  # refuses an unknown one
         if not (isinstance(self.label_trials, int) and self.label_trials >= 0):
             raise ValueError(f"ExperimentConfig.label_trials must be an integer >= 0, got "
@@ -1002,8 +1011,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--candidates", choices=("sampled", "sampled_dense"), default=None,
                         help="planner candidates (default: the profile's, sampled_dense; "
                              "sampled = the paper's patch-by-patch policy)")
-    parser.add_argument("--update-precision", choices=("float32", "bfloat16"), default=None,
-                        help="arithmetic of the CNN updates (default: the profile's)")
+    parser.add_argument("--update-precision", choices=("auto", "float32", "bfloat16"),
+                        default=None,
+                        help="arithmetic of the CNN updates (default: the profile's, auto: "
+                             "bfloat16 where the CPU computes it natively, else float32)")
     parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
                         help="learner mixed_random: the share of survived forces it keeps "
                              "at random, per object (e.g. bottle=0.354)")

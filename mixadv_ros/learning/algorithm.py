@@ -233,9 +233,26 @@ def _grown(array: np.ndarray, capacity: int) -> np.ndarray:
 
 
 #: Arithmetic of a training step: "float32" (the reported runs), or "bfloat16" autocast
-#: (the CPUs' AMX units; measured 1.5x cheaper than float32 per step, probabilities
-#: within 1e-4 of float32: python -m mixadv_ros.learning.benchmark).
+#: (on CPUs with AMX: measured 1.5x cheaper than float32 per step, probabilities within
+#: 1e-4 of float32: python -m mixadv_ros.learning.benchmark; on a CPU without native
+#: bfloat16, e.g. an AVX2-only AMD EPYC, it is emulated and measured 9x dearer).
 UPDATE_PRECISIONS = ("float32", "bfloat16")
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU computes bfloat16 natively (AMX tiles or AVX-512 BF16), so that
+    the "bfloat16" autocast saves time instead of costing it."""
+    cpu = torch.cpu
+    try:
+        return bool(cpu._is_amx_tile_supported() or cpu._is_avx512_bf16_supported())
+    except AttributeError:  # a torch without these probes: assume no
+        return False
+
+
+def fastest_update_precision() -> str:
+    """The cheaper of :data:`UPDATE_PRECISIONS` on this CPU: "bfloat16" where it is
+    native, else "float32"."""
+    return "bfloat16" if native_bfloat16() else "float32"
 
 
 @dataclass
