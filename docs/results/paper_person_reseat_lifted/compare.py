@@ -1,8 +1,11 @@
-"""The lifted-views learners beside their s-only twins of the reseat run, on the same
-tests (same seeds, priors and test streams): robust rate per object, mean over seeds
-[95 % CI over seeds], and Welch's t over seeds x tests for each difference.
+"""The lifted-views run against its s-only twin (same run: same priors, seeds and test
+streams; docs/results/paper_person_reseat_lifted/run.py): robust rates, and the vote on
+the forces the object survived (Table II against intent) in each setting.
 
-    python docs/results/paper_person_reseat_lifted/compare.py
+    python docs/results/paper_person_reseat_lifted/compare.py [ROWS_DIR]
+
+ROWS_DIR holds ``s_only/`` and ``lifted/`` (each ``results.csv`` and
+``classification.csv.gz``); default: this folder's ``rows/``.
 """
 
 import sys
@@ -15,60 +18,89 @@ from scipy import stats
 from mixadv_ros.experiment.stats import mean_interval, object_order
 
 HERE = Path(__file__).resolve().parent
-RESEAT = HERE.parent / "paper_person_reseat" / "rows" / "results.csv"
-LIFTED = [HERE / "rows" / "results.csv", HERE / "rows_nuts" / "results.csv"]
+SETTINGS = {"s_only": "s only", "lifted": "s+ too"}
 
 
-def frame(path: Path, suffix: str) -> pd.DataFrame:
-    rows = pd.read_csv(path)
-    rows["learner"] = np.where(rows["learner"] == "prior", "prior", rows["learner"] + suffix)
-    return rows
+def read(rows: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    results, forces = [], []
+    for folder, name in SETTINGS.items():
+        r = pd.read_csv(rows / folder / "results.csv")
+        r["learner"] = np.where(r.learner == "prior", "prior", r.learner + f" ({name})")
+        results.append(r)
+        f = pd.read_csv(rows / folder / "classification.csv.gz")
+        f["setting"] = name
+        forces.append(f)
+    results = pd.concat(results)
+    priors = results[results.learner == "prior"]
+    per_test = priors.groupby(["object", "seed", "test"]).post_success.nunique()
+    if (per_test > 1).any():
+        raise SystemExit("the two settings' priors differ: not one run")
+    return results.drop_duplicates(["object", "learner", "seed", "test"]), pd.concat(forces)
+
+
+def robust_rates(results: pd.DataFrame) -> None:
+    def values(obj, learner):
+        return results[(results.object == obj) & (results.learner == learner)]
+
+    def cell(obj, learner):
+        per_seed = values(obj, learner).groupby("seed").robust_rate.mean().to_numpy()
+        mean, low, high = mean_interval(per_seed)
+        return f"{mean:.3f} [{low:.3f}, {high:.3f}]"
+
+    def diff(obj, a, b):
+        x, y = values(obj, a).robust_rate.to_numpy(), values(obj, b).robust_rate.to_numpy()
+        return f"{x.mean() - y.mean():+.3f} (p {stats.ttest_ind(x, y, equal_var=False).pvalue:.2g})"
+
+    print("Robust rate, mean over seeds [95 % CI over seeds]; differences with Welch's p "
+          "over seeds x tests.\n")
+    print("| object | mixed (s only) | mixed (s+ too) | baseline (s+ too) | R^R prior | "
+          "mixed − baseline (s+ too) | mixed: s+ too − s only |")
+    print("|---|---|---|---|---|---|---|")
+    for obj in object_order(results.object.unique()):
+        m, ml, bl = "mixed (s only)", "mixed (s+ too)", "baseline (s+ too)"
+        print(f"| {obj} | {cell(obj, m)} | {cell(obj, ml)} | {cell(obj, bl)} | "
+              f"{cell(obj, 'prior')} | {diff(obj, ml, bl)} | {diff(obj, ml, m)} |")
+
+
+def table_two(forces: pd.DataFrame) -> None:
+    voted = forces[(forces.learner == "mixed") & ~forces.snatched.astype(bool)
+                   & (forces.votes > 0)]
+    print("\nThe vote on the forces the object survived, against intent (Table II), pooled "
+          "over seeds, with each seed's fraction; the mean predicted change R(s++) − R(s+) "
+          "of the vote's samples; helps and attacks on grasps >= 4 cm from the centre of "
+          "mass apart.\n")
+    print("| object | setting | attacks called adversarial | helps called collaborative | "
+          "per seed (attacks; helps) | R(s++) − R(s+) after attacks / helps | "
+          "grasps >= 4 cm: attacks / helps |")
+    print("|---|---|---|---|---|---|---|")
+    for obj in object_order(voted.object.unique()):
+        for name in SETTINGS.values():
+            rows = voted[(voted.object == obj) & (voted.setting == name)]
+            right = rows.label == rows.intent
+            change = rows.predicted_after - rows.predicted_before
+            parts = []
+            for intent in ("adversarial", "collaborative"):
+                mine = rows.intent == intent
+                parts.append(f"{right[mine].mean():.3f} ({right[mine].sum()}/{mine.sum()})")
+            seeds = "; ".join(
+                ", ".join(f"{right[(rows.intent == i) & (rows.seed == s)].mean():.2f}"
+                          for s in sorted(rows.seed.unique()))
+                for i in ("adversarial", "collaborative"))
+            far = rows.lever_arm_cm.abs() >= 4
+            far_parts = [f"{right[far & (rows.intent == i)].mean():.2f} "
+                         f"({(far & (rows.intent == i)).sum()})"
+                         for i in ("adversarial", "collaborative")]
+            print(f"| {obj} | {name} | {parts[0]} | {parts[1]} | {seeds} | "
+                  f"{change[rows.intent == 'adversarial'].mean():+.3f} / "
+                  f"{change[rows.intent == 'collaborative'].mean():+.3f} | "
+                  f"{' / '.join(far_parts)} |")
 
 
 def main() -> int:
-    lifted = pd.concat([frame(p, " (s+ too)") for p in LIFTED if p.is_file()])
-    if lifted.empty:
-        print("no lifted-views results yet", file=sys.stderr)
-        return 1
-    reseat = frame(RESEAT, " (s only)")
-    reseat = reseat[reseat["object"].isin(set(lifted["object"]))
-                    & reseat["seed"].isin(set(lifted["seed"]))]
-    # The prior is tested by both runs on the same streams: it must agree test for test.
-    key = ["object", "seed", "test"]
-    priors = lifted[lifted.learner == "prior"].merge(reseat[reseat.learner == "prior"],
-                                                     on=key, suffixes=("", "_s"))
-    if len(priors) == 0 or (priors["post_success"] != priors["post_success_s"]).any():
-        print("the two runs' priors differ: not the same tests", file=sys.stderr)
-        return 1
-    rows = pd.concat([lifted, reseat[reseat.learner != "prior"]])
-
-    def rates(obj: str, learner: str) -> pd.DataFrame:
-        return rows[(rows.object == obj) & (rows.learner == learner)]
-
-    def cell(obj: str, learner: str) -> str:
-        per_seed = rates(obj, learner).groupby("seed")["robust_rate"].mean()
-        mean, low, high = mean_interval(per_seed.to_numpy())
-        return f"{mean:.3f} [{low:.3f}, {high:.3f}]"
-
-    def diff(obj: str, a: str, b: str) -> str:
-        x = rates(obj, a)["robust_rate"].to_numpy()
-        y = rates(obj, b)["robust_rate"].to_numpy()
-        p = stats.ttest_ind(x, y, equal_var=False).pvalue
-        return f"{x.mean() - y.mean():+.3f} (p {p:.2g})"
-
-    seeds = ", ".join(map(str, sorted(set(lifted.seed))))
-    print(f"Robust rate, seeds {seeds}; mean over seeds [95 % CI over seeds]; differences "
-          "with Welch's p over seeds x tests.\n")
-    print("| object | mixed (s+ too) | baseline (s+ too) | mixed − baseline (s+ too) | "
-          "mixed (s only) | baseline (s only) | mixed: s+ too − s only | "
-          "baseline: s+ too − s only | R^R prior |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for obj in object_order(lifted.object.unique()):
-        print(f"| {obj} | {cell(obj, 'mixed (s+ too)')} | {cell(obj, 'baseline (s+ too)')} | "
-              f"{diff(obj, 'mixed (s+ too)', 'baseline (s+ too)')} | "
-              f"{cell(obj, 'mixed (s only)')} | {cell(obj, 'baseline (s only)')} | "
-              f"{diff(obj, 'mixed (s+ too)', 'mixed (s only)')} | "
-              f"{diff(obj, 'baseline (s+ too)', 'baseline (s only)')} | {cell(obj, 'prior')} |")
+    rows = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "rows"
+    results, forces = read(rows)
+    robust_rates(results)
+    table_two(forces)
     return 0
 
 
