@@ -2,7 +2,7 @@
 priors and tests): the reseat run's setting (docs/results/paper_person_reseat/) on the
 bottle and the bar, seeds 0-2, CNN updates in float32, no ground-truth map.
 
-    python docs/results/paper_person_reseat_lifted/run.py [--out DIR]
+    python docs/results/paper_person_reseat_lifted/run.py [--out DIR] [--objects ...]
 
 Setting 1 (s only, Algorithm 1's data set): the mixed learner. Setting 2 (``_lifted``,
 every recorded force also on s+): the mixed learner and the baseline. Both settings start
@@ -29,9 +29,9 @@ CONFIG = dataclasses.replace(
     learners=("mixed", "baseline"), map_trials=0)
 
 
-def settings():
-    (s_only,) = default_settings(dataclasses.replace(CONFIG, learners=("mixed",)))
-    (lifted,) = default_settings(dataclasses.replace(CONFIG, lifted_views=True))
+def settings(config=CONFIG):
+    (s_only,) = default_settings(dataclasses.replace(config, learners=("mixed",)))
+    (lifted,) = default_settings(dataclasses.replace(config, lifted_views=True))
     return s_only, lifted
 
 
@@ -39,9 +39,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("out/paper_person_reseat_lifted"))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--objects", nargs="*", default=list(CONFIG.objects))
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    run_experiment(CONFIG, args.out, args.workers, settings=settings())
+    config = dataclasses.replace(CONFIG, objects=tuple(args.objects))
+    run_experiment(config, args.out, args.workers, settings=settings(config))
     return 0
 
 
