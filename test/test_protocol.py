@@ -119,6 +119,30 @@ def test_a_capped_person_gets_a_setting_of_its_own():
         dataclasses.replace(TINY, help_cap=1.5)
 
 
+def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own(tmp_path):
+    """A run of two settings writes each into a sub-folder; one with a single learner (a
+    twin, a control) writes results.csv and classification.csv there, creating it."""
+    from mixadv_ros.experiment.protocol import (
+        BranchRun,
+        ExperimentRun,
+        PriorRun,
+        write_setting_report,
+    )
+    from mixadv_ros.experiment.stats import TestResult
+
+    twin = Setting("person_twin", "person", 0.5, ("bar",), ("mixed",))
+    test = TestResult(object="bar", learner="mixed", test=1, episodes=4, pre_success=3,
+                      post_success=2, seed=0)
+    prior = dataclasses.replace(test, learner="prior")
+    run = ExperimentRun(TINY, (twin,), [PriorRun("bar", 0, [prior], 1, {})],
+                        [BranchRun("person_twin", "bar", 0, "mixed", [test], [], {}, {})],
+                        1.0, 1)
+    write_setting_report(run, twin, tmp_path / "out" / twin.name)
+    rows = (tmp_path / "out" / twin.name / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("object,learner")
+    assert (tmp_path / "out" / twin.name / "classification.csv").is_file()
+
+
 def test_auto_precision_is_bfloat16_only_where_the_cpu_computes_it_natively(monkeypatch):
     """The protocol's default update_precision "auto": emulated bfloat16 (an AVX2-only
     CPU) costs ~9x float32, native (AMX) saves ~1/3; the config names the one it uses."""

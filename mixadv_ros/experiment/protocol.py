@@ -925,6 +925,7 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
     """The report (tables, figures, CSV) of one setting."""
     from mixadv_ros.experiment import report
 
+    out_dir.mkdir(parents=True, exist_ok=True)  # a setting's own folder in a multi-setting run
     config = run.config
     extra = [
         f"second agent during training: {setting.agent}"

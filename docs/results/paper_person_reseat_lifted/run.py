@@ -3,6 +3,11 @@ priors and tests): the reseat run's setting (docs/results/paper_person_reseat/) 
 bottle and the bar, seeds 0-2, CNN updates in float32, no ground-truth map.
 
     python docs/results/paper_person_reseat_lifted/run.py [--out DIR] [--objects ...]
+    python docs/results/paper_person_reseat_lifted/run.py --report-only --out DIR [--objects ...]
+
+``--report-only`` writes each setting's report again from the run's ``progress.json``
+(the runs of 14:18 and 15:00 stopped at their first report, on a folder the protocol did
+not create; fixed since).
 
 Setting 1 (s only, Algorithm 1's data set): the mixed learner. Setting 2 (``_lifted``,
 every recorded force also on s+): the mixed learner and the baseline. Both settings start
@@ -19,7 +24,9 @@ from mixadv_ros.experiment.protocol import (
     PROFILES,
     default_settings,
     load_test_force_scales,
+    read_progress,
     run_experiment,
+    write_setting_report,
 )
 
 CONFIG = dataclasses.replace(
@@ -40,9 +47,15 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=Path("out/paper_person_reseat_lifted"))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--objects", nargs="*", default=list(CONFIG.objects))
+    parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     config = dataclasses.replace(CONFIG, objects=tuple(args.objects))
+    if args.report_only:
+        run = read_progress(args.out / "progress.json", config, settings(config))
+        for setting in run.settings:
+            write_setting_report(run, setting, args.out / setting.name)
+        return 0
     run_experiment(config, args.out, args.workers, settings=settings(config))
     return 0
 
