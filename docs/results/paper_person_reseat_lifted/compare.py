@@ -2,10 +2,11 @@
 streams; docs/results/paper_person_reseat_lifted/run.py): robust rates, and the vote on
 the forces the object survived (Table II against intent) in each setting.
 
-    python docs/results/paper_person_reseat_lifted/compare.py [ROWS_DIR]
+    python docs/results/paper_person_reseat_lifted/compare.py [ROWS_DIR ...]
 
-ROWS_DIR holds ``s_only/`` and ``lifted/`` (each ``results.csv`` and
-``classification.csv.gz``); default: this folder's ``rows/``.
+Each ROWS_DIR holds ``s_only/`` and ``lifted/`` (each ``results.csv`` and
+``classification.csv.gz``); default: this folder's ``rows/`` (bottle, bar) and
+``rows_t_shape/``.
 """
 
 import sys
@@ -21,9 +22,9 @@ HERE = Path(__file__).resolve().parent
 SETTINGS = {"s_only": "s only", "lifted": "s+ too"}
 
 
-def read(rows: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+def read(rows_dirs: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
     results, forces = [], []
-    for folder, name in SETTINGS.items():
+    for rows, (folder, name) in ((r, s) for r in rows_dirs for s in SETTINGS.items()):
         r = pd.read_csv(rows / folder / "results.csv")
         r["learner"] = np.where(r.learner == "prior", "prior", r.learner + f" ({name})")
         results.append(r)
@@ -97,7 +98,8 @@ def table_two(forces: pd.DataFrame) -> None:
 
 
 def main() -> int:
-    rows = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "rows"
+    rows = ([Path(a) for a in sys.argv[1:]] or
+            [p for p in (HERE / "rows", HERE / "rows_t_shape") if p.is_dir()])
     results, forces = read(rows)
     robust_rates(results)
     table_two(forces)
