@@ -91,6 +91,11 @@ def test_lifted_views_record_the_outcome_on_s_plus_at_the_held_configuration():
     plain = _learner("baseline")
     plain.observe(snatched)
     assert len(plain.data) == 1 and plain.stats.recorded_lifted == 0
+    # A force without s+ is refused before anything is counted or recorded.
+    blind = Transition(3, IMAGE, GRASP, True, None, held, True, None, None, True)
+    with pytest.raises(ValueError, match="lifted_views needs the image s\\+"):
+        learner.observe(blind)
+    assert len(learner.data) == 3 and learner.stats.forces == 2
 
 
 def test_the_prior_vote_compares_a_frozen_copy_of_the_prior_not_the_trained_net():

@@ -402,6 +402,9 @@ class Learner:
             reward = robot_reward(True, None, self.config.alpha)
             self.record(t.image, t.grasp, reward)
             return Decision(None, None, reward, True)
+        if self.config.lifted_views and t.image_lifted is None:
+            # Refused before anything is counted or recorded: no half-learned episode.
+            raise ValueError(f"episode {t.episode}: lifted_views needs the image s+")
         self.stats.forces += 1
         classification = self.classify(t)
         label, rule = self.label(t, classification)
@@ -412,8 +415,6 @@ class Learner:
         reward = robot_reward(True, bool(t.snatched), self.config.alpha)
         self.record(t.image, t.grasp, reward)
         if self.config.lifted_views:
-            if t.image_lifted is None:
-                raise ValueError(f"episode {t.episode}: lifted_views needs the image s+")
             self.record(t.image_lifted, t.held_before, reward)
             self.stats.recorded_lifted += 1
         return Decision(label, classification, reward, True, rule)
