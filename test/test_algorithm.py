@@ -255,3 +255,35 @@ def test_a_learning_run_votes_with_its_initial_weights_when_asked(tmp_path):
                              ).learner_config().vote_weights == "prior"
     with pytest.raises(ValueError, match="initial_weights"):
         LearnerNodeConfig(vote_weights="prior")
+
+
+def test_table_view_vote_scores_the_transitions_table_image():
+    """vote_view 'table': the learner hands the vote s (Transition.image); the predictor
+    sees only s, and the object slid so the hand sits nearer its centre: collaborative."""
+    from test_force_classifier import _scene  # the synthetic T-shaped object on a table
+
+    m = 1.25
+    table = _scene(np.array([80.0, 80.0]), 0.0)
+    lifted = _scene(np.array([80.0, 80.0]), 0.0, m)
+    after = _scene(np.array([92.0, 80.0]), 0.0, m)  # the hand (95 px on s) 3 px from it
+    hand = GraspPose(80 + 15 * m, 80.0, 0.0)
+    seen = []
+
+    def nearer_centre(image, u, v, theta):
+        seen.append(image is table)
+        return 1.0 - np.hypot(u - 80.0, v - 80.0) / 100.0
+
+    config = LearnerConfig(unclassified_iterations=0, vote_view="table",
+                           lifted_magnification=m, seed=0)
+    learner = Learner(GraspNet(NET), config, nearer_centre)
+    t = Transition(0, table, GraspPose(95.0, 80.0, 0.0), True, lifted, hand, True, after,
+                   hand, False)
+    decision = learner.observe(t)
+    assert decision.label is ForceLabel.COLLABORATIVE and not decision.recorded
+    assert seen and all(seen)
+    with pytest.raises(ValueError, match="lifted_magnification"):
+        LearnerConfig(vote_view="table")
+    with pytest.raises(ValueError, match="vote_view"):
+        LearnerConfig(vote_view="side")
+    with pytest.raises(ValueError, match="no vote_rescale"):
+        LearnerConfig(vote_view="table", lifted_magnification=m, vote_rescale=m)

@@ -232,3 +232,120 @@ def test_rescale_lifted_shrinks_about_the_image_centre_and_moves_the_grasp_with_
     assert np.unravel_index(np.argmax(small[:, :, 0]), small.shape[:2]) == (50, 70)
     with pytest.raises(ValueError, match="magnification"):
         rescale_lifted(image, held, 0.0)
+
+
+# ------------------------------------------------------------ the table-view vote
+TABLE_RGB = (160, 250, 160)
+SIZE = 161
+
+
+def _scene(centre, angle_rad, scale=1.0):
+    """A T-shaped object (so that its pose is unique) of colour red on the table colour:
+    the bar of the T along ``angle_rad`` (image axes), its corner points scaled by
+    ``scale`` about the image centre."""
+    import cv2
+
+    image = np.empty((SIZE, SIZE, 3), np.uint8)
+    image[:] = TABLE_RGB
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    mid = (SIZE - 1) / 2.0
+
+    def place(points):
+        points = np.asarray(points, float)
+        world = centre + points @ np.array([[c, s], [-s, c]])
+        return np.round((mid + (world - mid) * scale) * 16).astype(np.int32)
+
+    cv2.fillPoly(image, [place([[-30, -5], [30, -5], [30, 5], [-30, 5]])], (220, 30, 30),
+                 cv2.LINE_AA, shift=4)
+    cv2.fillPoly(image, [place([[-5, 5], [5, 5], [5, 30], [-5, 30]])], (220, 30, 30),
+                 cv2.LINE_AA, shift=4)
+    return image
+
+
+def test_register_object_recovers_a_rigid_motion_of_the_object():
+    from mixadv_ros.learning.force_classifier import register_object
+
+    reference = _scene(np.array([80.0, 75.0]), 0.2)
+    moved = _scene(np.array([88.0, 70.0]), 0.2 + np.radians(12))
+    warp = register_object(reference, moved)
+    # The moved object's centre and a point on its arm go back to the reference's.
+    def at(local, centre, angle):
+        c, s = np.cos(angle), np.sin(angle)
+        return centre + np.array(local) @ np.array([[c, s], [-s, c]])
+
+    for local in ((0.0, 0.0), (25.0, 0.0), (0.0, 25.0)):
+        back = warp @ np.append(at(local, np.array([88.0, 70.0]), 0.2 + np.radians(12)), 1.0)
+        assert back == pytest.approx(at(local, np.array([80.0, 75.0]), 0.2), abs=0.7)
+    assert np.degrees(np.arctan2(warp[1, 0], warp[0, 0])) == pytest.approx(-12, abs=0.5)
+
+
+def test_register_object_refuses_a_view_without_an_object():
+    from mixadv_ros.learning.force_classifier import register_object
+
+    empty = np.empty((SIZE, SIZE, 3), np.uint8)
+    empty[:] = TABLE_RGB
+    with pytest.raises(ValueError, match="no object"):
+        register_object(_scene(np.array([80.0, 80.0]), 0.0), empty)
+
+
+def test_table_configurations_carry_the_held_grasp_with_the_object_onto_the_table():
+    """s: the object on the table; s+: lifted (1.25x larger about the centre), unmoved in
+    the hand; s++: the object slid 10 px along its bar and turned 8 degrees in the fixed
+    hand. The table grasps are where the hand sits on the object in each view."""
+    from mixadv_ros.learning.force_classifier import table_configurations
+
+    m = 1.25
+    centre = np.array([80.0, 80.0])
+    table = _scene(centre, 0.0)
+    lifted = _scene(centre, 0.0, m)
+    hand = np.array([95.0, 80.0])  # on the bar, 15 px right of the centre (table scale)
+    held = GraspPose(80 + 15 * m, 80.0, 1.0)  # the hand's pixel in the lifted views
+    turn = np.radians(8)
+    # In s++ the object's centre moved so that the hand now sits 5 px right of it, the bar
+    # turned by 8 degrees about the hand.
+    c, s = np.cos(turn), np.sin(turn)
+    moved_centre = hand - np.array([5.0, 0.0]) @ np.array([[c, s], [-s, c]])
+    after = _scene(moved_centre, turn, m)
+    before_on_table, after_on_table = table_configurations(table, lifted, after, held, held, m)
+    assert (before_on_table.u, before_on_table.v) == pytest.approx(tuple(hand), abs=0.7)
+    assert before_on_table.theta == pytest.approx(1.0, abs=0.01)
+    assert (after_on_table.u, after_on_table.v) == pytest.approx((85.0, 80.0), abs=0.8)
+    # The object turned by +8 degrees under the hand: relative to it, the hand by -8
+    # (image angles; the grasp angle is a world yaw, whose sense the image flips).
+    assert after_on_table.theta - before_on_table.theta == pytest.approx(turn, abs=0.01)
+
+
+def test_table_view_vote_asks_the_cnn_on_s_where_the_object_is_held():
+    """The predictor scores only the table image s, higher nearer the object's centre: a
+    force that slid the hand's place on the object towards the centre is collaborative,
+    one that slid it away adversarial; the lifted views are never scored."""
+    m = 1.25
+    centre = np.array([80.0, 80.0])
+    table = _scene(centre, 0.0)
+    lifted = _scene(centre, 0.0, m)
+    held = GraspPose(80 + 15 * m, 80.0, 0.0)
+
+    def predict(image, u, v, theta):
+        assert image is table, "the table view scores s only"
+        return 1.0 - np.hypot(u - centre[0], v - centre[1]) / 100.0
+
+    def vote(offset_after):
+        moved_centre = np.array([held.u / m + (80 - 80 / m) - offset_after, 80.0])
+        after = _scene(moved_centre, 0.0, m)
+        return classify_force(lifted, after, held, held, predict, False,
+                              np.random.default_rng(0), sigma_px=2.0, view="table",
+                              image_table=table, magnification=m)
+
+    assert vote(5.0).label is ForceLabel.COLLABORATIVE  # the hand now 5 px from the centre
+    assert vote(25.0).label is ForceLabel.ADVERSARIAL  # 25 px, on the bar's end
+    with pytest.raises(ValueError, match="image_table"):
+        classify_force(lifted, lifted, held, held, predict, False, np.random.default_rng(0),
+                       view="table", magnification=m)
+    with pytest.raises(ValueError, match="view"):
+        classify_force(lifted, lifted, held, held, predict, False, np.random.default_rng(0),
+                       view="side")
+    voting = VotingForceClassifier(predict, sigma_px=2.0, view="table", magnification=m)
+    with pytest.raises(ValueError, match="image_table"):
+        voting(lifted, lifted, held, held, False, np.random.default_rng(0))
+    assert voting(lifted, _scene(np.array([94.0, 80.0]), 0.0, m), held, held, False,
+                  np.random.default_rng(0), image_table=table).label is ForceLabel.COLLABORATIVE

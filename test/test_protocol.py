@@ -195,6 +195,8 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
     assert variant_name(LearnerConfig(kind="mixed", force_rule="intent_oracle")) == "mixed_intent"
     assert variant_name(LearnerConfig(kind="baseline")) == "baseline"
     assert variant_name(LearnerConfig(vote_weights="prior")) == "mixed_prior_vote"
+    assert variant_name(LearnerConfig(vote_view="table", lifted_magnification=1.2)) == \
+        "mixed_table_vote"
     assert variant_name(LearnerConfig(force_rule="random_keep", random_keep_share=0.3)
                         ) == "mixed_random"
     with pytest.raises(ValueError, match="random_keep_share for"):

@@ -59,6 +59,10 @@ class Variant:
     sigma_px: float
     rescale: bool
     min_gain: float | None = None
+    # "lifted" (s+ / s++), "table" (s at the registered table configurations, the vote's
+    # view="table") or "table_true" (s at the simulator's true table configurations: a
+    # bound on the table view, with perfect registration; no robot has it).
+    view: str = "lifted"
 
 
 VARIANTS = (
@@ -68,6 +72,8 @@ VARIANTS = (
     Variant("rescaled, 1 sample at a^R+", 1, 0.0, True),
     Variant("rescaled (17 votes, 3 px, >=)", 17, 3.0, True),
     Variant("paper, min_gain 0.02", 17, 9.0, False, 0.02),
+    Variant("table view (17 votes, 9 px, >=)", 17, 9.0, False, view="table"),
+    Variant("table view, true configurations (bound)", 17, 9.0, False, view="table_true"),
 )
 
 
@@ -168,13 +174,17 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
                                                     perturbed.held_configuration, vote_rng,
                                                     magnification)
             for i, variant in enumerate(VARIANTS):
+                views = (lifted, perturbed.image, held, perturbed.held_configuration)
+                if variant.view == "table_true":
+                    views = (image, image, on_table, after_table)
+                table = variant.view == "table"
                 result = classify_force(
-                    lifted, perturbed.image, (held.u, held.v, held.theta),
-                    (perturbed.held_configuration.u, perturbed.held_configuration.v,
-                     perturbed.held_configuration.theta), predict, False,
+                    *views[:2], tuple(views[2]), tuple(views[3]), predict, False,
                     np.random.default_rng(seed * 1000 + k), variant.num_samples,
                     variant.sigma_px, min_gain=variant.min_gain,
-                    rescale=magnification if variant.rescale else None)
+                    rescale=magnification if variant.rescale else None,
+                    view="table" if table else "lifted", image_table=image if table else None,
+                    magnification=magnification if table else None)
                 row[f"v{i}_label"] = result.label.value
                 row[f"v{i}_delta"] = result.mean_predicted_after - result.mean_predicted_before
                 row[f"v{i}_votes"] = result.votes_collaborative

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from mixadv_ros.cell.cell import RobotCell
+from mixadv_ros.cell.cell import RobotCell, lifted_magnification
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
 from mixadv_ros.experiment import episodes as episodes_module
@@ -73,6 +73,7 @@ class Variant:
     kind: str  # LearnerConfig.kind
     force_rule: str = "vote"  # LearnerConfig.force_rule
     vote_weights: str = "current"  # LearnerConfig.vote_weights
+    vote_view: str = "lifted"  # LearnerConfig.vote_view
 
 
 #: The learners a protocol can train. "mixed" is Algorithm 1 with the vote; the two
@@ -93,6 +94,10 @@ LEARNER_VARIANTS: dict[str, Variant] = {
     # Not trained beyond the shared, unclassified iterations every learner starts from:
     # tests what those iterations alone did to the prior (see UNTRAINED_AFTER_FORK).
     "shared": Variant("baseline"),
+    # (Last, so that the torch seeds of the learners above stay as they were.) The vote
+    # as printed, but asking the CNN on the table view s at the grasps that
+    # hold the object as s+ and s++ show it held (LearnerConfig.vote_view "table").
+    "mixed_table_vote": Variant("mixed", vote_view="table"),
 }
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
@@ -107,7 +112,8 @@ def variant_name(config: LearnerConfig) -> str:
     """The protocol's name of a learner configuration (``LEARNER_VARIANTS`` key)."""
     for name, v in LEARNER_VARIANTS.items():
         if config.kind == v.kind and (v.kind == "baseline" or (
-                config.force_rule == v.force_rule and config.vote_weights == v.vote_weights)):
+                config.force_rule == v.force_rule and config.vote_weights == v.vote_weights
+                and config.vote_view == v.vote_view)):
             return name
     raise ValueError(f"no learner variant for kind {config.kind!r}, rule {config.force_rule!r}")
 
@@ -685,6 +691,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     branch = stage.learner.fork(kind)
     branch.config = dataclasses.replace(
         branch.config, force_rule=v.force_rule, vote_weights=v.vote_weights,
+        vote_view=v.vote_view, lifted_magnification=lifted_magnification(cell.config),
         random_keep_share=(dict(config.random_keep_shares)[obj]
                            if v.force_rule == "random_keep" else None))
     policy = _policy(branch.net, config)

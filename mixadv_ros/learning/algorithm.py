@@ -25,6 +25,7 @@ import torch
 
 from mixadv_ros.learning.agents import Intent
 from mixadv_ros.learning.force_classifier import (
+    VOTE_VIEWS,
     AlwaysAdversarial,
     ForceClassification,
     ForceLabel,
@@ -143,6 +144,16 @@ class LearnerConfig:
     # from attacks on the bottle (0.85 / 0.89) where the trained net's does not (0.47 /
     # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape.
     vote_weights: str = "current"
+    # Where the vote asks the CNN (force_classifier.VOTE_VIEWS): "lifted", on s+ and s++
+    # at the held configuration (Algorithm 1 as printed), or "table", on the table image
+    # s at the grasps that hold the object as s+ and s++ show it held (the object
+    # registered between the views; force_classifier.table_configurations) — the view the
+    # CNN learnt on (issue 7, item 2: the lifted views' predictions correlate with the
+    # table's at 0.47). "table" needs lifted_magnification.
+    vote_view: str = "lifted"
+    # How much larger a lifted object looks than on the table (cell.lifted_magnification
+    # of the cell's camera and lift); the robot knows it from its own hand height.
+    lifted_magnification: float | None = None
     # False: the paper's data set, (s, a^R, r) only. True: a force's outcome is also
     # recorded on the lifted view it was applied in, (s+, a^{R+}, r), so the CNN learns
     # what the vote asks of it (the robustness of a held configuration seen lifted) and
@@ -170,6 +181,14 @@ class LearnerConfig:
             raise ValueError(f"vote_min_gain must be None or >= 0, got {self.vote_min_gain}")
         if self.force_rule not in FORCE_RULES:
             raise ValueError(f"unknown force_rule {self.force_rule!r}: expected {FORCE_RULES}")
+        if self.vote_view not in VOTE_VIEWS:
+            raise ValueError(f"unknown vote_view {self.vote_view!r}: expected {VOTE_VIEWS}")
+        m = self.lifted_magnification
+        if m is not None and not (isinstance(m, (int, float)) and np.isfinite(m) and m > 0):
+            raise ValueError(f"lifted_magnification must be None or > 0, got {m!r}")
+        if self.vote_view == "table" and (m is None or self.vote_rescale is not None):
+            raise ValueError("vote_view 'table' needs lifted_magnification, and no "
+                             "vote_rescale (it brings s+ and s++ to the table's scale itself)")
         if self.vote_weights not in VOTE_WEIGHTS:
             raise ValueError(f"unknown vote_weights {self.vote_weights!r}: expected "
                              f"{VOTE_WEIGHTS}")
@@ -302,7 +321,9 @@ class Learner:
                                      self.config.vote_sigma_px,
                                      min_gain=self.config.vote_min_gain,
                                      rescale=self.config.vote_rescale,
-                                     tolerance=self.config.vote_tolerance)
+                                     tolerance=self.config.vote_tolerance,
+                                     view=self.config.vote_view,
+                                     magnification=self.config.lifted_magnification)
 
     @property
     def vote_net(self) -> GraspNet | None:
@@ -361,7 +382,7 @@ class Learner:
                              "s+ and s++")
         held_after = t.held_after if t.held_after is not None else t.held_before
         return classifier(t.image_lifted, t.image_after, t.held_before, held_after,
-                          bool(t.snatched), self.rng)
+                          bool(t.snatched), self.rng, image_table=t.image)
 
     def label(self, t: Transition, classification: ForceClassification
               ) -> tuple[ForceLabel, str]:

@@ -23,10 +23,19 @@ from typing import Protocol
 import numpy as np
 
 from mixadv_ros.learning.grasp_net import GraspNet, check_image
-from mixadv_ros.learning.policy import Grasp, GraspPolicy, GraspPose, predict_rewards
+from mixadv_ros.learning.policy import (
+    Grasp,
+    GraspPolicy,
+    GraspPose,
+    foreground_mask,
+    predict_rewards,
+)
 
 _LOG = logging.getLogger(__name__)
 
+#: Where the vote asks the CNN (classify_force's ``view``): the lifted views s+ and s++
+#: (the paper) or the table view s at the equivalent grasps.
+VOTE_VIEWS = ("lifted", "table")
 #: Defaults from the authors' code: 17 votes, sigma ~ 9 px on the grasp centre.
 DEFAULT_NUM_SAMPLES = 17
 DEFAULT_SIGMA_PX = 9.0
@@ -85,6 +94,7 @@ class ForceClassifier(Protocol):
         held_after: HeldGrasp,
         dropped: bool,
         rng: np.random.Generator,
+        image_table: np.ndarray | None = None,
     ) -> ForceClassification:
         """Label the force; see :func:`classify_force` for the arguments."""
         ...
@@ -161,6 +171,92 @@ def rescale_lifted(image: np.ndarray, held: np.ndarray, magnification: float
     return warped, held
 
 
+#: Registration of the object between two views (``register_object``): the iterations and
+#: the tolerance of OpenCV's ECC, and the smoothing of the foreground masks it aligns.
+_ECC_ITERATIONS, _ECC_EPS, _MASK_BLUR_PX = 100, 1e-5, 5
+#: A mask with a second-moment eccentricity under this is treated as round: its
+#: orientation is not read from the moments (the ECC alone finds the turn, if any).
+_ROUND_ECCENTRICITY = 0.15
+
+
+def _mask_moments(mask: np.ndarray) -> tuple[float, float, float | None]:
+    """Centroid (u, v) and principal-axis angle (rad, or None when the mask is round)."""
+    ys, xs = np.nonzero(mask)
+    if len(xs) < 3:
+        raise ValueError("no object in the view: the foreground mask has under 3 pixels")
+    cu, cv_ = float(xs.mean()), float(ys.mean())
+    du, dv = xs - cu, ys - cv_
+    a, b, c = float(np.mean(du * du)), float(np.mean(du * dv)), float(np.mean(dv * dv))
+    spread = np.hypot(a - c, 2 * b)
+    if spread < _ROUND_ECCENTRICITY * (a + c):
+        return cu, cv_, None
+    return cu, cv_, 0.5 * float(np.arctan2(2 * b, a - c))
+
+
+def register_object(reference: np.ndarray, moving: np.ndarray, tolerance: int = 30
+                    ) -> np.ndarray:
+    """The rigid image motion of the object from ``reference`` to ``moving``.
+
+    Both are uint8 H x W x 3 views of one object on the cell's uniform table colour
+    (the top camera renders no gripper). The object's foreground masks are aligned:
+    first by their centroids and principal axes, then by OpenCV's ECC (Euclidean motion)
+    on the smoothed masks. Returns the 2 x 3 matrix W that maps a pixel (u, v, 1) of
+    ``moving`` to the pixel of ``reference`` on the same point of the object.
+    """
+    import cv2
+
+    check_image(reference, "reference")
+    check_image(moving, "moving")
+    masks = [foreground_mask(image, tolerance) for image in (reference, moving)]
+    (ru, rv, ra), (mu, mv, ma) = (_mask_moments(m) for m in masks)
+    turn = 0.0 if ra is None or ma is None else (ra - ma + np.pi / 2) % np.pi - np.pi / 2
+    c, s = np.cos(turn), np.sin(turn)
+    # moving -> reference: rotate about the moving centroid, then put it on the reference's.
+    warp = np.array([[c, -s, ru - (c * mu - s * mv)], [s, c, rv - (s * mu + c * mv)]],
+                    dtype=np.float32)
+    blurred = [cv2.GaussianBlur(m.astype(np.float32), (0, 0), _MASK_BLUR_PX) for m in masks]
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, _ECC_ITERATIONS, _ECC_EPS)
+    try:
+        # ECC finds W with reference(W(x)) ~ moving(x): template = moving, input = reference.
+        _, warp = cv2.findTransformECC(blurred[1], blurred[0], warp, cv2.MOTION_EUCLIDEAN,
+                                       criteria, None, 1)
+    except cv2.error as error:
+        _LOG.warning("object registration: ECC did not converge (%s); using the mask "
+                     "moments alone", str(error).strip().splitlines()[-1])
+    return warp.astype(np.float64)
+
+
+def _carry(warp: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """A grasp (u, v, theta) carried by a rigid 2 x 3 image motion."""
+    u, v = warp @ np.array([pose[0], pose[1], 1.0])
+    return np.array([u, v, pose[2] - np.arctan2(warp[1, 0], warp[0, 0])])
+
+
+def table_configurations(image_table: np.ndarray, image_before: np.ndarray,
+                         image_after: np.ndarray, held_before: HeldGrasp,
+                         held_after: HeldGrasp, magnification: float
+                         ) -> tuple[GraspPose, GraspPose]:
+    """The grasps on the table view s that hold the object as s+ and s++ show it held.
+
+    "As if the robot were to grasp the object from these configurations" (paper Sec. V):
+    the configurations a^{R+} held in the lifted views, expressed on the table image s,
+    where the CNN learnt. Both lifted views are shrunk by 1 / ``magnification``
+    (:func:`rescale_lifted`, the robot knows how high it lifted); s+ is registered onto s
+    and s++ onto s+ (:func:`register_object`: the small in-hand motion of the force is
+    measured between two like lifted views), and the held configurations are carried
+    with the object. Uses only the robot's images and its own hand pose.
+    """
+    before = np.asarray(_as_pose("held_before", held_before), dtype=np.float64)
+    after = np.asarray(_as_pose("held_after", held_after), dtype=np.float64)
+    lifted, before = rescale_lifted(image_before, before, magnification)
+    moved, after = rescale_lifted(image_after, after, magnification)
+    onto_table = register_object(image_table, lifted)  # s+ -> s
+    onto_lifted = register_object(lifted, moved)  # s++ -> s+
+    table_before = _carry(onto_table, before)
+    table_after = _carry(onto_table, _carry(onto_lifted, after))
+    return GraspPose(*map(float, table_before)), GraspPose(*map(float, table_after))
+
+
 def classify_force(
     image_before: np.ndarray,
     image_after: np.ndarray,
@@ -175,6 +271,9 @@ def classify_force(
     min_gain: float | None = None,
     rescale: float | None = None,
     tolerance: float | None = None,
+    view: str = "lifted",
+    image_table: np.ndarray | None = None,
+    magnification: float | None = None,
 ) -> ForceClassification:
     """Label the second agent's force as adversarial or collaborative (Algorithm 1, l. 9-17).
 
@@ -218,6 +317,15 @@ def classify_force(
         predicted reward by more than the CNN's own noise on an unchanged grasp (without
         it, a force that changes nothing is a coin toss between rendering noise of either
         sign). Cannot be combined with ``min_gain``.
+    view
+        Where the CNN is asked (``VOTE_VIEWS``). ``"lifted"`` (Algorithm 1 as printed): on
+        s+ and s++ at the held configurations. ``"table"``: on the table image s
+        (``image_table``) at the grasps that hold the object as s+ and s++ show it held
+        (:func:`table_configurations`, with the lifted views' ``magnification``), "as if
+        the robot were to grasp the object from these configurations" in the view the CNN
+        learnt on. Not with ``rescale``.
+    image_table, magnification
+        s (uint8 H x W x 3) and the lifted views' magnification; ``view="table"`` only.
 
     Returns
     -------
@@ -237,9 +345,24 @@ def classify_force(
     _check_vote_settings(num_samples, sigma_px, sigma_theta)
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if view not in VOTE_VIEWS:
+        raise ValueError(f"view must be one of {VOTE_VIEWS}, got {view!r}")
     before = np.asarray(_as_pose("held_before", held_before))
     after = np.asarray(_as_pose("held_after", held_after))
-    if rescale is not None and rescale != 1.0:
+    if view == "table":
+        if image_table is None or magnification is None:
+            raise ValueError("view 'table' needs image_table (s) and magnification")
+        if rescale is not None:
+            raise ValueError("view 'table' already brings s+ and s++ to the table's scale: "
+                             "give no rescale")
+        if not (np.isfinite(magnification) and magnification > 0):
+            raise ValueError(f"magnification must be a finite number > 0, got {magnification!r}")
+        check_image(image_table, "image_table")
+        on_table = table_configurations(image_table, image_before, image_after, before,
+                                        after, magnification)
+        before, after = (np.asarray(pose) for pose in on_table)
+        image_before = image_after = image_table
+    elif rescale is not None and rescale != 1.0:
         image_before, before = rescale_lifted(image_before, before, rescale)
         image_after, after = rescale_lifted(image_after, after, rescale)
     noise = rng.standard_normal((num_samples, 3)) * np.array([sigma_px, sigma_px, sigma_theta])
@@ -285,8 +408,8 @@ class VotingForceClassifier:
     ----------
     predict
         Predicted reward R_s(a), e.g. ``reward_predictor(policy)``.
-    num_samples, sigma_px, sigma_theta, min_gain, rescale, tolerance
-        See :func:`classify_force`.
+    num_samples, sigma_px, sigma_theta, min_gain, rescale, tolerance, view, magnification
+        See :func:`classify_force`; with ``view="table"`` each call gives ``image_table``.
     """
 
     def __init__(
@@ -298,6 +421,8 @@ class VotingForceClassifier:
         min_gain: float | None = None,
         rescale: float | None = None,
         tolerance: float | None = None,
+        view: str = "lifted",
+        magnification: float | None = None,
     ) -> None:
         if not callable(predict):
             raise TypeError(f"predict must be callable, got {type(predict).__name__}")
@@ -317,6 +442,12 @@ class VotingForceClassifier:
         if tolerance is not None and min_gain is not None:
             raise ValueError("give min_gain or tolerance, not both")
         self.tolerance = tolerance
+        if view not in VOTE_VIEWS:
+            raise ValueError(f"view must be one of {VOTE_VIEWS}, got {view!r}")
+        if view == "table" and (magnification is None or rescale is not None):
+            raise ValueError("view 'table' needs a magnification and no rescale")
+        self.view = view
+        self.magnification = magnification
 
     def __call__(
         self,
@@ -326,8 +457,11 @@ class VotingForceClassifier:
         held_after: HeldGrasp,
         dropped: bool,
         rng: np.random.Generator,
+        image_table: np.ndarray | None = None,
     ) -> ForceClassification:
         """Label the force; see :func:`classify_force`."""
+        if self.view == "table" and image_table is None and not dropped:
+            raise ValueError("the table-view vote needs image_table, the table image s")
         return classify_force(
             image_before,
             image_after,
@@ -342,6 +476,9 @@ class VotingForceClassifier:
             min_gain=self.min_gain,
             rescale=self.rescale,
             tolerance=self.tolerance,
+            view=self.view,
+            image_table=image_table if self.view == "table" else None,
+            magnification=self.magnification if self.view == "table" else None,
         )
 
 
@@ -356,6 +493,7 @@ class AlwaysAdversarial:
         held_after: HeldGrasp,
         dropped: bool,
         rng: np.random.Generator,
+        image_table: np.ndarray | None = None,
     ) -> ForceClassification:
         """Return ADVERSARIAL; ``dropped`` is recorded, the other arguments are unused."""
         if not isinstance(dropped, (bool, np.bool_)):
