@@ -178,11 +178,15 @@ def test_settings_are_described_once_and_bad_values_are_refused_by_name():
     assert LearnerNodeConfig(vote_min_gain=0.02).learner_config().vote_min_gain == 0.02
     assert LearnerNodeConfig(vote_tolerance=0.1).learner_config().vote_tolerance == 0.1
     assert LearnerNodeConfig(vote_rescale=1.2).learner_config().vote_rescale == 1.2
+    table = LearnerNodeConfig(vote_view="table", lifted_magnification=1.222).learner_config()
+    assert (table.vote_view, table.lifted_magnification) == ("table", 1.222)
     for bad, name in (({"max_clock_skew": 0.0}, "max_clock_skew"),
                       ({"max_queued_transitions": 0}, "max_queued_transitions"),
                       ({"vote_min_gain": float("nan")}, "vote_min_gain"),
                       ({"vote_min_gain": 0.1, "vote_tolerance": 0.1}, "vote_tolerance"),
                       ({"force_rule": "intent_oracle"}, "force_rule"),
+                      ({"vote_view": "table"}, "lifted_magnification"),
+                      ({"vote_view": "side"}, "vote_view"),
                       ({"force_rule": "coin"}, "force_rule"),
                       ({"vote_samples": 0}, "vote_samples")):
         with pytest.raises(ValueError, match=name):

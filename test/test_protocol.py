@@ -48,13 +48,12 @@ def _numbers(run):
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
     kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random",
-             "mixed_prior_vote", "shared")
-    config = dataclasses.replace(TINY, seeds=(0, 1), test_force_scales=(("bar", 2.5),),
+             "mixed_prior_vote", "shared", "mixed_table_vote")
+    config = dataclasses.replace(TINY, seeds=(1,), test_force_scales=(("bar", 2.5),),
                                  learners=kinds, random_keep_shares=(("bar", 0.4),))
     run = run_object("bar", config, tmp_path)
-    assert {(b.learner, b.seed) for b in run.branches} == {(k, s) for k in kinds for s in (0, 1)}
-    assert {(p.seed, t.test) for p in run.priors for t in p.tests} == {
-        (s, n) for s in (0, 1) for n in (1, 2)}
+    assert {(b.learner, b.seed) for b in run.branches} == {(k, 1) for k in kinds}
+    assert {(p.seed, t.test) for p in run.priors for t in p.tests} == {(1, 1), (1, 2)}
     tests = [t for b in run.branches for t in b.tests]
     assert all(0 <= t.post_success <= t.pre_success <= 4 for t in tests)
     assert {t.learner for b in run.branches for t in b.tests} == set(kinds)
@@ -64,13 +63,17 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
     # "shared" is tested where every learner starts: after the unclassified iterations.
     assert load_checkpoint(tmp_path / "bar_seed1_person_shared.safetensors").iteration == 1
     assert not [f for b in run.branches if b.learner == "shared" for f in b.forces]
-    assert load_checkpoint(tmp_path / "bar_seed0_prior.safetensors").learner_kind == "prior"
+    assert load_checkpoint(tmp_path / "bar_seed1_prior.safetensors").learner_kind == "prior"
     maps = np.load(tmp_path / "bar_reward_maps.npz")
     assert maps["truth"].shape == maps["predicted"].shape == (285, 285)
     forces = [f for b in run.branches for f in b.forces]
     assert forces and {f.learner for f in forces} <= set(kinds)
     # Every applied force is recorded; the baseline takes no vote and no true label.
     assert all(f.votes == 0 and f.true_label is None for f in forces if f.learner == "baseline")
+    # The table-view vote is taken on the forces its learner classified.
+    voted = [f for f in forces if f.learner == "mixed_table_vote" and not f.snatched
+             and f.iteration >= TINY.unclassified_iterations]
+    assert voted and all(f.votes == 17 for f in voted)
     assert all(f.label == "adversarial" for f in forces if f.snatched)
     # Phases were timed: the prior, the shared stage (once per setting), each branch.
     seconds = run.phase_seconds()

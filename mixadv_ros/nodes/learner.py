@@ -179,6 +179,15 @@ class LearnerNodeConfig:
     vote_weights: str = setting(LearnerConfig.vote_weights, "whose predicted reward the vote "
                                 "compares: current (the net being trained, Algorithm 1) or "
                                 "prior (a frozen copy of initial_weights, which must be set)")
+    vote_view: str = setting(LearnerConfig.vote_view, "where the vote asks the CNN: lifted "
+                             "(s+ and s++ at the held configuration, Algorithm 1) or table "
+                             "(the table image s at the grasps that hold the object as s+ "
+                             "and s++ show it, the object registered between the views); "
+                             "table needs lifted_magnification")
+    lifted_magnification: float = setting(0.0, "how much larger the lifted object looks than "
+                                          "on the table, (H - grasp plane) / (H - grasp "
+                                          "plane - lift) of the top camera (the sim cell's: "
+                                          "1.222); 0 = not set, only vote_view table reads it")
     lifted_views: bool = setting(LearnerConfig.lifted_views, "also record each recorded "
                                  "force's outcome on the lifted view s+ at the held "
                                  "configuration, so the CNN learns the views the vote "
@@ -218,6 +227,11 @@ class LearnerNodeConfig:
             raise ValueError(f"initial_weights must be a path or '', got {self.initial_weights!r}")
         check_finite("vote_tolerance", self.vote_tolerance)
         check_finite("vote_rescale", self.vote_rescale)
+        check_finite("lifted_magnification", self.lifted_magnification, minimum=0.0)
+        if self.vote_view == "table" and not self.lifted_magnification > 0:
+            raise ValueError("vote_view 'table' needs lifted_magnification > 0: (H - grasp "
+                             "plane) / (H - grasp plane - lift) of the top camera (the sim "
+                             "cell's: 1.222)")
         if self.force_rule in FORCE_RULES and self.force_rule != "vote":
             raise ValueError(f"force_rule {self.force_rule!r} needs what no episode topic "
                              "carries (the agent's intent or the true label); the learner "
@@ -238,7 +252,10 @@ class LearnerNodeConfig:
             vote_min_gain=None if self.vote_min_gain < 0 else float(self.vote_min_gain),
             vote_tolerance=None if self.vote_tolerance < 0 else float(self.vote_tolerance),
             vote_rescale=None if self.vote_rescale == 1 else float(self.vote_rescale),
-            vote_weights=self.vote_weights, force_rule=self.force_rule, augment=self.augment,
+            vote_weights=self.vote_weights, vote_view=self.vote_view,
+            lifted_magnification=(float(self.lifted_magnification)
+                                  if self.vote_view == "table" else None),
+            force_rule=self.force_rule, augment=self.augment,
             lifted_views=self.lifted_views, seed=self.seed)
 
     def run_config(self) -> RunConfig:
