@@ -273,3 +273,14 @@ def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path
     assert training["recorded_lifted"] == training["forces"] > 0
     # Without it, the shared stage meets the learners' agent.
     assert protocol.default_settings(TINY)[0].shared_agent is None
+
+
+def test_the_patch_size_is_a_protocol_option(monkeypatch):
+    from mixadv_ros.experiment import protocol
+
+    seen = []
+    monkeypatch.setattr(protocol, "run_experiment", lambda config, *a, **k: seen.append(config))
+    assert protocol.main(["--profile", "quick", "--patch-size", "128"]) == 0
+    assert seen[0].net.patch_size == 128 and seen[0].net.num_angles == TINY.net.num_angles
+    with pytest.raises(SystemExit):
+        protocol.main(["--profile", "quick", "--patch-size", "63"])

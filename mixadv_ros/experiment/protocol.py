@@ -949,7 +949,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"({config.unclassified_iterations} shared, unclassified), "
         f"{config.updates_per_iteration} updates each; {config.tests} tests x "
         f"{config.test_episodes} episodes; Ng = {config.num_patches} ({config.candidates} "
-        f"candidates); CNN updates in {config.update_precision}; "
+        f"candidates) of {config.net.patch_size} px patches; CNN updates in "
+        f"{config.update_precision}; "
         f"{config.label_trials} ground-truth trials per configuration"
         + ("; every learner also learns each recorded force's outcome on the lifted view "
            "s+ (lifted_views)" if setting.lifted_views else ""),
@@ -1023,6 +1024,9 @@ def main(argv: list[str] | None = None) -> int:
                         default=None,
                         help="arithmetic of the CNN updates (default: the profile's, auto: "
                              "bfloat16 where the CPU computes it natively, else float32)")
+    parser.add_argument("--patch-size", type=int, default=None, metavar="PX",
+                        help="side of the CNN's grasp patch (default: the profile's, 64 px; "
+                             "the bar is about 160 px long on the 285 px image)")
     parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
                         help="learner mixed_random: the share of survived forces it keeps "
                              "at random, per object (e.g. bottle=0.354)")
@@ -1059,6 +1063,11 @@ def main(argv: list[str] | None = None) -> int:
         changes["train_at_test_scale"] = True
     if args.lifted_views:
         changes["lifted_views"] = True
+    if args.patch_size is not None:
+        try:
+            changes["net"] = dataclasses.replace(config.net, patch_size=args.patch_size)
+        except ValueError as error:
+            parser.error(f"--patch-size: {error}")
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(
