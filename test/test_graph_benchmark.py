@@ -61,9 +61,13 @@ def test_figures_name_each_measurement_and_the_rss_target():
 
 
 def test_graph_benchmark_prints_latency_learned_per_run_and_rss_with_its_command(tmp_path):
+    # The paced run (--paced-seconds) is the free run's code with the bridge paced to the
+    # learner: its parameters and figure are tested in test_graph_benchmark_paced.py, the
+    # paced bridge against the real learner in test_bridge_pacing.py; left out here, it
+    # saves a third graph start.
     out = tmp_path / "bench"
     args = ["--episodes", "4", "--warmup", "2", "--no-scale", "--no-in-process",
-            "--free-seconds", "8", "--paced-seconds", "5", "--num-patches", "32",
+            "--free-seconds", "8", "--paced-seconds", "0", "--num-patches", "32",
             "--out", str(out)]
     done = subprocess.run([sys.executable, "-m", "mixadv_ros.tools.graph_benchmark", *args],
                           capture_output=True, text=True, timeout=400)
@@ -74,7 +78,6 @@ def test_graph_benchmark_prints_latency_learned_per_run_and_rss_with_its_command
     # latency line (CNN or random after a failure) may be the one printed.
     for figure in ("graph camera-to-grasp, 1 cell, ",
                    "episodes learned per episode run, 1 cell at full rate (8 s)",
-                   "episodes learned per episode run, 1 cell paced to the learner (5 s)",
                    "peak RSS /learner", "peak RSS /cell0/sim_bridge",
                    "peak RSS /cell0/grasp_planner", "peak RSS /cell0/perturber",
                    "peak RSS of the 4 node processes"):
