@@ -273,9 +273,12 @@ def test_table_view_vote_scores_the_transitions_table_image():
         seen.append(image is table)
         return 1.0 - np.hypot(u - 80.0, v - 80.0) / 100.0
 
-    config = LearnerConfig(unclassified_iterations=0, vote_view="table",
-                           lifted_magnification=m, seed=0)
-    learner = Learner(GraspNet(NET), config, nearer_centre)
+    # The protocol builds a learner and then replaces its config (its learner variants):
+    # the vote must follow the config it has when it votes.
+    learner = Learner(GraspNet(NET), LearnerConfig(unclassified_iterations=0, seed=0),
+                      nearer_centre)
+    learner.config = LearnerConfig(unclassified_iterations=0, vote_view="table",
+                                   lifted_magnification=m, seed=0)
     t = Transition(0, table, GraspPose(95.0, 80.0, 0.0), True, lifted, hand, True, after,
                    hand, False)
     decision = learner.observe(t)

@@ -70,10 +70,18 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
     assert forces and {f.learner for f in forces} <= set(kinds)
     # Every applied force is recorded; the baseline takes no vote and no true label.
     assert all(f.votes == 0 and f.true_label is None for f in forces if f.learner == "baseline")
-    # The table-view vote is taken on the forces its learner classified.
-    voted = [f for f in forces if f.learner == "mixed_table_vote" and not f.snatched
-             and f.iteration >= TINY.unclassified_iterations]
-    assert voted and all(f.votes == 17 for f in voted)
+    # The table-view vote is taken on the forces its learner classified, on s: its first
+    # vote (the same first episode after the fork as the printed vote's) predicts other
+    # rewards than the printed vote on s+ and s++.
+    def first_vote(learner):  # forces are recorded in the order they came
+        return next(f for f in forces if f.learner == learner and not f.snatched
+                    and f.iteration >= TINY.unclassified_iterations)
+
+    table, printed = first_vote("mixed_table_vote"), first_vote("mixed")
+    assert table.votes == printed.votes == 17
+    assert (table.iteration, table.intent, table.lever_arm_cm) == \
+        (printed.iteration, printed.intent, printed.lever_arm_cm)
+    assert table.predicted_before != printed.predicted_before
     assert all(f.label == "adversarial" for f in forces if f.snatched)
     # Phases were timed: the prior, the shared stage (once per setting), each branch.
     seconds = run.phase_seconds()

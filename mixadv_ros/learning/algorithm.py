@@ -312,7 +312,9 @@ class Learner:
         self.torch_generator = torch.Generator().manual_seed(self.config.seed)
         self.optimizer = torch.optim.Adam(net.parameters(), lr=self.config.learning_rate,
                                           weight_decay=self.config.weight_decay)
-        self._voting = self._vote_classifier(predictor or reward_predictor(net))
+        # The vote's R; its classifier is built from ``config`` at each vote, so a config
+        # replaced after construction (the protocol's learner variants) takes effect.
+        self._predictor = predictor or reward_predictor(net)
         self._always = AlwaysAdversarial()
         self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
 
@@ -370,12 +372,14 @@ class Learner:
     def classify(self, t: Transition) -> ForceClassification:
         """The evidence on the force of ``t``: the vote (Algorithm 1, lines 9-17) while
         classifying, else the baseline's "adversarial"."""
-        classifier = self._voting if self.classifying else self._always
+        classifier = self._always
         if self.classifying and self.config.vote_weights == "prior":
             if self._vote_net is None:
                 raise ValueError("vote_weights 'prior' needs the prior's net: call "
                                  "Learner.vote_with(prior) before classifying")
             classifier = self._vote_classifier(reward_predictor(self._vote_net))
+        elif self.classifying:
+            classifier = self._vote_classifier(self._predictor)
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
             raise ValueError(f"episode {t.episode}: classifying a force needs the images "
