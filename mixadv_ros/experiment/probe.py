@@ -77,6 +77,19 @@ VARIANTS = (
 )
 
 
+def random_grasp(cell: RobotCell, obj: str, rng: np.random.Generator):
+    """One random grasp on ``obj`` at a fresh random pose: the centre uniform on the
+    object's foreground pixels, the angle uniform. Returns (s, u, v, theta, outcome of
+    ``cell.grasp``); the draws, in this order, are the probes' random stream."""
+    from mixadv_ros.learning.policy import foreground_mask
+
+    image = cell.reset(obj, seed=int(rng.integers(2**31)))
+    ys, xs = np.nonzero(foreground_mask(image))
+    i = rng.integers(len(xs))
+    u, v, theta = float(xs[i]), float(ys[i]), float(rng.uniform(0, math.pi))
+    return image, u, v, theta, cell.grasp(u, v, theta)
+
+
 def _corr(x: np.ndarray, y: np.ndarray) -> float:
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3 or np.std(x[ok]) == 0 or np.std(y[ok]) == 0:

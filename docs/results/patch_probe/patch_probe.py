@@ -23,7 +23,6 @@ cannot see from a patch) is printed beside it.
 """
 
 import argparse
-import math
 import time
 
 import numpy as np
@@ -34,6 +33,7 @@ from mixadv_ros.cell.cell import CellConfig, RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.episodes import in_hand_robustness
+from mixadv_ros.experiment.probe import random_grasp
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.grasp_net import (
     GraspNet,
@@ -41,7 +41,7 @@ from mixadv_ros.learning.grasp_net import (
     extract_patches,
     nearest_angle_index,
 )
-from mixadv_ros.learning.policy import foreground_mask, predict_rewards
+from mixadv_ros.learning.policy import predict_rewards
 
 
 def collect(obj: str, grasps: int, trials: int, seed: int = 21) -> list[tuple]:
@@ -50,11 +50,8 @@ def collect(obj: str, grasps: int, trials: int, seed: int = 21) -> list[tuple]:
     forces, scale = ForceRange(), resolve_object(obj).force_scale
     rows = []
     for _ in range(grasps):
-        image = cell.reset(obj, seed=int(rng.integers(2**31)))
-        ys, xs = np.nonzero(foreground_mask(image))
-        i = rng.integers(len(xs))
-        u, v, theta = float(xs[i]), float(ys[i]), float(rng.uniform(0, math.pi))
-        if not cell.grasp(u, v, theta).pre_success:
+        image, u, v, theta, outcome = random_grasp(cell, obj, rng)
+        if not outcome.pre_success:
             continue
         lever = float(np.hypot(*cell.lever_arm()))
         score = in_hand_robustness(cell, forces, scale, trials, int(rng.integers(2**31)))

@@ -16,7 +16,6 @@ state, before the single force above); 0 is no information.
 """
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +25,10 @@ from mixadv_ros.cell.cell import CellConfig, RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.episodes import in_hand_robustness
+from mixadv_ros.experiment.probe import random_grasp
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet
-from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig, foreground_mask
+from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 
 
 def auc(scores: np.ndarray, positive: np.ndarray) -> float:
@@ -47,11 +47,8 @@ def trials(obj: str, grasps: int, robustness_trials: int, seed: int = 11) -> lis
     forces, scale = ForceRange(), resolve_object(obj).force_scale
     out = []
     for _ in range(grasps):
-        image = cell.reset(obj, seed=int(rng.integers(2**31)))
-        ys, xs = np.nonzero(foreground_mask(image))
-        i = rng.integers(len(xs))
-        u, v, theta = float(xs[i]), float(ys[i]), float(rng.uniform(0, math.pi))
-        lifted = cell.grasp(u, v, theta).pre_success
+        image, u, v, theta, outcome = random_grasp(cell, obj, rng)
+        lifted = outcome.pre_success
         held, robustness = False, float("nan")
         if lifted:
             robustness = in_hand_robustness(cell, forces, scale, robustness_trials,

@@ -17,9 +17,9 @@ from mixadv_ros.cell.cell import CellConfig, RobotCell, lifted_magnification
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.episodes import apply_force
+from mixadv_ros.experiment.probe import random_grasp
 from mixadv_ros.learning.agents import make_agent
 from mixadv_ros.learning.force_classifier import table_configurations
-from mixadv_ros.learning.policy import foreground_mask
 
 AGENTS = ("collaborative", "adversarial")
 
@@ -33,10 +33,7 @@ def check(obj: str, episodes: int = 60, seed: int = 5) -> list[tuple]:
     rows = []
     for k in range(episodes):
         kind = AGENTS[k % 2]
-        image = cell.reset(obj, seed=int(rng.integers(2**31)))
-        ys, xs = np.nonzero(foreground_mask(image))
-        i = rng.integers(len(xs))
-        lifted = cell.grasp(float(xs[i]), float(ys[i]), float(rng.uniform(0, math.pi)))
+        image, *_, lifted = random_grasp(cell, obj, rng)
         if not lifted.pre_success:
             continue
         true_before = cell.held_grasp_on_table()
