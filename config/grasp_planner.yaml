@@ -9,6 +9,7 @@
                                   # (quote "off": YAML reads a bare off as false)
     epsilon: 0.1                  # random-grasp probability under exploration=epsilon
     initial_weights: ""           # checkpoint served until /weights arrive; "" = fresh net
+    patch_size: 0                 # px of the CNN's patch; 0 = initial_weights' (fresh: 64)
     sync_weights: false           # plan episode e only with weights of iteration >= e // M
     episodes_per_iteration: 10    # M of the learner (for sync_weights)
     terminal_wait: 1.0            # s a state waits for the previous episode's terminal

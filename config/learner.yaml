@@ -11,6 +11,7 @@
     learning_rate: 0.001          # Adam
     seed: 0                       # learner seed (votes, augmentation, batches, fresh net)
     initial_weights: ""           # checkpoint to start from (the R^R prior); "" = fresh net
+    patch_size: 0                 # px of the CNN's patch; 0 = initial_weights' (fresh: 64)
     checkpoint: "~/.ros/mixadv_ros/learner.safetensors"  # + .data/.pending files beside it
     max_iterations: 0             # stop learning after this many iterations; 0 = never
     assembly_timeout: 60.0        # s an incomplete episode may wait for missing parts

@@ -257,6 +257,38 @@ def test_a_learning_run_votes_with_its_initial_weights_when_asked(tmp_path):
         LearnerNodeConfig(vote_weights="prior")
 
 
+def test_the_patch_size_of_a_run_builds_checks_or_refuses_the_net(tmp_path):
+    """RunConfig.patch_size (the learner's and planner's parameter): 0 takes the
+    checkpoint's, a size builds a fresh net of it, a checkpoint or a run to resume of
+    another size is refused with both sizes named."""
+    from mixadv_ros.learning.checkpoints import CheckpointError, save_checkpoint
+    from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig, initial_net
+    from mixadv_ros.nodes.learner import LearnerNodeConfig
+
+    assert initial_net("", 0).patch_size == 64
+    assert initial_net("", 0, 48).patch_size == 48
+    path = tmp_path / "prior48.safetensors"
+    save_checkpoint(path, initial_net("", 0, 48), iteration=0, learner_kind="prior", seed=0)
+    assert initial_net(str(path), 0).patch_size == 48
+    assert initial_net(str(path), 0, 48).patch_size == 48
+    with pytest.raises(CheckpointError, match="48 px patches, but patch_size is 64"):
+        initial_net(str(path), 0, 64)
+    with pytest.raises(ValueError, match="does not fit the net"):
+        initial_net("", 0, 100)
+    with pytest.raises(ValueError, match="patch_size"):
+        initial_net("", 0, -8)
+    store = LearnerStore(tmp_path / "learner.safetensors")
+    run = LearningRun(RunConfig(LearnerConfig(kind="mixed"), 4, patch_size=48), store)
+    assert run.learner.net.patch_size == 48 and run.learner.data.patch_size == 48
+    assert LearningRun(RunConfig(LearnerConfig(kind="mixed"), 4), store
+                       ).learner.net.patch_size == 48  # resumed, the stored net's
+    with pytest.raises(CheckpointError, match="48 px patches, but patch_size is 64"):
+        LearningRun(RunConfig(LearnerConfig(kind="mixed"), 4, patch_size=64), store)
+    assert LearnerNodeConfig(patch_size=128).run_config().patch_size == 128
+    with pytest.raises(ValueError, match="patch_size"):
+        LearnerNodeConfig(patch_size=-1)
+
+
 def test_table_view_vote_scores_the_transitions_table_image():
     """vote_view 'table': the learner hands the vote s (Transition.image); the predictor
     sees only s, and the object slid so the hand sits nearer its centre: collaborative."""

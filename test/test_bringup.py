@@ -45,3 +45,21 @@ def test_bringup_refuses_a_bad_help_setting():
         BringupConfig(help_mode="shove")
     with pytest.raises(ValueError, match="help_cap"):
         BringupConfig(help_cap=2.0)
+
+
+def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, capsys):
+    import pytest
+
+    from mixadv_ros.learning.checkpoints import save_checkpoint
+    from mixadv_ros.learning.run import initial_net
+    from mixadv_ros.tools.bringup import main
+
+    assert BringupConfig(patch_size=128).patch_size == 128
+    with pytest.raises(ValueError, match="does not fit the net"):
+        BringupConfig(patch_size=100)
+    prior = tmp_path / "prior.safetensors"
+    save_checkpoint(prior, initial_net("", 0), iteration=0, learner_kind="prior", seed=0)
+    assert main(["--prior", str(prior), "--patch-size", "128", "--out",
+                 str(tmp_path / "run")]) == 1
+    assert "--prior: a net of 64 px patches, but --patch-size is 128" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # refused before anything started

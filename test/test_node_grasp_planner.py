@@ -228,6 +228,7 @@ def test_config_file_sets_every_parameter_at_its_default():
     for bad, reason in (({"num_patches": 0}, "num_patches"),
                         ({"terminal_wait": -1.0}, "terminal_wait"),
                         ({"candidates": "all"}, "candidates must be one of"),
-                        ({"max_clock_skew": 0.0}, "max_clock_skew")):
+                        ({"max_clock_skew": 0.0}, "max_clock_skew"),
+                        ({"patch_size": -1}, "patch_size")):
         with pytest.raises(ValueError, match=reason):
             PlannerConfig(**bad)

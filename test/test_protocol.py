@@ -249,10 +249,10 @@ def test_a_tiny_seeded_training_run_lifts_the_bar_more_often_than_random_grasps(
 
 
 def test_pretrain_command_writes_a_prior_checkpoint(tmp_path):
-    config = dataclasses.replace(TINY, net=GraspNetConfig(patch_size=48))
-    path = pretrain("bar", 10, 2, 0, tmp_path / "prior.safetensors", config)
+    assert TINY.net.patch_size == 48
+    path = pretrain("bar", 10, 2, 0, tmp_path / "prior.safetensors", TINY, patch_size=32)
     checkpoint = load_checkpoint(path)
-    assert checkpoint.learner_kind == "prior" and checkpoint.config.patch_size == 48
+    assert checkpoint.learner_kind == "prior" and checkpoint.config.patch_size == 32
 
 
 def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path, monkeypatch):

@@ -11,6 +11,7 @@ checkpoint is what the learner and grasp planner nodes take as ``initial_weights
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -30,9 +31,13 @@ log = logging.getLogger(__name__)
 
 
 def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
-             config: ExperimentConfig | None = None) -> Path:
-    """Run the R^R initialisation for ``obj`` and write the prior checkpoint."""
+             config: ExperimentConfig | None = None, patch_size: int = 0) -> Path:
+    """Run the R^R initialisation for ``obj`` and write the prior checkpoint.
+    ``patch_size``: the CNN's grasp patch in px (0: ``config.net``'s, 64 px)."""
     config = config or ExperimentConfig()
+    if patch_size:
+        config = dataclasses.replace(
+            config, net=dataclasses.replace(config.net, patch_size=patch_size))
     torch.manual_seed(seed)
     configure_cpu(1)
     net = GraspNet(config.net)
@@ -55,11 +60,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=ExperimentConfig.pretrain_episodes)
     parser.add_argument("--updates", type=int, default=ExperimentConfig.pretrain_updates)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--patch-size", type=int, default=0, metavar="PX",
+                        help="side of the CNN's grasp patch (0: the default, 64 px)")
     parser.add_argument("--out", type=Path, default=Path("out/prior.safetensors"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     resolve_object(args.object)
-    pretrain(args.object, args.episodes, args.updates, args.seed, args.out)
+    if args.patch_size < 0:
+        parser.error(f"--patch-size: must be >= 0, got {args.patch_size}")
+    try:
+        pretrain(args.object, args.episodes, args.updates, args.seed, args.out,
+                 patch_size=args.patch_size)
+    except ValueError as error:  # a patch the net's layers cannot take
+        parser.error(f"--patch-size: {error}")
     return 0
 
 

@@ -48,7 +48,7 @@ from mixadv_ros.learning.checkpoints import (
     weights_to_bytes,
     write_atomic,
 )
-from mixadv_ros.learning.grasp_net import GraspNet
+from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 
 _LOG = logging.getLogger(__name__)
 
@@ -70,9 +70,11 @@ class RunConfig:
     episodes_per_iteration: int = 10
     initial_weights: str = ""
     max_iterations: int = 0
+    patch_size: int = 0
 
     def __post_init__(self) -> None:
-        for name, minimum in (("episodes_per_iteration", 1), ("max_iterations", 0)):
+        for name, minimum in (("episodes_per_iteration", 1), ("max_iterations", 0),
+                              ("patch_size", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
@@ -88,19 +90,33 @@ class RunConfig:
         return self.learner.seed
 
 
-def initial_net(initial_weights: str, seed: int) -> GraspNet:
+def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNet:
     """W to start from: the checkpoint at ``initial_weights`` (weights only), or a fresh
     net initialised after ``torch.manual_seed(seed)``.
+
+    ``patch_size``: the side of the CNN's grasp patch in px. 0 takes the checkpoint's (a
+    fresh net: 64 px); any other value builds a fresh net of that size, or checks that
+    the checkpoint has it.
 
     Raises
     ------
     CheckpointError
-        If the checkpoint is missing or refused.
+        If the checkpoint is missing or refused, or its patch is not ``patch_size``.
+    ValueError
+        If ``patch_size`` does not fit the net.
     """
+    if isinstance(patch_size, bool) or not isinstance(patch_size, int) or patch_size < 0:
+        raise ValueError(f"patch_size must be an int >= 0 (0: the checkpoint's), got "
+                         f"{patch_size!r}")
     if initial_weights:
-        return load_checkpoint(Path(initial_weights).expanduser()).build_net()
+        checkpoint = load_checkpoint(Path(initial_weights).expanduser())
+        if patch_size and checkpoint.config.patch_size != patch_size:
+            raise CheckpointError(
+                f"{initial_weights}: a net of {checkpoint.config.patch_size} px patches, "
+                f"but patch_size is {patch_size}; set patch_size 0 to take the checkpoint's")
+        return checkpoint.build_net()
     torch.manual_seed(seed)
-    return GraspNet()
+    return GraspNet(GraspNetConfig(patch_size=patch_size) if patch_size else None)
 
 
 def weights_blob(net: GraspNet, iteration: int, kind: str, seed: int) -> bytes:
@@ -336,9 +352,16 @@ class LearningRun:
         self.resumed = bool(learner is None and store and resume and store.exists())
         if self.resumed:
             self.learner, self.pending, self._first_pending = store.load(config, self.log)
+            if config.patch_size and self.learner.net.patch_size != config.patch_size:
+                raise CheckpointError(
+                    f"{store.checkpoint}: the run to resume has a net of "
+                    f"{self.learner.net.patch_size} px patches, but patch_size is "
+                    f"{config.patch_size}; set patch_size 0 to resume it, or start a new "
+                    "checkpoint")
         else:
             if learner is None:
-                learner = Learner(initial_net(config.initial_weights, config.seed),
+                learner = Learner(initial_net(config.initial_weights, config.seed,
+                                              config.patch_size),
                                   config.learner)
             elif learner.config != config.learner:
                 raise ValueError("config.learner is not the config of the learner given")
@@ -349,7 +372,8 @@ class LearningRun:
             if not config.initial_weights:
                 raise ValueError("vote_weights 'prior' votes with the initial weights: give "
                                  "initial_weights (the R^R prior)")
-            self.learner.vote_with(initial_net(config.initial_weights, config.seed))
+            self.learner.vote_with(initial_net(config.initial_weights, config.seed,
+                                               config.patch_size))
         if not self.resumed and store is not None:
             store.save_iteration(self.learner, config.seed)
         if self.pending >= config.episodes_per_iteration and not self.done:

@@ -88,6 +88,9 @@ class PlannerConfig:
                              read_only=False)
     initial_weights: str = setting("", "checkpoint to serve until /weights arrive; '' = a "
                                    "fresh net from seed")
+    patch_size: int = setting(0, "px: side of the CNN's grasp patch; 0 = the "
+                              "initial_weights' (a fresh net: 64); else a fresh net of this "
+                              "size, or a check that initial_weights has it")
     sync_weights: bool = setting(False, "plan episode e only with weights of iteration >= "
                                  "floor(e / episodes_per_iteration) from /weights")
     episodes_per_iteration: int = setting(10, "M of the learner (for sync_weights)")
@@ -103,7 +106,7 @@ class PlannerConfig:
                                     "farther ones are refused")
 
     def __post_init__(self) -> None:
-        for name in ("seed", "episodes_per_iteration"):
+        for name in ("seed", "episodes_per_iteration", "patch_size"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -150,7 +153,7 @@ class GraspPlannerNode(Node):
         settings: PlannerConfig = declare_settings(self, PlannerConfig,
                                                    on_change=self._on_settings)
         self.settings = settings
-        self.net = initial_net(settings.initial_weights, settings.seed)
+        self.net = initial_net(settings.initial_weights, settings.seed, settings.patch_size)
         self.net.eval()
         self.policy = GraspPolicy(self.net, settings.policy_config())
         self.rng = np.random.default_rng(role_seeds(settings.seed)[1])

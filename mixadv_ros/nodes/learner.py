@@ -142,6 +142,9 @@ class LearnerNodeConfig:
                         "and of a fresh net's weights")
     initial_weights: str = setting("", "checkpoint to start from (e.g. the R^R prior); "
                                    "'' = a fresh net from seed")
+    patch_size: int = setting(0, "px: side of the CNN's grasp patch; 0 = the "
+                              "initial_weights' (a fresh net: 64); else a fresh net of this "
+                              "size, or a check that initial_weights has it")
     checkpoint: str = setting(DEFAULT_CHECKPOINT, "the learner's checkpoint ('~' expanded); "
                               "its .data and .pending files sit beside it; resumed on start")
     max_iterations: int = setting(0, "stop learning after this many iterations; 0 = never")
@@ -204,7 +207,8 @@ class LearnerNodeConfig:
         for name, minimum in (("episodes_per_iteration", 1), ("unclassified_iterations", 0),
                               ("updates_per_iteration", 1), ("seed", 0),
                               ("max_iterations", 0), ("max_queued_transitions", 1),
-                              ("max_open_episodes", 1), ("batch_size", 1), ("vote_samples", 1)):
+                              ("max_open_episodes", 1), ("batch_size", 1), ("vote_samples", 1),
+                              ("patch_size", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
@@ -261,7 +265,7 @@ class LearnerNodeConfig:
     def run_config(self) -> RunConfig:
         """What ``learning.run.LearningRun`` takes."""
         return RunConfig(self.learner_config(), self.episodes_per_iteration,
-                         self.initial_weights, self.max_iterations)
+                         self.initial_weights, self.max_iterations, self.patch_size)
 
     def assembler(self, logger=None, on_drop=None) -> TransitionAssembler:
         """The transition assembler with these settings."""

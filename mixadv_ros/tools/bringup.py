@@ -76,6 +76,9 @@ class BringupConfig:
         "help": "a prior checkpoint (safetensors); '' = pretrain one first"})
     prior_episodes: int = field(default=400, metadata={"help": "random grasps of the prior"})
     prior_updates: int = field(default=300, metadata={"help": "gradient steps of the prior"})
+    patch_size: int = field(default=0, metadata={
+        "help": "px: side of the CNN's grasp patch; 0 = the prior's (a pretrained one: 64); "
+                "128 sees the bar's lever arm (docs/results/patch_probe/)"})
     tests: int = field(default=2, metadata={"help": "the paper's tests per weights"})
     test_episodes: int = field(default=49, metadata={"help": "episodes per test"})
     probe_episodes: int = field(default=60, metadata={
@@ -104,6 +107,10 @@ class BringupConfig:
                              "must be positive")
         if self.unclassified_iterations < 0 or self.probe_episodes < 0:
             raise ValueError("unclassified_iterations and probe_episodes must be >= 0")
+        if self.patch_size:
+            from mixadv_ros.learning.grasp_net import GraspNetConfig
+
+            GraspNetConfig(patch_size=self.patch_size)  # refuses a size the net cannot take
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         from mixadv_ros.learning.agents import PersonAgent
@@ -374,7 +381,8 @@ def run(config: BringupConfig) -> int:
     else:
         log.info("the R^R prior: %d random grasps, %d updates", config.prior_episodes,
                  config.prior_updates)
-        pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior)
+        pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior,
+                 patch_size=config.patch_size)
     training = {}
     for kind in config.learner_kinds:
         training[kind] = train_through_graph(config, kind, prior, domain_id)
@@ -419,7 +427,11 @@ def main(argv: list[str] | None = None) -> int:
         config = BringupConfig(**{f.name: getattr(args, f.name)
                                   for f in dataclasses.fields(BringupConfig)})
         if config.prior:
-            load_checkpoint(Path(config.prior).expanduser())  # refused before anything starts
+            # refused before anything starts
+            given = load_checkpoint(Path(config.prior).expanduser())
+            if config.patch_size and given.config.patch_size != config.patch_size:
+                raise CheckpointError(f"a net of {given.config.patch_size} px patches, but "
+                                      f"--patch-size is {config.patch_size}")
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201
