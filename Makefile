@@ -29,7 +29,7 @@ cell-demo: $(STAMP)  ## the five objects from the top camera and one ground-trut
 	$(PY) -m mixadv_ros.cell.demo --out $(OUT)/cell
 
 test: $(STAMP)  ## the whole suite (CI): unit, physics, node, process and lint tests
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n 2 --dist loadfile test
 
 .PHONY: test-fast
 test-fast: $(STAMP)  ## the unit tests only: no DDS, no processes (markers: test/conftest.py)

@@ -199,10 +199,17 @@ def _excluded(config: pytest.Config) -> set[str]:
 
 
 #: ROS domains of this run: ids in 5..101 (above 101 a domain's ports reach Linux's
-#: ephemeral range), counted on from the run's own ``ROS_DOMAIN_ID``.
-_DOMAIN_IDS = range(5, 102)
-_DOMAINS = itertools.count(_DOMAIN_IDS.index(int(os.environ["ROS_DOMAIN_ID"]))
-                           if int(os.environ["ROS_DOMAIN_ID"]) in _DOMAIN_IDS else 0)
+#: ephemeral range), counted on from the run's own ``ROS_DOMAIN_ID``. Under
+#: pytest-xdist (``make test`` runs ``-n 2``) each worker process counts in a share of
+#: its own, so that two modules running at once never meet in one domain.
+_ALL_DOMAIN_IDS = range(5, 102)
+_WORKERS = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % _WORKERS
+_SHARE = len(_ALL_DOMAIN_IDS) // _WORKERS
+_DOMAIN_IDS = _ALL_DOMAIN_IDS[_WORKER * _SHARE:(_WORKER + 1) * _SHARE]
+_START = int(os.environ["ROS_DOMAIN_ID"])
+_DOMAINS = itertools.count(_ALL_DOMAIN_IDS.index(_START) % _SHARE
+                           if _START in _ALL_DOMAIN_IDS else 0)
 
 
 def _next_domain():
