@@ -282,7 +282,8 @@ def test_the_patch_size_of_a_run_builds_checks_or_refuses_the_net(tmp_path):
     assert run.learner.net.patch_size == 48 and run.learner.data.patch_size == 48
     assert LearningRun(RunConfig(LearnerConfig(kind="mixed"), 4), store
                        ).learner.net.patch_size == 48  # resumed, the stored net's
-    with pytest.raises(CheckpointError, match="48 px patches, but patch_size is 64"):
+    with pytest.raises(CheckpointError, match=r"\(the run to resume\): a net of 48 px "
+                                              "patches, but patch_size is 64"):
         LearningRun(RunConfig(LearnerConfig(kind="mixed"), 4, patch_size=64), store)
     assert LearnerNodeConfig(patch_size=128).run_config().patch_size == 128
     with pytest.raises(ValueError, match="patch_size"):

@@ -61,5 +61,6 @@ def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, caps
     save_checkpoint(prior, initial_net("", 0), iteration=0, learner_kind="prior", seed=0)
     assert main(["--prior", str(prior), "--patch-size", "128", "--out",
                  str(tmp_path / "run")]) == 1
-    assert "--prior: a net of 64 px patches, but --patch-size is 128" in capsys.readouterr().err
+    assert (f"--prior: {prior}: a net of 64 px patches, but patch_size is 128"
+            in capsys.readouterr().err)
     assert not (tmp_path / "run").exists()  # refused before anything started

@@ -90,6 +90,20 @@ class RunConfig:
         return self.learner.seed
 
 
+def check_patch_size(source: str, found: int, patch_size: int) -> None:
+    """Refuse a net of ``found`` px patches where ``patch_size`` px were asked for (0:
+    any size).
+
+    Raises
+    ------
+    CheckpointError
+        Naming ``source`` (the checkpoint) and both sizes.
+    """
+    if patch_size and found != patch_size:
+        raise CheckpointError(f"{source}: a net of {found} px patches, but patch_size is "
+                              f"{patch_size}; set patch_size 0 to take the checkpoint's")
+
+
 def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNet:
     """W to start from: the checkpoint at ``initial_weights`` (weights only), or a fresh
     net initialised after ``torch.manual_seed(seed)``.
@@ -110,10 +124,7 @@ def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNe
                          f"{patch_size!r}")
     if initial_weights:
         checkpoint = load_checkpoint(Path(initial_weights).expanduser())
-        if patch_size and checkpoint.config.patch_size != patch_size:
-            raise CheckpointError(
-                f"{initial_weights}: a net of {checkpoint.config.patch_size} px patches, "
-                f"but patch_size is {patch_size}; set patch_size 0 to take the checkpoint's")
+        check_patch_size(initial_weights, checkpoint.config.patch_size, patch_size)
         return checkpoint.build_net()
     torch.manual_seed(seed)
     return GraspNet(GraspNetConfig(patch_size=patch_size) if patch_size else None)
@@ -352,12 +363,8 @@ class LearningRun:
         self.resumed = bool(learner is None and store and resume and store.exists())
         if self.resumed:
             self.learner, self.pending, self._first_pending = store.load(config, self.log)
-            if config.patch_size and self.learner.net.patch_size != config.patch_size:
-                raise CheckpointError(
-                    f"{store.checkpoint}: the run to resume has a net of "
-                    f"{self.learner.net.patch_size} px patches, but patch_size is "
-                    f"{config.patch_size}; set patch_size 0 to resume it, or start a new "
-                    "checkpoint")
+            check_patch_size(f"{store.checkpoint} (the run to resume)",
+                             self.learner.net.patch_size, config.patch_size)
         else:
             if learner is None:
                 learner = Learner(initial_net(config.initial_weights, config.seed,

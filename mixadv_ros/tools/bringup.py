@@ -422,6 +422,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint
+    from mixadv_ros.learning.run import check_patch_size
 
     try:
         config = BringupConfig(**{f.name: getattr(args, f.name)
@@ -429,9 +430,7 @@ def main(argv: list[str] | None = None) -> int:
         if config.prior:
             # refused before anything starts
             given = load_checkpoint(Path(config.prior).expanduser())
-            if config.patch_size and given.config.patch_size != config.patch_size:
-                raise CheckpointError(f"a net of {given.config.patch_size} px patches, but "
-                                      f"--patch-size is {config.patch_size}")
+            check_patch_size(config.prior, given.config.patch_size, config.patch_size)
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201
