@@ -82,14 +82,17 @@ def test_the_bridge_waits_for_the_learner_and_goes_on_after_pace_timeout(tmp_pat
 def _run_cell_against_slow_learner(tmp_path, ns: str, pace: bool, episodes: int):
     """A cell (bridge + a planner that misses at once: grasp_failed, complete episodes)
     against the real learner node slowed down (many updates per iteration, a queue of
-    one). Returns (complete episode keys, acknowledgements key -> frame_id)."""
+    two: the least that pacing with ``max_unlearned_episodes`` 1 needs, since the two
+    complete episodes it lets wait may both reach the queue before the learner's thread
+    takes the first — on a loaded machine they do). Returns (complete episode keys,
+    acknowledgements key -> frame_id)."""
     bridge = launch("sim_bridge", ns, {"pace_to_learner": pace, "max_unlearned_episodes": 1,
                                        "pace_timeout": 120.0, "max_episodes": episodes,
                                        "min_subscribers": 2},
                     log_path=tmp_path / f"bridge_{pace}.log")
     learner = launch("learner", "", {"cells": [ns], "episodes_per_iteration": 2,
                                      "updates_per_iteration": 60, "batch_size": 8,
-                                     "max_queued_transitions": 1,
+                                     "max_queued_transitions": 2,
                                      "checkpoint": str(tmp_path / f"learner_{pace}.safetensors")},
                      log_path=tmp_path / f"learner_{pace}.log")
     complete: list[int] = []
