@@ -17,7 +17,10 @@ same random grasps with each of four targets, so each difference is measured alo
   the 8 forces;
 - ``Eq. 4, 1 force``: every grasp, Eq. 4's target with the first force (Algorithm 1's
   own target, as the baseline records every force);
-- ``Eq. 4, 8 forces``: every grasp, failed 0, lifted 0.5 + 0.5 x share held.
+- ``Eq. 4, 8 forces``: every grasp, failed 0, lifted 0.5 + 0.5 x share held;
+- ``Eq. 2 alpha 2, 1 force``: every grasp, Eq. 2 with alpha = 2 (the largest that keeps r
+  in [-1, 1]): failed and snatched both -1, held +1, i.e. targets 0 / 0 / 1 with the first
+  force.
 
 Data: ``--grasps`` random grasps (``probe.random_grasp``: centre uniform on the object's
 foreground pixels, angle uniform, a fresh random pose each; seed 31, none of the patch
@@ -93,10 +96,13 @@ def targets(data: dict[str, np.ndarray], scheme: str) -> tuple[np.ndarray, np.nd
         return everyone, np.where(lifted, 0.5 + 0.5 * first, 0.0)
     if scheme == "Eq. 4, 8 forces":
         return everyone, np.where(lifted, 0.5 + 0.5 * share, 0.0)
+    if scheme == "Eq. 2 alpha 2, 1 force":
+        return everyone, np.where(lifted, first, 0.0)
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
-SCHEMES = ("lifted, 8 forces", "lifted, 1 force", "Eq. 4, 1 force", "Eq. 4, 8 forces")
+SCHEMES = ("lifted, 8 forces", "lifted, 1 force", "Eq. 4, 1 force", "Eq. 4, 8 forces",
+           "Eq. 2 alpha 2, 1 force")
 
 
 def fit(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray, scheme: str,
@@ -123,6 +129,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--save", default=None, help="npz file for the collected data")
     parser.add_argument("--load", default=None, help="npz file of an earlier collection")
+    parser.add_argument("--schemes", nargs="+", default=list(SCHEMES), choices=SCHEMES)
     args = parser.parse_args()
     configure_cpu(1)
     start = time.perf_counter()
@@ -144,7 +151,7 @@ def main() -> None:
           f"0-{args.seeds - 1}. Data in {time.perf_counter() - start:.0f} s.\n")
     print("| target | trains on | rank corr. with held-out in-hand robustness |")
     print("|---|---|---|")
-    for scheme in SCHEMES:
+    for scheme in args.schemes:
         t = time.perf_counter()
         index, _ = targets(data, scheme)
         rhos = [fit(data, train, test, scheme, args.steps, s) for s in range(args.seeds)]
