@@ -292,3 +292,39 @@ def test_the_patch_size_is_a_protocol_option(monkeypatch):
     assert seen[0].net.patch_size == 128 and seen[0].net.num_angles == TINY.net.num_angles
     with pytest.raises(SystemExit):
         protocol.main(["--profile", "quick", "--patch-size", "63"])
+
+
+def test_alpha_is_a_protocol_option_that_reaches_every_learner(tmp_path, monkeypatch):
+    """``--alpha``: Eq. 2's trade-off for the prior, the shared stage and every learner;
+    the setting's name says so, and a value outside [0, 2] is refused before anything
+    runs."""
+    import mixadv_ros.learning.algorithm as algorithm
+    from mixadv_ros.experiment import protocol
+
+    alphas: list[float] = []
+    real = algorithm.robot_reward
+
+    def spy(pre_success, snatched, alpha=1.0):
+        alphas.append(alpha)
+        return real(pre_success, snatched, alpha)
+
+    monkeypatch.setattr(algorithm, "robot_reward", spy)
+    config = dataclasses.replace(TINY, seeds=(0,), learners=("baseline",), map_trials=0,
+                                 alpha=2.0)
+    run = run_object("bar", config, tmp_path)
+    assert [b.setting for b in run.branches] == ["person_alpha2"]
+    assert (tmp_path / "bar_seed0_person_alpha2_baseline.safetensors").exists()
+    assert alphas and set(alphas) == {2.0}
+    # The baseline records every force: with alpha 2 a snatch is worth a failed grasp.
+    assert real(True, True, 2.0).total == real(False, None, 2.0).total == -1.0
+    assert protocol.default_settings(TINY)[0].name == "person"  # alpha 1: no suffix
+    with pytest.raises(ValueError, match="alpha"):
+        dataclasses.replace(TINY, alpha=2.5)
+    with pytest.raises(ValueError, match="alpha"):
+        dataclasses.replace(TINY, alpha=float("nan"))
+    seen = []
+    monkeypatch.setattr(protocol, "run_experiment", lambda config, *a, **k: seen.append(config))
+    assert protocol.main(["--profile", "quick", "--alpha", "2"]) == 0
+    assert seen[0].alpha == 2.0
+    with pytest.raises(SystemExit):
+        protocol.main(["--profile", "quick", "--alpha", "3"])

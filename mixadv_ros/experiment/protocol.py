@@ -62,6 +62,7 @@ from mixadv_ros.learning.algorithm import (
 from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
 from mixadv_ros.learning.policy import ExplorationRule, GraspPolicy, GraspPolicyConfig
+from mixadv_ros.learning.rewards import ALPHA_MAX
 from mixadv_ros.learning.run import LearningRun
 
 log = logging.getLogger(__name__)
@@ -172,6 +173,11 @@ class ExperimentConfig:
     # outcome on the lifted view s+ (LearnerConfig.lifted_views); the setting is named
     # ``..._lifted``. The prior is the same either way (it meets no force).
     lifted_views: bool = False
+    # alpha of Eq. 2 for every learner (the paper's Eq. 4 is alpha = 1: a snatch scores 0,
+    # half-way between a failed grasp and a held one; alpha = 2 scores it as a failed
+    # grasp). The setting is named ``..._alpha<a>`` unless it is 1. The prior is the same
+    # either way (it meets no force).
+    alpha: float = 1.0
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
@@ -203,6 +209,10 @@ class ExperimentConfig:
         if self.update_precision == "auto":
             object.__setattr__(self, "update_precision", fastest_update_precision())
         LearnerConfig(update_precision=self.update_precision)  # refuses an unknown one
+        if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, float)) \
+                or not 0.0 <= self.alpha <= ALPHA_MAX:
+            raise ValueError(f"ExperimentConfig.alpha must be a number in [0, {ALPHA_MAX:g}] "
+                             f"(Eq. 2 keeps r in [-1, 1]), got {self.alpha!r}")
         if not (isinstance(self.label_trials, int) and self.label_trials >= 0):
             raise ValueError(f"ExperimentConfig.label_trials must be an integer >= 0, got "
                              f"{self.label_trials!r}")
@@ -629,7 +639,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
     cell, _ = _cells()
     streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
     net = GraspNet(config.net)
-    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed,
+    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha,
                                          unclassified_iterations=config.unclassified_iterations,
                                          updates_per_iteration=config.updates_per_iteration,
                                          update_precision=config.update_precision))
@@ -797,6 +807,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
         name += f"_shared_{shared}"
     if config.lifted_views:
         name += "_lifted"
+    if config.alpha != 1.0:
+        name += f"_alpha{config.alpha:g}"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
                     shared_agent=shared, help_cap=config.help_cap,
                     help_mode=config.help_mode, lifted_views=config.lifted_views),)
@@ -951,7 +963,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"{config.test_episodes} episodes; Ng = {config.num_patches} ({config.candidates} "
         f"candidates) of {config.net.patch_size} px patches; CNN updates in "
         f"{config.update_precision}; "
-        f"{config.label_trials} ground-truth trials per configuration"
+        f"{config.label_trials} ground-truth trials per configuration; Eq. 2 with alpha = "
+        f"{config.alpha:g}"
         + ("; every learner also learns each recorded force's outcome on the lifted view "
            "s+ (lifted_views)" if setting.lifted_views else ""),
         "test force scale per object: " + ", ".join(
@@ -1041,6 +1054,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="every learner also records each force's outcome on the "
                              "lifted view s+ at the held configuration (the CNN then learns "
                              "the views its vote compares); setting name ..._lifted")
+    parser.add_argument("--alpha", type=float, default=None, metavar="A",
+                        help="alpha of Eq. 2 for every learner, in [0, 2] (default 1, the "
+                             "paper's Eq. 4: a snatch scores 0; 2 scores it as a failed "
+                             "grasp); setting name ..._alpha<A>")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -1055,7 +1072,8 @@ def main(argv: list[str] | None = None) -> int:
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),
                                  ("update_precision", args.update_precision),
-                                 ("label_trials", args.label_trials))
+                                 ("label_trials", args.label_trials),
+                                 ("alpha", args.alpha))
                if v is not None}
     if args.calibration is not None:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
@@ -1076,7 +1094,10 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             parser.error(f"--random-keep-shares takes OBJ=SHARE items, got "
                          f"{args.random_keep_shares}")
-    config = dataclasses.replace(config, **changes)
+    try:
+        config = dataclasses.replace(config, **changes)
+    except ValueError as error:
+        parser.error(str(error))
     run_experiment(config, args.out, args.workers)
     log.info("report -> %s", args.out / "report.md")
     return 0

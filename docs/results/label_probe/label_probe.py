@@ -112,7 +112,7 @@ def fit(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray, scheme
     learner = Learner(net, LearnerConfig(seed=seed, update_precision="float32"))
     index, target = targets(data, scheme)
     keep = np.isin(index, train)
-    for k, t in zip(index[keep], target[keep]):
+    for k, t in zip(index[keep], target[keep], strict=True):
         learner.data.add(data["patches"][k], int(data["angles"][k]), float(t))
     learner.update(steps)
     scored = test[data["lifted"][test]]
