@@ -9,7 +9,7 @@ bottle grasps at +0.81 / +0.63, while the nets that Algorithm 1 trains rank them
 each lifted grasp meets one force, not eight (its label is one Bernoulli draw of the
 robustness), and the lifted grasps share one output with the failed ones (Eq. 4: failed
 -1, snatched 0, held +1, i.e. targets 0 / 0.5 / 1). This probe fits the same CNN on the
-same random grasps with each of four targets, so each difference is measured alone:
+same random grasps with each of six targets, so each difference is measured alone:
 
 - ``lifted, 8 forces``: lifted grasps only, target the share of the 8 forces held (the
   patch probe's fit);
@@ -20,7 +20,9 @@ same random grasps with each of four targets, so each difference is measured alo
 - ``Eq. 4, 8 forces``: every grasp, failed 0, lifted 0.5 + 0.5 x share held;
 - ``Eq. 2 alpha 2, 1 force``: every grasp, Eq. 2 with alpha = 2 (the largest that keeps r
   in [-1, 1]): failed and snatched both -1, held +1, i.e. targets 0 / 0 / 1 with the first
-  force.
+  force;
+- ``R^R only``: every grasp, target 1 lifted / 0 failed, no force at all (the prior's
+  target: how much of the robustness ranking the lift alone carries).
 
 Data: ``--grasps`` random grasps (``probe.random_grasp``: centre uniform on the object's
 foreground pixels, angle uniform, a fresh random pose each; seed 31, none of the patch
@@ -98,11 +100,13 @@ def targets(data: dict[str, np.ndarray], scheme: str) -> tuple[np.ndarray, np.nd
         return everyone, np.where(lifted, 0.5 + 0.5 * share, 0.0)
     if scheme == "Eq. 2 alpha 2, 1 force":
         return everyone, np.where(lifted, first, 0.0)
+    if scheme == "R^R only":
+        return everyone, lifted.astype(float)
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
 SCHEMES = ("lifted, 8 forces", "lifted, 1 force", "Eq. 4, 1 force", "Eq. 4, 8 forces",
-           "Eq. 2 alpha 2, 1 force")
+           "Eq. 2 alpha 2, 1 force", "R^R only")
 
 
 def fit(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray, scheme: str,
