@@ -49,11 +49,47 @@ def test_default_config_geometry() -> None:
         ({"conv_kernel_sizes": (5, 3)}, "one kernel per stage"),
         ({"conv_channels": [16, 32, 64]}, "conv_channels must be a tuple"),
         ({"dropout": 1.0}, "dropout"),
+        ({"patch_size": 128, "input_pool": 0}, "input_pool must be a positive int"),
+        ({"patch_size": 130, "input_pool": 4}, "not a multiple of input_pool"),
     ],
 )
 def test_config_refuses_bad_values(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         GraspNetConfig(**kwargs)
+
+
+def test_a_pooled_input_sees_a_wider_patch_at_the_small_net_s_cost() -> None:
+    """``input_pool`` 2: a 128 px patch averaged to 64 px before conv1, so the net's
+    layers (and weights) are those of the 64 px net, the dense grid twice as coarse."""
+    wide = GraspNetConfig(patch_size=128, input_pool=2)
+    assert (wide.stride, wide.feature_size) == (16, GraspNetConfig().feature_size)
+    shapes = {k: v.shape for k, v in GraspNet(wide).state_dict().items()}
+    assert shapes == {k: v.shape for k, v in GraspNet().state_dict().items()}
+    torch.manual_seed(0)
+    net = GraspNet(wide)
+    patches = _random_image(128 * 2, 128, seed=5).reshape(2, 128, 128, 3)
+    pooled = torch.nn.functional.avg_pool2d(preprocess(patches), 2)
+    with torch.no_grad():
+        by_hand = net.classifier(net.features[1:](pooled)).flatten(1)
+    np.testing.assert_allclose(net.predict(patches), torch.sigmoid(by_hand).numpy(), atol=1e-6)
+    # Checkpoints written before the key existed read as input_pool 1.
+    old = {k: v for k, v in GraspNetConfig().to_dict().items() if k != "input_pool"}
+    assert GraspNetConfig.from_dict(old) == GraspNetConfig()
+    assert GraspNetConfig.from_dict(wide.to_dict()) == wide
+
+
+def test_dense_equals_patch_mode_with_a_pooled_input() -> None:
+    torch.manual_seed(1)
+    net = GraspNet(GraspNetConfig(patch_size=128, input_pool=2))
+    image = _random_image(285, 285, seed=7)
+    centres = _grid_centres(net, image)
+    assert np.all(centres % 16 == 0) and centres.max() == 272
+    dense = net.dense_scores(image).reshape(18, -1).T
+    np.testing.assert_allclose(dense, net.predict(extract_patches(image, centres, 128)),
+                               atol=1e-5)
+    some = net.snap_to_grid(np.random.default_rng(2).integers(0, 285, (30, 2)), 285, 285)
+    np.testing.assert_allclose(net.dense_scores_at(image, some),
+                               net.predict(extract_patches(image, some, 128)), atol=1e-5)
 
 
 def test_config_from_dict_refuses_unknown_keys() -> None:

@@ -97,6 +97,11 @@ class GraspNetConfig:
     fc_channels: tuple[int, ...] = (128, 128)
     # Dropout after each hidden fc layer, training only (AlexNet used 0.5).
     dropout: float = 0.0
+    # The patch is average-pooled by this factor before conv1, so the net sees
+    # patch_size / input_pool px of it: a wider view at the cost of a smaller patch (Pinto
+    # and Gupta, whose CNN the paper follows, resize their 380 px patches to 224 px). The
+    # dense grid's spacing grows by the same factor. 1: no pooling.
+    input_pool: int = 1
 
     def __post_init__(self) -> None:
         _check_positive_int("patch_size", self.patch_size)
@@ -116,12 +121,16 @@ class GraspNetConfig:
             )
         if not isinstance(self.dropout, (int, float)) or not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout!r}")
+        _check_positive_int("input_pool", self.input_pool)
+        if self.patch_size % self.input_pool:
+            raise ValueError(f"patch_size {self.patch_size} is not a multiple of input_pool "
+                             f"{self.input_pool}")
         self._feature_sizes()  # raises on a patch size the pools cannot tile
 
     @property
     def stride(self) -> int:
         """Total downsampling of the net: the spacing of the dense grid, px."""
-        return _POOL ** len(self.conv_channels)
+        return self.input_pool * _POOL ** len(self.conv_channels)
 
     @property
     def feature_size(self) -> int:
@@ -129,12 +138,13 @@ class GraspNetConfig:
         return self._feature_sizes()[-1]
 
     def _feature_sizes(self) -> list[int]:
-        sizes = [self.patch_size]
+        sizes = [self.patch_size // self.input_pool]
         for stage, kernel in enumerate(self.conv_kernel_sizes, start=1):
             after_conv = sizes[-1] - kernel + 1
             if after_conv < _POOL or after_conv % _POOL:
                 raise ValueError(
-                    f"patch_size {self.patch_size} does not fit the net: conv{stage} "
+                    f"patch_size {self.patch_size} (input_pool {self.input_pool}) does not "
+                    f"fit the net: conv{stage} "
                     f"(kernel {kernel}) leaves a {after_conv} px map, but pool{stage} needs "
                     f"an even size >= {_POOL}; pick another patch_size or kernels"
                 )
@@ -155,13 +165,18 @@ class GraspNetConfig:
             raise ValueError(f"a GraspNetConfig needs a mapping, got {type(data).__name__}")
         names = {field.name for field in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
-        missing = sorted(names - set(data))
+        # Keys added after checkpoints were first written take their default when absent.
+        missing = sorted(names - set(data) - _ADDED_KEYS)
         if unknown or missing:
             raise ValueError(f"GraspNetConfig keys: unknown {unknown}, missing {missing}")
         values = {
             key: tuple(value) if isinstance(value, list) else value for key, value in data.items()
         }
         return cls(**values)
+
+
+#: GraspNetConfig keys that older checkpoints do not have (their default applies).
+_ADDED_KEYS = frozenset({"input_pool"})
 
 
 def _check_positive_int(name: str, value: object) -> None:
@@ -305,6 +320,8 @@ class GraspNet(nn.Module):
         cfg = self.config
         features: OrderedDict[str, nn.Module] = OrderedDict()
         in_channels = 3
+        if cfg.input_pool > 1:
+            features["pool0"] = nn.AvgPool2d(cfg.input_pool, cfg.input_pool)
         for stage, (width, kernel) in enumerate(
             zip(cfg.conv_channels, cfg.conv_kernel_sizes, strict=True), start=1
         ):

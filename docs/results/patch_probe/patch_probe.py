@@ -61,9 +61,9 @@ def collect(obj: str, grasps: int, trials: int, seed: int = 21) -> list[tuple]:
 
 
 def fit(rows: list[tuple], train: np.ndarray, test: np.ndarray, patch: int, steps: int,
-        seed: int) -> float:
+        seed: int, pool: int = 1) -> float:
     torch.manual_seed(seed)
-    net = GraspNet(GraspNetConfig(patch_size=patch))
+    net = GraspNet(GraspNetConfig(patch_size=patch, input_pool=pool))
     learner = Learner(net, LearnerConfig(seed=seed, update_precision="float32"))
     for k in train:
         image, u, v, theta, _, held = rows[k]
@@ -79,7 +79,9 @@ def fit(rows: list[tuple], train: np.ndarray, test: np.ndarray, patch: int, step
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--object", default="bar")
-    parser.add_argument("--patches", type=int, nargs="+", default=[64, 128])
+    parser.add_argument("--patches", nargs="+", default=["64", "128"],
+                        help="patch sizes, px; P/K pools a P px patch by K before conv1 "
+                             "(GraspNetConfig.input_pool), e.g. 128/2")
     parser.add_argument("--grasps", type=int, default=1200)
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--steps", type=int, default=300)
@@ -102,10 +104,14 @@ def main() -> None:
     print("|---|---|")
     rho = spearmanr(-lever[test], held[test]).statistic
     print(f"| minus the lever arm (the simulator's; not in the image patch) | {rho:+.2f} |")
-    for patch in args.patches:
+    for spec in args.patches:
+        patch, _, pool = spec.partition("/")
+        patch, pool = int(patch), int(pool or 1)
         t = time.perf_counter()
-        rhos = [fit(rows, train, test, patch, args.steps, seed) for seed in range(args.seeds)]
-        print(f"| CNN, {patch} px patch ({patch / 570 * 100:.1f} cm) | "
+        rhos = [fit(rows, train, test, patch, args.steps, seed, pool)
+                for seed in range(args.seeds)]
+        pooled = f", pooled {pool}x to {patch // pool} px" if pool > 1 else ""
+        print(f"| CNN, {patch} px patch ({patch / 570 * 100:.1f} cm{pooled}) | "
               + ", ".join(f"{r:+.2f}" for r in rhos)
               + f" (seeds; {time.perf_counter() - t:.0f} s) |")
 
