@@ -64,3 +64,11 @@ def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, caps
     assert (f"--prior: {prior}: a net of 64 px patches, but patch_size is 128"
             in capsys.readouterr().err)
     assert not (tmp_path / "run").exists()  # refused before anything started
+    # A pooled input: a size the pool must divide, and a prior of another pool refused.
+    assert BringupConfig(patch_size=128, input_pool=2).input_pool == 2
+    with pytest.raises(ValueError, match="not a multiple of input_pool"):
+        BringupConfig(patch_size=128, input_pool=3)
+    assert main(["--prior", str(prior), "--input-pool", "2", "--out",
+                 str(tmp_path / "run")]) == 1
+    assert "a net with input_pool 1, but --input-pool is 2" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

@@ -253,6 +253,10 @@ def test_pretrain_command_writes_a_prior_checkpoint(tmp_path):
     path = pretrain("bar", 10, 2, 0, tmp_path / "prior.safetensors", TINY, patch_size=32)
     checkpoint = load_checkpoint(path)
     assert checkpoint.learner_kind == "prior" and checkpoint.config.patch_size == 32
+    pooled = pretrain("bar", 10, 2, 0, tmp_path / "pooled.safetensors", TINY, patch_size=64,
+                      input_pool=2)
+    config = load_checkpoint(pooled).config
+    assert (config.patch_size, config.input_pool, config.stride) == (64, 2, 16)
 
 
 def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path, monkeypatch):
@@ -292,6 +296,10 @@ def test_the_patch_size_is_a_protocol_option(monkeypatch):
     assert seen[0].net.patch_size == 128 and seen[0].net.num_angles == TINY.net.num_angles
     with pytest.raises(SystemExit):
         protocol.main(["--profile", "quick", "--patch-size", "63"])
+    assert protocol.main(["--profile", "quick", "--patch-size", "128", "--input-pool", "2"]) == 0
+    assert (seen[-1].net.patch_size, seen[-1].net.input_pool, seen[-1].net.stride) == (128, 2, 16)
+    with pytest.raises(SystemExit):
+        protocol.main(["--profile", "quick", "--patch-size", "128", "--input-pool", "3"])
 
 
 def test_alpha_is_a_protocol_option_that_reaches_every_learner(tmp_path, monkeypatch):

@@ -31,13 +31,15 @@ log = logging.getLogger(__name__)
 
 
 def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
-             config: ExperimentConfig | None = None, patch_size: int = 0) -> Path:
+             config: ExperimentConfig | None = None, patch_size: int = 0,
+             input_pool: int = 0) -> Path:
     """Run the R^R initialisation for ``obj`` and write the prior checkpoint.
-    ``patch_size``: the CNN's grasp patch in px (0: ``config.net``'s, 64 px)."""
+    ``patch_size``: the CNN's grasp patch in px (0: ``config.net``'s, 64 px);
+    ``input_pool``: ``GraspNetConfig.input_pool`` (0: ``config.net``'s, 1)."""
     config = config or ExperimentConfig()
-    if patch_size:
-        config = dataclasses.replace(
-            config, net=dataclasses.replace(config.net, patch_size=patch_size))
+    changes = {k: v for k, v in (("patch_size", patch_size), ("input_pool", input_pool)) if v}
+    if changes:
+        config = dataclasses.replace(config, net=dataclasses.replace(config.net, **changes))
     torch.manual_seed(seed)
     configure_cpu(1)
     net = GraspNet(config.net)
@@ -62,17 +64,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--patch-size", type=int, default=0, metavar="PX",
                         help="side of the CNN's grasp patch (0: the default, 64 px)")
+    parser.add_argument("--input-pool", type=int, default=0, metavar="K",
+                        help="average the patch K x K before conv1 (0: the default, 1 = none)")
     parser.add_argument("--out", type=Path, default=Path("out/prior.safetensors"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     resolve_object(args.object)
-    if args.patch_size < 0:
-        parser.error(f"--patch-size: must be >= 0, got {args.patch_size}")
+    for name in ("patch_size", "input_pool"):
+        if getattr(args, name) < 0:
+            parser.error(f"--{name.replace('_', '-')}: must be >= 0, got {getattr(args, name)}")
     try:
         pretrain(args.object, args.episodes, args.updates, args.seed, args.out,
-                 patch_size=args.patch_size)
+                 patch_size=args.patch_size, input_pool=args.input_pool)
     except ValueError as error:  # a patch the net's layers cannot take
-        parser.error(f"--patch-size: {error}")
+        parser.error(f"--patch-size / --input-pool: {error}")
     return 0
 
 

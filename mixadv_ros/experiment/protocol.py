@@ -961,7 +961,10 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"({config.unclassified_iterations} shared, unclassified), "
         f"{config.updates_per_iteration} updates each; {config.tests} tests x "
         f"{config.test_episodes} episodes; Ng = {config.num_patches} ({config.candidates} "
-        f"candidates) of {config.net.patch_size} px patches; CNN updates in "
+        f"candidates) of {config.net.patch_size} px patches"
+        + (f" (averaged {config.net.input_pool} x {config.net.input_pool} before conv1)"
+           if config.net.input_pool > 1 else "")
+        + "; CNN updates in "
         f"{config.update_precision}; "
         f"{config.label_trials} ground-truth trials per configuration; Eq. 2 with alpha = "
         f"{config.alpha:g}"
@@ -1040,6 +1043,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--patch-size", type=int, default=None, metavar="PX",
                         help="side of the CNN's grasp patch (default: the profile's, 64 px; "
                              "the bar is about 160 px long on the 285 px image)")
+    parser.add_argument("--input-pool", type=int, default=None, metavar="K",
+                        help="average the patch K x K before conv1 (GraspNetConfig.input_pool;"
+                             " default 1, none): --patch-size 128 --input-pool 2 sees the "
+                             "128 px view at the 64 px net's cost")
     parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
                         help="learner mixed_random: the share of survived forces it keeps "
                              "at random, per object (e.g. bottle=0.354)")
@@ -1081,11 +1088,13 @@ def main(argv: list[str] | None = None) -> int:
         changes["train_at_test_scale"] = True
     if args.lifted_views:
         changes["lifted_views"] = True
-    if args.patch_size is not None:
+    net = {k: v for k, v in (("patch_size", args.patch_size), ("input_pool", args.input_pool))
+           if v is not None}
+    if net:
         try:
-            changes["net"] = dataclasses.replace(config.net, patch_size=args.patch_size)
+            changes["net"] = dataclasses.replace(config.net, **net)
         except ValueError as error:
-            parser.error(f"--patch-size: {error}")
+            parser.error(f"--patch-size / --input-pool: {error}")
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(

@@ -79,6 +79,9 @@ class BringupConfig:
     patch_size: int = field(default=0, metadata={
         "help": "px: side of the CNN's grasp patch; 0 = the prior's (a pretrained one: 64); "
                 "128 sees the bar's lever arm (docs/results/patch_probe/)"})
+    input_pool: int = field(default=0, metadata={
+        "help": "average the patch K x K before conv1; 0 = the prior's (a pretrained one: 1, "
+                "none); --patch-size 128 --input-pool 2 sees 128 px at the 64 px net's cost"})
     tests: int = field(default=2, metadata={"help": "the paper's tests per weights"})
     test_episodes: int = field(default=49, metadata={"help": "episodes per test"})
     probe_episodes: int = field(default=60, metadata={
@@ -107,10 +110,14 @@ class BringupConfig:
                              "must be positive")
         if self.unclassified_iterations < 0 or self.probe_episodes < 0:
             raise ValueError("unclassified_iterations and probe_episodes must be >= 0")
-        if self.patch_size:
-            from mixadv_ros.learning.grasp_net import GraspNetConfig
+        if self.patch_size < 0 or self.input_pool < 0:
+            raise ValueError("patch_size and input_pool must be >= 0 (0: the prior's)")
+        if self.patch_size or self.input_pool:
+            from mixadv_ros.learning.grasp_net import DEFAULT_PATCH_SIZE, GraspNetConfig
 
-            GraspNetConfig(patch_size=self.patch_size)  # refuses a size the net cannot take
+            # refuses a size the net cannot take
+            GraspNetConfig(patch_size=self.patch_size or DEFAULT_PATCH_SIZE,
+                           input_pool=self.input_pool or 1)
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         from mixadv_ros.learning.agents import PersonAgent
@@ -382,7 +389,7 @@ def run(config: BringupConfig) -> int:
         log.info("the R^R prior: %d random grasps, %d updates", config.prior_episodes,
                  config.prior_updates)
         pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior,
-                 patch_size=config.patch_size)
+                 patch_size=config.patch_size, input_pool=config.input_pool)
     training = {}
     for kind in config.learner_kinds:
         training[kind] = train_through_graph(config, kind, prior, domain_id)
@@ -431,6 +438,10 @@ def main(argv: list[str] | None = None) -> int:
             # refused before anything starts
             given = load_checkpoint(Path(config.prior).expanduser())
             check_patch_size(config.prior, given.config.patch_size, config.patch_size)
+            if config.input_pool and given.config.input_pool != config.input_pool:
+                raise CheckpointError(f"{config.prior}: a net with input_pool "
+                                      f"{given.config.input_pool}, but --input-pool is "
+                                      f"{config.input_pool}; give 0 to take the prior's")
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201
