@@ -40,7 +40,13 @@ import torch
 from torch import nn
 
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
-from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu, extract_patches, preprocess
+from mixadv_ros.learning.grasp_net import (
+    GraspNet,
+    GraspNetConfig,
+    configure_cpu,
+    extract_patches,
+    preprocess,
+)
 from mixadv_ros.learning.policy import (
     CandidateMode,
     ExplorationRule,
@@ -241,6 +247,34 @@ def run(threads: int, repeats: int) -> dict[str, object]:
     }
 
 
+def parse_patch(spec: str) -> GraspNetConfig:
+    """``"P"`` or ``"P/K"``: a net of P px patches, pooled K x K before conv1."""
+    size, _, pool = spec.partition("/")
+    try:
+        return GraspNetConfig(patch_size=int(size), input_pool=int(pool or 1))
+    except ValueError as error:
+        raise ValueError(f"patch {spec!r}: {error}") from None
+
+
+def patch_costs(specs: list[str], repeats: int) -> dict[str, dict[str, dict]]:
+    """For each patch spec (:func:`parse_patch`): the float32 update step at batch 64 and
+    the planner's decision (sampled_dense, Ng = 128), interleaved across the specs."""
+    image = state_image()
+    steps, planners = {}, {}
+    for spec in specs:
+        torch.manual_seed(0)
+        net = GraspNet(parse_patch(spec))
+        model = copy.deepcopy(net).train()
+        steps[spec] = _step_fn(model, model.parameters(), _training_data(image, net), "float32")
+        policy = GraspPolicy(net.eval(), GraspPolicyConfig(
+            num_patches=128, exploration=ExplorationRule.OFF,
+            candidates=CandidateMode.SAMPLED_DENSE))
+        rng = np.random.default_rng(0)
+        planners[spec] = (lambda policy=policy, rng=rng: policy.act(image, rng))
+    return {"update_step_batch64_ms": _interleaved(steps, max(5, repeats // 3)),
+            "planner_sampled_dense_ms": _interleaved(planners, repeats)}
+
+
 def subnormal(checkpoint: Path, repeats: int) -> dict[str, float]:
     """With the weights of ``checkpoint`` (trained ones hold subnormal values): how many
     are subnormal, and the whole-image dense pass and the planner's decision
@@ -319,8 +353,26 @@ def main(argv: list[str] | None = None) -> int:
                         help="time the CNN on these (trained) weights, subnormals flushed "
                              "and not")
     parser.add_argument("--states", type=int, default=30, help="states of --agreement")
+    parser.add_argument("--patches", nargs="+", default=None, metavar="P[/K]",
+                        help="only time the update step and the planner of these nets: P px "
+                             "patches, K x K pooled before conv1 (e.g. 64 128 128/2)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.patches is not None:
+        configure_cpu(args.threads)
+        try:
+            costs = patch_costs(args.patches, args.repeats)
+        except ValueError as error:
+            parser.error(str(error))
+        command = (f"python -m mixadv_ros.learning.benchmark --threads {args.threads} "
+                   f"--repeats {args.repeats} --patches {' '.join(args.patches)}")
+        for spec in args.patches:
+            u = costs["update_step_batch64_ms"][spec]
+            d = costs["planner_sampled_dense_ms"][spec]
+            log.info("patch %s: update step (batch 64, float32) median %.1f ms; planner "
+                     "(sampled_dense) median %.1f ms   [%s]", spec, u["median_ms"],
+                     d["median_ms"], command)
+        return 0
     if args.subnormal is not None:
         configure_cpu(args.threads)
         found = subnormal(args.subnormal, max(3, args.repeats // 3))
