@@ -22,7 +22,11 @@ same random grasps with each of six targets, so each difference is measured alon
   in [-1, 1]): failed and snatched both -1, held +1, i.e. targets 0 / 0 / 1 with the first
   force;
 - ``R^R only``: every grasp, target 1 lifted / 0 failed, no force at all (the prior's
-  target: how much of the robustness ranking the lift alone carries).
+  target: how much of the robustness ranking the lift alone carries);
+- ``two heads: hold`` and ``two heads: Eq. 4``: one net, one trunk, two sets of Na
+  outputs: P(lift) learnt from every grasp, P(hold | lift) from the lifted ones (the
+  first force); scored by the hold head, and by the Eq. 4 reward the two give,
+  P(lift) (0.5 + 0.5 P(hold | lift)).
 
 Data: ``--grasps`` random grasps (``probe.random_grasp``: centre uniform on the object's
 foreground pixels, angle uniform, a fresh random pose each; seed 31, none of the patch
@@ -109,6 +113,42 @@ SCHEMES = ("lifted, 8 forces", "lifted, 1 force", "Eq. 4, 1 force", "Eq. 4, 8 fo
            "Eq. 2 alpha 2, 1 force", "R^R only")
 
 
+class TwoHeads(Learner):
+    """A Learner of a net with 2 Na outputs: bins 0..Na-1 the lift, Na..2Na-1 the hold.
+    Its mirror augmentation maps the angle within each head."""
+
+    def _augment(self, patches: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        flip_u = self.rng.random(len(angles)) < 0.5
+        flip_v = self.rng.random(len(angles)) < 0.5
+        out = patches.copy()
+        out[flip_u] = out[flip_u][:, :, ::-1]
+        out[flip_v] = out[flip_v][:, ::-1, :]
+        head, k = angles // NUM_ANGLES, angles % NUM_ANGLES
+        k = np.where(flip_u ^ flip_v, (NUM_ANGLES - k) % NUM_ANGLES, k)
+        return out, head * NUM_ANGLES + k
+
+
+def fit_two_heads(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray,
+                  steps: int, seed: int) -> tuple[float, float]:
+    torch.manual_seed(seed)
+    net = GraspNet(GraspNetConfig(patch_size=PATCH, num_angles=2 * NUM_ANGLES))
+    learner = TwoHeads(net, LearnerConfig(seed=seed, update_precision="float32"))
+    lifted, first = data["lifted"], data["held"][:, 0]
+    for k in train:
+        angle = int(data["angles"][k])
+        learner.data.add(data["patches"][k], angle, float(lifted[k]))
+        if lifted[k]:
+            learner.data.add(data["patches"][k], NUM_ANGLES + angle, float(first[k]))
+    learner.update(steps)
+    scored = test[lifted[test]]
+    p = net.predict(data["patches"][scored])
+    rows, angle = np.arange(len(scored)), data["angles"][scored]
+    p_lift, p_hold = p[rows, angle], p[rows, NUM_ANGLES + angle]
+    share = data["held"][scored].mean(axis=1)
+    return (float(spearmanr(p_hold, share).statistic),
+            float(spearmanr(p_lift * (0.5 + 0.5 * p_hold), share).statistic))
+
+
 def fit(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray, scheme: str,
         steps: int, seed: int) -> float:
     torch.manual_seed(seed)
@@ -133,7 +173,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--save", default=None, help="npz file for the collected data")
     parser.add_argument("--load", default=None, help="npz file of an earlier collection")
-    parser.add_argument("--schemes", nargs="+", default=list(SCHEMES), choices=SCHEMES)
+    parser.add_argument("--schemes", nargs="+", default=list(SCHEMES),
+                        choices=(*SCHEMES, "two heads"))
     args = parser.parse_args()
     configure_cpu(1)
     start = time.perf_counter()
@@ -157,6 +198,13 @@ def main() -> None:
     print("|---|---|---|")
     for scheme in args.schemes:
         t = time.perf_counter()
+        if scheme == "two heads":
+            pairs = [fit_two_heads(data, train, test, args.steps, s) for s in range(args.seeds)]
+            for name, column in (("two heads: hold", 0), ("two heads: Eq. 4", 1)):
+                print(f"| {name} | {len(train)} grasps (+ their lifted ones) | "
+                      + ", ".join(f"{p[column]:+.2f}" for p in pairs)
+                      + f" (net seeds; {time.perf_counter() - t:.0f} s) |", flush=True)
+            continue
         index, _ = targets(data, scheme)
         rhos = [fit(data, train, test, scheme, args.steps, s) for s in range(args.seeds)]
         print(f"| {scheme} | {np.isin(index, train).sum()} grasps | "
