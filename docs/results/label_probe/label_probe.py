@@ -9,7 +9,7 @@ bottle grasps at +0.81 / +0.63, while the nets that Algorithm 1 trains rank them
 each lifted grasp meets one force, not eight (its label is one Bernoulli draw of the
 robustness), and the lifted grasps share one output with the failed ones (Eq. 4: failed
 -1, snatched 0, held +1, i.e. targets 0 / 0.5 / 1). This probe fits the same CNN on the
-same random grasps with each of six targets, so each difference is measured alone:
+same random grasps with each of seven targets, so each difference is measured alone:
 
 - ``lifted, 8 forces``: lifted grasps only, target the share of the 8 forces held (the
   patch probe's fit);
