@@ -6,6 +6,7 @@ import re
 import sqlite3
 import subprocess
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -113,6 +114,22 @@ def test_recorded_bag_has_every_topic_and_trains_offline_to_the_live_weights(tmp
             # recorder. What the QoS promises is the newest: iteration 2.
             assert spin_until(executor, lambda: not _short(bag, sent) and _last_iteration(
                 bag) == 2, 30.0), (_short(bag, sent), _last_iteration(bag))
+            # Best effort may drop a whole burst of 240 kB frames (a loaded machine did);
+            # what must hold is that the recorder records the camera at all: a frame
+            # every 0.25 s until one is committed.
+            image_topic = cell_topic("/cell0", contract.CAMERA_IMAGE)
+            frame = contract.image_to_msg(episodes[-1].state, stamp_from_key(episodes[-1].key))
+            last_sent = [0.0]
+
+            def a_frame_recorded() -> bool:
+                if _committed(bag).get(image_topic, 0) >= 1:
+                    return True
+                if time.monotonic() - last_sent[0] > 0.25:
+                    extra[contract.CAMERA_IMAGE].publish(frame)
+                    last_sent[0] = time.monotonic()
+                return False
+
+            assert spin_until(executor, a_frame_recorded, 20.0), "no camera frame recorded"
         stop(recorder)
         assert recorder.returncode == 0
     finally:
