@@ -70,5 +70,6 @@ def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, caps
         BringupConfig(patch_size=128, input_pool=3)
     assert main(["--prior", str(prior), "--input-pool", "2", "--out",
                  str(tmp_path / "run")]) == 1
-    assert "a net with input_pool 1, but --input-pool is 2" in capsys.readouterr().err
+    assert (f"--prior: {prior}: a net of input_pool 1, but input_pool is 2"
+            in capsys.readouterr().err)
     assert not (tmp_path / "run").exists()

@@ -76,6 +76,12 @@ def test_a_pooled_input_sees_a_wider_patch_at_the_small_net_s_cost() -> None:
     old = {k: v for k, v in GraspNetConfig().to_dict().items() if k != "input_pool"}
     assert GraspNetConfig.from_dict(old) == GraspNetConfig()
     assert GraspNetConfig.from_dict(wide.to_dict()) == wide
+    # resized: 0 keeps a field; a view the net cannot take is refused.
+    assert GraspNetConfig().resized() == GraspNetConfig()
+    assert GraspNetConfig().resized(128, 2) == wide
+    assert wide.resized(input_pool=1).stride == 8
+    with pytest.raises(ValueError, match="not a multiple of input_pool"):
+        GraspNetConfig().resized(input_pool=3)
 
 
 def test_dense_equals_patch_mode_with_a_pooled_input() -> None:

@@ -37,9 +37,7 @@ def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
     ``patch_size``: the CNN's grasp patch in px (0: ``config.net``'s, 64 px);
     ``input_pool``: ``GraspNetConfig.input_pool`` (0: ``config.net``'s, 1)."""
     config = config or ExperimentConfig()
-    changes = {k: v for k, v in (("patch_size", patch_size), ("input_pool", input_pool)) if v}
-    if changes:
-        config = dataclasses.replace(config, net=dataclasses.replace(config.net, **changes))
+    config = dataclasses.replace(config, net=config.net.resized(patch_size, input_pool))
     torch.manual_seed(seed)
     configure_cpu(1)
     net = GraspNet(config.net)

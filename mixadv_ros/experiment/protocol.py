@@ -1088,11 +1088,9 @@ def main(argv: list[str] | None = None) -> int:
         changes["train_at_test_scale"] = True
     if args.lifted_views:
         changes["lifted_views"] = True
-    net = {k: v for k, v in (("patch_size", args.patch_size), ("input_pool", args.input_pool))
-           if v is not None}
-    if net:
+    if args.patch_size is not None or args.input_pool is not None:
         try:
-            changes["net"] = dataclasses.replace(config.net, **net)
+            changes["net"] = config.net.resized(args.patch_size or 0, args.input_pool or 0)
         except ValueError as error:
             parser.error(f"--patch-size / --input-pool: {error}")
     if args.random_keep_shares:

@@ -500,7 +500,6 @@ class Learner:
         the force distribution are mirror-symmetric."""
         if not self.config.augment:
             return patches, angles
-        na = self.net.num_angles
         flip_u = self.rng.random(len(angles)) < 0.5
         flip_v = self.rng.random(len(angles)) < 0.5
         out = patches.copy()
@@ -509,8 +508,12 @@ class Learner:
         # The patch centre sits at index P//2: mirroring an even-sized patch moves it by
         # one pixel, which the grasp's own pixel rounding already allows.
         mirrored = flip_u ^ flip_v
-        angles = np.where(mirrored, (na - angles) % na, angles)
-        return out, angles
+        return out, np.where(mirrored, self._mirrored_angles(angles), angles)
+
+    def _mirrored_angles(self, angles: np.ndarray) -> np.ndarray:
+        """The output bins of the mirror images of grasps in bins ``angles``."""
+        na = self.net.num_angles
+        return (na - angles) % na
 
 
 def _to_input(patches: np.ndarray) -> torch.Tensor:

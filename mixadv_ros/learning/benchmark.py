@@ -251,7 +251,7 @@ def parse_patch(spec: str) -> GraspNetConfig:
     """``"P"`` or ``"P/K"``: a net of P px patches, pooled K x K before conv1."""
     size, _, pool = spec.partition("/")
     try:
-        return GraspNetConfig(patch_size=int(size), input_pool=int(pool or 1))
+        return GraspNetConfig().resized(int(size), int(pool or 1))
     except ValueError as error:
         raise ValueError(f"patch {spec!r}: {error}") from None
 

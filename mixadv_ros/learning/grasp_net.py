@@ -151,6 +151,13 @@ class GraspNetConfig:
             sizes.append(after_conv // _POOL)
         return sizes
 
+    def resized(self, patch_size: int = 0, input_pool: int = 0) -> GraspNetConfig:
+        """This config with the patch side and the input pool given (0 keeps this one's);
+        raises ValueError on a view the net cannot take."""
+        changes = {k: v for k, v in (("patch_size", patch_size), ("input_pool", input_pool))
+                   if v}
+        return dataclasses.replace(self, **changes) if changes else self
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form (tuples become lists)."""
         data = dataclasses.asdict(self)

@@ -90,18 +90,21 @@ class RunConfig:
         return self.learner.seed
 
 
-def check_patch_size(source: str, found: int, patch_size: int) -> None:
-    """Refuse a net of ``found`` px patches where ``patch_size`` px were asked for (0:
-    any size).
+def check_net_view(source: str, found: GraspNetConfig, patch_size: int,
+                   input_pool: int = 0) -> None:
+    """Refuse a net whose patch side or input pool is not the one asked for (0: any).
 
     Raises
     ------
     CheckpointError
-        Naming ``source`` (the checkpoint) and both sizes.
+        Naming ``source`` (the checkpoint), the setting and both values.
     """
-    if patch_size and found != patch_size:
-        raise CheckpointError(f"{source}: a net of {found} px patches, but patch_size is "
-                              f"{patch_size}; set patch_size 0 to take the checkpoint's")
+    for name, asked in (("patch_size", patch_size), ("input_pool", input_pool)):
+        have = getattr(found, name)
+        if asked and have != asked:
+            what = f"{have} px patches" if name == "patch_size" else f"input_pool {have}"
+            raise CheckpointError(f"{source}: a net of {what}, but {name} is {asked}; set "
+                                  f"{name} 0 to take the checkpoint's")
 
 
 def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNet:
@@ -124,7 +127,7 @@ def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNe
                          f"{patch_size!r}")
     if initial_weights:
         checkpoint = load_checkpoint(Path(initial_weights).expanduser())
-        check_patch_size(initial_weights, checkpoint.config.patch_size, patch_size)
+        check_net_view(initial_weights, checkpoint.config, patch_size)
         return checkpoint.build_net()
     torch.manual_seed(seed)
     return GraspNet(GraspNetConfig(patch_size=patch_size) if patch_size else None)
@@ -363,8 +366,8 @@ class LearningRun:
         self.resumed = bool(learner is None and store and resume and store.exists())
         if self.resumed:
             self.learner, self.pending, self._first_pending = store.load(config, self.log)
-            check_patch_size(f"{store.checkpoint} (the run to resume)",
-                             self.learner.net.patch_size, config.patch_size)
+            check_net_view(f"{store.checkpoint} (the run to resume)",
+                           self.learner.net.config, config.patch_size)
         else:
             if learner is None:
                 learner = Learner(initial_net(config.initial_weights, config.seed,

@@ -112,12 +112,9 @@ class BringupConfig:
             raise ValueError("unclassified_iterations and probe_episodes must be >= 0")
         if self.patch_size < 0 or self.input_pool < 0:
             raise ValueError("patch_size and input_pool must be >= 0 (0: the prior's)")
-        if self.patch_size or self.input_pool:
-            from mixadv_ros.learning.grasp_net import DEFAULT_PATCH_SIZE, GraspNetConfig
+        from mixadv_ros.learning.grasp_net import GraspNetConfig
 
-            # refuses a size the net cannot take
-            GraspNetConfig(patch_size=self.patch_size or DEFAULT_PATCH_SIZE,
-                           input_pool=self.input_pool or 1)
+        GraspNetConfig().resized(self.patch_size, self.input_pool)  # refuses what it cannot take
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         from mixadv_ros.learning.agents import PersonAgent
@@ -429,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint
-    from mixadv_ros.learning.run import check_patch_size
+    from mixadv_ros.learning.run import check_net_view
 
     try:
         config = BringupConfig(**{f.name: getattr(args, f.name)
@@ -437,11 +434,7 @@ def main(argv: list[str] | None = None) -> int:
         if config.prior:
             # refused before anything starts
             given = load_checkpoint(Path(config.prior).expanduser())
-            check_patch_size(config.prior, given.config.patch_size, config.patch_size)
-            if config.input_pool and given.config.input_pool != config.input_pool:
-                raise CheckpointError(f"{config.prior}: a net with input_pool "
-                                      f"{given.config.input_pool}, but --input-pool is "
-                                      f"{config.input_pool}; give 0 to take the prior's")
+            check_net_view(config.prior, given.config, config.patch_size, config.input_pool)
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201

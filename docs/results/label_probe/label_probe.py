@@ -117,15 +117,9 @@ class TwoHeads(Learner):
     """A Learner of a net with 2 Na outputs: bins 0..Na-1 the lift, Na..2Na-1 the hold.
     Its mirror augmentation maps the angle within each head."""
 
-    def _augment(self, patches: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        flip_u = self.rng.random(len(angles)) < 0.5
-        flip_v = self.rng.random(len(angles)) < 0.5
-        out = patches.copy()
-        out[flip_u] = out[flip_u][:, :, ::-1]
-        out[flip_v] = out[flip_v][:, ::-1, :]
+    def _mirrored_angles(self, angles: np.ndarray) -> np.ndarray:
         head, k = angles // NUM_ANGLES, angles % NUM_ANGLES
-        k = np.where(flip_u ^ flip_v, (NUM_ANGLES - k) % NUM_ANGLES, k)
-        return out, head * NUM_ANGLES + k
+        return head * NUM_ANGLES + (NUM_ANGLES - k) % NUM_ANGLES
 
 
 def fit_two_heads(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray,

@@ -35,6 +35,7 @@ from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.episodes import in_hand_robustness
 from mixadv_ros.experiment.probe import random_grasp
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
+from mixadv_ros.learning.benchmark import parse_patch
 from mixadv_ros.learning.grasp_net import (
     GraspNet,
     GraspNetConfig,
@@ -60,14 +61,14 @@ def collect(obj: str, grasps: int, trials: int, seed: int = 21) -> list[tuple]:
     return rows
 
 
-def fit(rows: list[tuple], train: np.ndarray, test: np.ndarray, patch: int, steps: int,
-        seed: int, pool: int = 1) -> float:
+def fit(rows: list[tuple], train: np.ndarray, test: np.ndarray, config: GraspNetConfig,
+        steps: int, seed: int) -> float:
     torch.manual_seed(seed)
-    net = GraspNet(GraspNetConfig(patch_size=patch, input_pool=pool))
+    net = GraspNet(config)
     learner = Learner(net, LearnerConfig(seed=seed, update_precision="float32"))
     for k in train:
         image, u, v, theta, _, held = rows[k]
-        p = extract_patches(image, np.array([[u, v]]), patch)[0]
+        p = extract_patches(image, np.array([[u, v]]), net.patch_size)[0]
         learner.data.add(p, nearest_angle_index(theta, net.num_angles), held)
     learner.update(steps)
     predicted = [float(predict_rewards(net, rows[k][0], np.array([rows[k][1]]),
@@ -105,10 +106,10 @@ def main() -> None:
     rho = spearmanr(-lever[test], held[test]).statistic
     print(f"| minus the lever arm (the simulator's; not in the image patch) | {rho:+.2f} |")
     for spec in args.patches:
-        patch, _, pool = spec.partition("/")
-        patch, pool = int(patch), int(pool or 1)
+        config = parse_patch(spec)
+        patch, pool = config.patch_size, config.input_pool
         t = time.perf_counter()
-        rhos = [fit(rows, train, test, patch, args.steps, seed, pool)
+        rhos = [fit(rows, train, test, config, args.steps, seed)
                 for seed in range(args.seeds)]
         pooled = f", pooled {pool}x to {patch // pool} px" if pool > 1 else ""
         print(f"| CNN, {patch} px patch ({patch / 570 * 100:.1f} cm{pooled}) | "
