@@ -28,6 +28,7 @@
     vote_tolerance: -1.0          # collaborative if R(s++) >= R(s+) - this; < 0: none
     vote_rescale: 1.0             # magnification of s+, s++ undone before the vote; 1: none
     vote_weights: current         # the vote's R: current (trained net) | prior (initial_weights)
+    vote_head: reward             # the vote's output: reward (R) | hold (factored net's P(hold|lift))
     vote_view: lifted             # the vote's view: lifted (s+, s++) | table (s, registered)
     lifted_magnification: 0.0     # lifted / table size of the object (sim: 1.222); table view
     lifted_views: false           # also learn each recorded force's outcome on s+ at a^{R+}

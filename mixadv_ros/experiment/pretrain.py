@@ -23,7 +23,7 @@ from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.protocol import ExperimentConfig, pretrain_prior
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import save_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu
+from mixadv_ros.learning.grasp_net import REWARD_MODELS, GraspNet, configure_cpu
 from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
 from mixadv_ros.seeding import EpisodeStreams
 
@@ -32,12 +32,17 @@ log = logging.getLogger(__name__)
 
 def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
              config: ExperimentConfig | None = None, patch_size: int = 0,
-             input_pool: int = 0) -> Path:
+             input_pool: int = 0, reward_model: str = "") -> Path:
     """Run the R^R initialisation for ``obj`` and write the prior checkpoint.
     ``patch_size``: the CNN's grasp patch in px (0: ``config.net``'s, 64 px);
-    ``input_pool``: ``GraspNetConfig.input_pool`` (0: ``config.net``'s, 1)."""
+    ``input_pool``: ``GraspNetConfig.input_pool`` (0: ``config.net``'s, 1);
+    ``reward_model``: ``GraspNetConfig.reward_model`` ("": ``config.net``'s, direct; a
+    factored prior learns P(lift) only)."""
     config = config or ExperimentConfig()
-    config = dataclasses.replace(config, net=config.net.resized(patch_size, input_pool))
+    net = config.net.resized(patch_size, input_pool)
+    if reward_model:
+        net = dataclasses.replace(net, reward_model=reward_model, factored_alpha=1.0)
+    config = dataclasses.replace(config, net=net)
     torch.manual_seed(seed)
     configure_cpu(1)
     net = GraspNet(config.net)
@@ -64,6 +69,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="side of the CNN's grasp patch (0: the default, 64 px)")
     parser.add_argument("--input-pool", type=int, default=0, metavar="K",
                         help="average the patch K x K before conv1 (0: the default, 1 = none)")
+    parser.add_argument("--reward-model", choices=REWARD_MODELS, default="",
+                        help="how the CNN predicts R (default direct; factored: P(lift) x "
+                             "P(hold | lift), the prior learning P(lift))")
     parser.add_argument("--out", type=Path, default=Path("out/prior.safetensors"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
@@ -73,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--{name.replace('_', '-')}: must be >= 0, got {getattr(args, name)}")
     try:
         pretrain(args.object, args.episodes, args.updates, args.seed, args.out,
-                 patch_size=args.patch_size, input_pool=args.input_pool)
+                 patch_size=args.patch_size, input_pool=args.input_pool,
+                 reward_model=args.reward_model)
     except ValueError as error:  # a patch the net's layers cannot take
         parser.error(f"--patch-size / --input-pool: {error}")
     return 0

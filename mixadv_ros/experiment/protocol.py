@@ -60,7 +60,7 @@ from mixadv_ros.learning.algorithm import (
     fastest_update_precision,
 )
 from mixadv_ros.learning.checkpoints import save_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, configure_cpu
+from mixadv_ros.learning.grasp_net import REWARD_MODELS, GraspNet, GraspNetConfig, configure_cpu
 from mixadv_ros.learning.policy import ExplorationRule, GraspPolicy, GraspPolicyConfig
 from mixadv_ros.learning.rewards import ALPHA_MAX
 from mixadv_ros.learning.run import LearningRun
@@ -178,6 +178,10 @@ class ExperimentConfig:
     # grasp). The setting is named ``..._alpha<a>`` unless it is 1. The prior is the same
     # either way (it meets no force).
     alpha: float = 1.0
+    # The CNN. With ``reward_model`` "factored" (GraspNetConfig) the net combines its
+    # P(lift) and P(hold | lift) at this config's alpha, and every learner's vote compares
+    # P(hold | lift) (LearnerConfig.vote_head "hold"); the setting is named
+    # ``..._factored``, and the prior, a net of two output sets, learns P(lift) only.
     net: GraspNetConfig = field(default_factory=lambda: GraspNetConfig(patch_size=64))
 
     def __post_init__(self) -> None:
@@ -213,6 +217,9 @@ class ExperimentConfig:
                 or not 0.0 <= self.alpha <= ALPHA_MAX:
             raise ValueError(f"ExperimentConfig.alpha must be a number in [0, {ALPHA_MAX:g}] "
                              f"(Eq. 2 keeps r in [-1, 1]), got {self.alpha!r}")
+        if self.net.factored and self.net.factored_alpha != self.alpha:
+            object.__setattr__(self, "net", dataclasses.replace(
+                self.net, factored_alpha=float(self.alpha)))
         if not (isinstance(self.label_trials, int) and self.label_trials >= 0):
             raise ValueError(f"ExperimentConfig.label_trials must be an integer >= 0, got "
                              f"{self.label_trials!r}")
@@ -640,6 +647,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
     streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
     net = GraspNet(config.net)
     learner = Learner(net, LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha,
+                                         vote_head="hold" if net.factored else "reward",
                                          unclassified_iterations=config.unclassified_iterations,
                                          updates_per_iteration=config.updates_per_iteration,
                                          update_precision=config.update_precision))
@@ -809,6 +817,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
         name += "_lifted"
     if config.alpha != 1.0:
         name += f"_alpha{config.alpha:g}"
+    if config.net.factored:
+        name += "_factored"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
                     shared_agent=shared, help_cap=config.help_cap,
                     help_mode=config.help_mode, lifted_views=config.lifted_views),)
@@ -968,6 +978,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         f"{config.update_precision}; "
         f"{config.label_trials} ground-truth trials per configuration; Eq. 2 with alpha = "
         f"{config.alpha:g}"
+        + ("; R factored (GraspNetConfig.reward_model): P(lift) (1 - alpha/2 + alpha/2 "
+           "P(hold | lift)), the vote on P(hold | lift)" if config.net.factored else "")
         + ("; every learner also learns each recorded force's outcome on the lifted view "
            "s+ (lifted_views)" if setting.lifted_views else ""),
         "test force scale per object: " + ", ".join(
@@ -1065,6 +1077,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="alpha of Eq. 2 for every learner, in [0, 2] (default 1, the "
                              "paper's Eq. 4: a snatch scores 0; 2 scores it as a failed "
                              "grasp); setting name ..._alpha<A>")
+    parser.add_argument("--reward-model", choices=REWARD_MODELS, default=None,
+                        help="how the CNN predicts R (GraspNetConfig.reward_model): direct "
+                             "(the paper's one output) or factored (P(lift) x P(hold | "
+                             "lift), the vote on P(hold | lift)); setting name ..._factored")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
@@ -1093,6 +1109,9 @@ def main(argv: list[str] | None = None) -> int:
             changes["net"] = config.net.resized(args.patch_size or 0, args.input_pool or 0)
         except ValueError as error:
             parser.error(f"--patch-size / --input-pool: {error}")
+    if args.reward_model is not None:
+        changes["net"] = dataclasses.replace(changes.get("net", config.net),
+                                             reward_model=args.reward_model)
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(

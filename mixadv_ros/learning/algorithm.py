@@ -43,6 +43,8 @@ LEARNER_KINDS = ("mixed", "baseline")
 FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle", "random_keep")
 #: Whose predicted reward the vote compares (LearnerConfig.vote_weights).
 VOTE_WEIGHTS = ("current", "prior")
+#: Which of the net's outputs the vote compares (LearnerConfig.vote_head).
+VOTE_HEADS = ("reward", "hold")
 #: The stream of the "random_keep" rule's draws: (seed, this, episode) seeds each one, so
 #: a draw depends on the episode alone, not on what the vote consumed before it.
 RANDOM_KEEP_STREAM = 1_726
@@ -144,6 +146,12 @@ class LearnerConfig:
     # from attacks on the bottle (0.85 / 0.89) where the trained net's does not (0.47 /
     # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape.
     vote_weights: str = "current"
+    # Which output of the net the vote compares: "reward", R itself (Algorithm 1 as
+    # printed), or "hold", a factored net's P(hold | lift) (GraspNetConfig.reward_model
+    # "factored"): the part of R that a force on a lifted object can change; the lift is
+    # done by then. Measured on random grasps (docs/results/label_probe/): the hold output
+    # ranks held-out T-shape grasps' in-hand robustness at +0.68, the factored R at +0.43.
+    vote_head: str = "reward"
     # Where the vote asks the CNN (force_classifier.VOTE_VIEWS): "lifted", on s+ and s++
     # at the held configuration (Algorithm 1 as printed), or "table", on the table image
     # s at the grasps that hold the object as s+ and s++ show it held (the object
@@ -189,6 +197,8 @@ class LearnerConfig:
         if self.vote_view == "table" and (m is None or self.vote_rescale is not None):
             raise ValueError("vote_view 'table' needs lifted_magnification, and no "
                              "vote_rescale (it brings s+ and s++ to the table's scale itself)")
+        if self.vote_head not in VOTE_HEADS:
+            raise ValueError(f"unknown vote_head {self.vote_head!r}: expected {VOTE_HEADS}")
         if self.vote_weights not in VOTE_WEIGHTS:
             raise ValueError(f"unknown vote_weights {self.vote_weights!r}: expected "
                              f"{VOTE_WEIGHTS}")
@@ -284,6 +294,9 @@ class LearnerStats:
     forces: int = 0
     labelled_adversarial: int = 0
     recorded_lifted: int = 0  # of ``recorded``: lifted views (LearnerConfig.lifted_views)
+    # Lifts of a factored net's P(lift) from episodes whose force was ignored as
+    # collaborative (the force tells nothing of the lift; not counted in ``recorded``).
+    recorded_lift_only: int = 0
     losses: list[float] = field(default_factory=list)
 
 
@@ -298,7 +311,14 @@ class Learner:
         See ``LearnerConfig``.
     predictor:
         Predicted reward R_s(a) used by the vote; default: the net's own
-        (``reward_predictor(net)``).
+        (``reward_predictor(net, config.vote_head)``).
+
+    With a factored net (``GraspNetConfig.reward_model`` "factored") the learner records
+    the two parts of Eq. 2 apart: every grasp's R^R as P(lift)'s target (1 lifted, 0
+    failed), and each recorded force's outcome as P(hold | lift)'s (1 held, 0 snatched).
+    A force labelled collaborative is ignored as in Algorithm 1, but the lift it followed
+    is still recorded: the second agent's intent says nothing about whether the robot
+    lifted the object.
     """
 
     def __init__(self, net: GraspNet, config: LearnerConfig | None = None,
@@ -314,9 +334,32 @@ class Learner:
                                           weight_decay=self.config.weight_decay)
         # The vote's R; its classifier is built from ``config`` at each vote, so a config
         # replaced after construction (the protocol's learner variants) takes effect.
-        self._predictor = predictor or reward_predictor(net)
+        self._predictor = predictor
+        self._check_net()
         self._always = AlwaysAdversarial()
         self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
+
+    def _check_net(self) -> None:
+        cfg, net = self.config, self.net.config
+        if cfg.vote_head == "hold" and not net.factored:
+            raise ValueError("vote_head 'hold' needs a factored net (GraspNetConfig."
+                             "reward_model 'factored'); this net predicts R directly")
+        if net.factored and cfg.alpha != net.factored_alpha:
+            raise ValueError(f"the factored net combines its outputs with alpha "
+                             f"{net.factored_alpha:g} but the learner's alpha is "
+                             f"{cfg.alpha:g}; give both the same Eq. 2 alpha")
+
+    def _vote_predictor(self) -> RewardPredictor:
+        """The R the vote compares: the frozen prior's (vote_weights "prior"), the one
+        given to the constructor, or the trained net's, at ``config.vote_head``."""
+        if self.config.vote_weights == "prior":
+            if self._vote_net is None:
+                raise ValueError("vote_weights 'prior' needs the prior's net: call "
+                                 "Learner.vote_with(prior) before classifying")
+            return reward_predictor(self._vote_net, self.config.vote_head)
+        if self._predictor is not None:
+            return self._predictor
+        return reward_predictor(self.net, self.config.vote_head)
 
     def _vote_classifier(self, predict: RewardPredictor) -> VotingForceClassifier:
         return VotingForceClassifier(predict, self.config.vote_samples,
@@ -373,13 +416,8 @@ class Learner:
         """The evidence on the force of ``t``: the vote (Algorithm 1, lines 9-17) while
         classifying, else the baseline's "adversarial"."""
         classifier = self._always
-        if self.classifying and self.config.vote_weights == "prior":
-            if self._vote_net is None:
-                raise ValueError("vote_weights 'prior' needs the prior's net: call "
-                                 "Learner.vote_with(prior) before classifying")
-            classifier = self._vote_classifier(reward_predictor(self._vote_net))
-        elif self.classifying:
-            classifier = self._vote_classifier(self._predictor)
+        if self.classifying:
+            classifier = self._vote_classifier(self._vote_predictor())
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
             raise ValueError(f"episode {t.episode}: classifying a force needs the images "
@@ -435,21 +473,42 @@ class Learner:
         label, rule = self.label(t, classification)
         if label is ForceLabel.COLLABORATIVE:
             self.stats.ignored_collaborative += 1
+            if self.net.factored:
+                self._add(t.image, t.grasp, 0, 1.0)  # the lift, not the force
+                self.stats.recorded_lift_only += 1
             return Decision(label, classification, None, False, rule)
         self.stats.labelled_adversarial += 1
         reward = robot_reward(True, bool(t.snatched), self.config.alpha)
-        self.record(t.image, t.grasp, reward)
+        self.record(t.image, t.grasp, reward, force_met=True)
         if self.config.lifted_views:
-            self.record(t.image_lifted, t.held_before, reward)
+            self.record(t.image_lifted, t.held_before, reward, force_met=True,
+                        lifted_view=True)
             self.stats.recorded_lifted += 1
         return Decision(label, classification, reward, True, rule)
 
-    def record(self, image: np.ndarray, grasp: GraspPose, reward: Reward) -> None:
-        """Record (s, a^R, r) (line 21), or (s+, a^{R+}, r) with ``lifted_views``."""
+    def record(self, image: np.ndarray, grasp: GraspPose, reward: Reward,
+               force_met: bool = False, lifted_view: bool = False) -> None:
+        """Record (s, a^R, r) (line 21), or (s+, a^{R+}, r) with ``lifted_views``.
+
+        ``force_met``: r includes a second agent's force (R^A). A factored net learns
+        r's parts apart: R^R as P(lift)'s target, and R^A, where a force met the grasp,
+        as P(hold | lift)'s; a lifted view (``lifted_view``) only the latter.
+        """
+        if not self.net.factored:
+            self._add(image, grasp, 0, reward_to_target(reward.total))
+        else:
+            if not lifted_view:
+                self._add(image, grasp, 0, float(reward.grasp_term > 0))
+            if force_met:
+                self._add(image, grasp, 1, 1.0 - reward.adversary_term)
+        self.stats.recorded += 1
+
+    def _add(self, image: np.ndarray, grasp: GraspPose, head: int, target: float) -> None:
+        """One example of output set ``head`` (0: R or P(lift); 1: P(hold | lift)): the
+        replay data's angle bin is head * Na + the grasp's bin."""
         patch = extract_patches(image, np.array([[grasp.u, grasp.v]]), self.net.patch_size)[0]
         angle = nearest_angle_index(grasp.theta, self.net.num_angles)
-        self.data.add(patch, angle, reward_to_target(reward.total))
-        self.stats.recorded += 1
+        self.data.add(patch, head * self.net.num_angles + angle, target)
 
     def update(self, steps: int | None = None, *, precision: str | None = None) -> float:
         """Train W on the recorded data (line 22); returns the mean loss. Ends an iteration.
@@ -511,9 +570,11 @@ class Learner:
         return out, np.where(mirrored, self._mirrored_angles(angles), angles)
 
     def _mirrored_angles(self, angles: np.ndarray) -> np.ndarray:
-        """The output bins of the mirror images of grasps in bins ``angles``."""
+        """The output bins of the mirror images of grasps in bins ``angles`` (each set of
+        Na outputs of a factored net mirrored within itself)."""
         na = self.net.num_angles
-        return (na - angles) % na
+        head, k = np.divmod(angles, na)
+        return head * na + (na - k) % na
 
 
 def _to_input(patches: np.ndarray) -> torch.Tensor:

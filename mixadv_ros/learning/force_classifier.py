@@ -391,13 +391,18 @@ def classify_force(
     return result
 
 
-def reward_predictor(model: GraspNet | GraspPolicy) -> RewardPredictor:
+def reward_predictor(model: GraspNet | GraspPolicy, output: str = "reward"
+                     ) -> RewardPredictor:
     """The CNN's predicted reward as a :class:`RewardPredictor` (see
-    :func:`mixadv_ros.learning.policy.predict_rewards`)."""
+    :func:`mixadv_ros.learning.policy.predict_rewards`); ``output`` "hold" asks a
+    factored net's P(hold | lift) instead of R."""
     if isinstance(model, GraspPolicy):
-        return model.predict_rewards
+        if output == "reward":
+            return model.predict_rewards
+        model = model.net
     if isinstance(model, GraspNet):
-        return functools.partial(predict_rewards, model)
+        model.check_output(output)  # refused here, not at the first vote
+        return functools.partial(predict_rewards, model, output=output)
     raise TypeError(f"model must be a GraspNet or GraspPolicy, got {type(model).__name__}")
 
 

@@ -102,6 +102,20 @@ class GraspNetConfig:
     # and Gupta, whose CNN the paper follows, resize their 380 px patches to 224 px). The
     # dense grid's spacing grows by the same factor. 1: no pooling.
     input_pool: int = 1
+    # How the net predicts the reward R (REWARD_MODELS). "direct": one output per angle,
+    # trained on Eq. 2's target (-1 / 0 / +1 as 0 / 0.5 / 1 at alpha 1; the paper's).
+    # "factored": two per angle on one trunk, P(lift) learnt from every grasp and
+    # P(hold | lift) from the lifted grasps whose force was recorded; R's response is the
+    # expected Eq. 2 target of the two, P(lift) (1 - a/2 + a/2 P(hold | lift)) with
+    # a = factored_alpha (at a = 1: P(lift) (0.5 + 0.5 P(hold | lift))), so the policy
+    # ranks grasps as a direct net of the same data would, and the vote can ask the part
+    # of R that a force can change (LearnerConfig.vote_head "hold"). Measured on random
+    # grasps (docs/results/label_probe/): the hold output ranks held-out T-shape grasps'
+    # in-hand robustness at +0.68 where Eq. 4's one output gives +0.39.
+    reward_model: str = "direct"
+    # alpha of Eq. 2 that a factored net combines its outputs with (the learner's alpha);
+    # a direct net does not read it.
+    factored_alpha: float = 1.0
 
     def __post_init__(self) -> None:
         _check_positive_int("patch_size", self.patch_size)
@@ -125,7 +139,24 @@ class GraspNetConfig:
         if self.patch_size % self.input_pool:
             raise ValueError(f"patch_size {self.patch_size} is not a multiple of input_pool "
                              f"{self.input_pool}")
+        if self.reward_model not in REWARD_MODELS:
+            raise ValueError(f"reward_model must be one of {REWARD_MODELS}, got "
+                             f"{self.reward_model!r}")
+        a = self.factored_alpha
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not 0.0 <= a <= 2.0:
+            raise ValueError(f"factored_alpha must be a number in [0, 2] (Eq. 2's alpha), "
+                             f"got {a!r}")
         self._feature_sizes()  # raises on a patch size the pools cannot tile
+
+    @property
+    def factored(self) -> bool:
+        """Whether R is factored into P(lift) and P(hold | lift) outputs."""
+        return self.reward_model == "factored"
+
+    @property
+    def heads(self) -> int:
+        """Sets of Na outputs: 1 (direct R) or 2 (lift, then hold)."""
+        return 2 if self.factored else 1
 
     @property
     def stride(self) -> int:
@@ -183,7 +214,12 @@ class GraspNetConfig:
 
 
 #: GraspNetConfig keys that older checkpoints do not have (their default applies).
-_ADDED_KEYS = frozenset({"input_pool"})
+_ADDED_KEYS = frozenset({"input_pool", "reward_model", "factored_alpha"})
+#: GraspNetConfig.reward_model values.
+REWARD_MODELS = ("direct", "factored")
+#: What GraspNet.predict returns: "reward", R's response (the policy's score); "lift"
+#: and "hold", a factored net's P(lift) and P(hold | lift).
+NET_OUTPUTS = ("reward", "lift", "hold")
 
 
 def _check_positive_int(name: str, value: object) -> None:
@@ -348,7 +384,7 @@ class GraspNet(nn.Module):
             if cfg.dropout > 0.0:
                 classifier[f"drop{layer}"] = nn.Dropout(cfg.dropout)
             in_channels, kernel, layer = width, 1, layer + 1
-        classifier[f"fc{layer}"] = nn.Conv2d(in_channels, cfg.num_angles, kernel)
+        classifier[f"fc{layer}"] = nn.Conv2d(in_channels, cfg.heads * cfg.num_angles, kernel)
         self.features = nn.Sequential(features)
         self.classifier = nn.Sequential(classifier)
 
@@ -367,15 +403,22 @@ class GraspNet(nn.Module):
         """Spacing of the dense grid, px (total downsampling of the net)."""
         return self.config.stride
 
+    @property
+    def factored(self) -> bool:
+        """Whether R is factored (GraspNetConfig.reward_model "factored")."""
+        return self.config.factored
+
     def forward(self, patches: torch.Tensor) -> torch.Tensor:
-        """Logits of preprocessed patches: (N, 3, P, P) float -> (N, Na)."""
+        """Logits of preprocessed patches: (N, 3, P, P) float -> (N, Na), or for a
+        factored net (N, 2 Na): bins 0..Na-1 P(lift), Na..2Na-1 P(hold | lift)."""
         size = self.patch_size
         if patches.ndim != 4 or patches.shape[1] != 3 or patches.shape[2:] != (size, size):
             raise ValueError(f"patches must be (N, 3, {size}, {size}), got {tuple(patches.shape)}")
         return self.score_map(patches).flatten(1)
 
     def score_map(self, images: torch.Tensor) -> torch.Tensor:
-        """Fully convolutional logits: (N, 3, H, W) -> (N, Na, (H-P)//s + 1, (W-P)//s + 1).
+        """Fully convolutional logits: (N, 3, H, W) -> (N, C, (H-P)//s + 1, (W-P)//s + 1),
+        C = Na (2 Na for a factored net, as :meth:`forward`).
 
         Output ``[n, k, i, j]`` is the logit of the input window whose top-left pixel is
         ``(i * s, j * s)`` (s = :attr:`stride`).
@@ -392,7 +435,8 @@ class GraspNet(nn.Module):
         images = images.contiguous(memory_format=torch.channels_last)
         return self.classifier(self.features(images))
 
-    def predict(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
+    def predict(self, patches: np.ndarray, batch_size: int = 256,
+                output: str = "reward") -> np.ndarray:
         """Grasp success probabilities of uint8 patches.
 
         Parameters
@@ -401,6 +445,9 @@ class GraspNet(nn.Module):
             uint8 (N, P, P, 3) RGB patches, e.g. from :func:`extract_patches`.
         batch_size
             Patches per forward pass (bounds memory).
+        output
+            One of :data:`NET_OUTPUTS`: "reward", R's response (a factored net's
+            combination of its outputs); "lift" or "hold", one output of a factored net.
 
         Returns
         -------
@@ -409,6 +456,7 @@ class GraspNet(nn.Module):
             probability matrix of the paper.
         """
         _check_positive_int("batch_size", batch_size)
+        self.check_output(output)
         if not isinstance(patches, np.ndarray) or patches.ndim != 4:
             raise ValueError(
                 f"patches must be a (N, P, P, 3) uint8 array, got {getattr(patches, 'shape', None)}"
@@ -417,8 +465,36 @@ class GraspNet(nn.Module):
         with self._inference():
             for start in range(0, patches.shape[0], batch_size):
                 chunk = preprocess(patches[start : start + batch_size])
-                out[start : start + chunk.shape[0]] = torch.sigmoid(self(chunk)).numpy()
+                out[start : start + chunk.shape[0]] = self.response(self(chunk), output).numpy()
         return out
+
+    def response(self, logits: torch.Tensor, output: str = "reward") -> torch.Tensor:
+        """The (0, 1) response of logits with their channels on dim 1 ((N, C, ...), as
+        :meth:`forward` or :meth:`score_map` give them) -> (N, Na, ...).
+
+        A direct net: the sigmoid. A factored net: "lift" and "hold" are the sigmoids of
+        its two sets of Na channels; "reward" is R's response, the expected Eq. 2 target
+        P(lift) (1 - a/2 + a/2 P(hold | lift)), a = ``config.factored_alpha``.
+        """
+        self.check_output(output)
+        p = torch.sigmoid(logits)
+        if not self.factored:
+            return p
+        na = self.num_angles
+        lift, hold = p.narrow(1, 0, na), p.narrow(1, na, na)
+        if output == "lift":
+            return lift
+        if output == "hold":
+            return hold
+        half = 0.5 * float(self.config.factored_alpha)
+        return lift * (1.0 - half + half * hold)
+
+    def check_output(self, output: str) -> None:
+        if output not in NET_OUTPUTS:
+            raise ValueError(f"output must be one of {NET_OUTPUTS}, got {output!r}")
+        if output != "reward" and not self.factored:
+            raise ValueError(f"output {output!r} needs a factored net (GraspNetConfig."
+                             "reward_model 'factored'); this net predicts R directly")
 
     def dense_centres(self, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
         """Pixel centres of the dense grid for an image of ``height`` x ``width``.
@@ -435,7 +511,8 @@ class GraspNet(nn.Module):
         return np.arange(0, width, step, dtype=np.int64), np.arange(0, height, step, dtype=np.int64)
 
     def dense_logits(self, image: np.ndarray) -> np.ndarray:
-        """Logits of every dense-grid grasp of the image: float32 (Na, Hc, Wc).
+        """Logits of every dense-grid grasp of the image: float32 (C, Hc, Wc), C = Na
+        (2 Na for a factored net).
 
         The image is edge-padded exactly as :func:`extract_patches` pads it, so a grid
         centre near the border sees the same pixels as its patch.
@@ -460,7 +537,7 @@ class GraspNet(nn.Module):
         patches at those centres.
         """
         logits = torch.from_numpy(self.dense_logits(image))
-        return torch.sigmoid(logits).numpy()
+        return self.response(logits[None])[0].numpy()
 
     def dense_scores_at(self, image: np.ndarray, centres: np.ndarray) -> np.ndarray:
         """Grasp probabilities of grid centres, from one dense pass over their bounding box.
@@ -503,7 +580,7 @@ class GraspNet(nn.Module):
         with self._inference():
             logits = self.score_map(preprocess(region))[0]
         rows, cols = (pixels[:, 1] - v0) // step, (pixels[:, 0] - u0) // step
-        return torch.sigmoid(logits[:, rows, cols].T).numpy()
+        return self.response(logits[:, rows, cols].T).numpy()
 
     def snap_to_grid(self, centres: np.ndarray, height: int, width: int) -> np.ndarray:
         """Each (u, v) centre moved to the nearest dense-grid point of an image of

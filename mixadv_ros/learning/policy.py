@@ -251,12 +251,15 @@ def sample_centres(
 
 
 def predict_rewards(
-    net: GraspNet, image: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray
+    net: GraspNet, image: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray,
+    output: str = "reward",
 ) -> np.ndarray:
     """Predicted reward R_s(a) = 2 p - 1 of grasp configurations a = (u, v, theta) in s.
 
     p is the CNN's response for the patch at the (rounded) centre and the angle bin
-    nearest to theta (modulo pi). Centres must lie inside the image.
+    nearest to theta (modulo pi). Centres must lie inside the image. ``output`` (see
+    :meth:`GraspNet.predict`): "reward", R itself; "hold", a factored net's
+    P(hold | lift) read as the reward of a lifted grasp, +1 held, -1 snatched.
 
     Returns
     -------
@@ -269,7 +272,7 @@ def predict_rewards(
             f"u, v, theta must be 1-D of one length, got {u.shape}, {v.shape}, {theta.shape}"
         )
     patches = extract_patches(image, np.stack([u, v], axis=1), net.patch_size)
-    probabilities = net.predict(patches)
+    probabilities = net.predict(patches, output=output)
     angle_index = nearest_angle_index(theta, net.num_angles)
     chosen = probabilities[np.arange(len(u)), angle_index].astype(np.float64)
     return np.asarray(target_to_reward(chosen))

@@ -55,9 +55,9 @@ _LOG = logging.getLogger(__name__)
 DATA_FORMAT = "mixadv_ros.learner_data"
 DATA_FORMAT_VERSION = "1"
 _STATS_COUNTERS = ("observed", "recorded", "ignored_collaborative", "forces",
-                   "labelled_adversarial", "recorded_lifted")
+                   "labelled_adversarial", "recorded_lifted", "recorded_lift_only")
 #: Counters that stores written before them lack (read as 0).
-_LATER_COUNTERS = frozenset({"recorded_lifted"})
+_LATER_COUNTERS = frozenset({"recorded_lifted", "recorded_lift_only"})
 
 
 @dataclass(frozen=True)

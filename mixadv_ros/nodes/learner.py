@@ -182,6 +182,9 @@ class LearnerNodeConfig:
     vote_weights: str = setting(LearnerConfig.vote_weights, "whose predicted reward the vote "
                                 "compares: current (the net being trained, Algorithm 1) or "
                                 "prior (a frozen copy of initial_weights, which must be set)")
+    vote_head: str = setting(LearnerConfig.vote_head, "which output the vote compares: "
+                             "reward (R, Algorithm 1) or hold (a factored net's P(hold | "
+                             "lift); initial_weights must be a factored net's)")
     vote_view: str = setting(LearnerConfig.vote_view, "where the vote asks the CNN: lifted "
                              "(s+ and s++ at the held configuration, Algorithm 1) or table "
                              "(the table image s at the grasps that hold the object as s+ "
@@ -241,6 +244,9 @@ class LearnerNodeConfig:
                              "carries (the agent's intent or the true label); the learner "
                              "node runs 'vote'")
         self.learner_config()  # LearnerConfig's own checks (e.g. an unknown force_rule)
+        if self.vote_head == "hold" and not self.initial_weights:
+            raise ValueError("vote_head 'hold' needs a factored net: set initial_weights to "
+                             "a checkpoint of GraspNetConfig.reward_model 'factored'")
         if self.vote_weights == "prior" and not self.initial_weights:
             raise ValueError("vote_weights 'prior' votes with initial_weights: set it to the "
                              "R^R prior's checkpoint")
@@ -256,8 +262,8 @@ class LearnerNodeConfig:
             vote_min_gain=None if self.vote_min_gain < 0 else float(self.vote_min_gain),
             vote_tolerance=None if self.vote_tolerance < 0 else float(self.vote_tolerance),
             vote_rescale=None if self.vote_rescale == 1 else float(self.vote_rescale),
-            vote_weights=self.vote_weights, vote_view=self.vote_view,
-            lifted_magnification=(float(self.lifted_magnification)
+            vote_weights=self.vote_weights, vote_head=self.vote_head,
+            vote_view=self.vote_view, lifted_magnification=(float(self.lifted_magnification)
                                   if self.vote_view == "table" else None),
             force_rule=self.force_rule, augment=self.augment,
             lifted_views=self.lifted_views, seed=self.seed)
