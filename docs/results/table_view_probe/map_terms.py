@@ -12,7 +12,8 @@ curve of R(s, a) for "lifted" against "not lifted" (all grasps), and for "held" 
 "snatched" (lifted grasps only); 0.5 is chance. And, on the lifted grasps, the rank
 correlation of R with the grasp's in-hand robustness (``episodes.in_hand_robustness``:
 the paper's score, 0.5 snatched / 1 held, over ``--trials`` random forces from the held
-state, before the single force above); 0 is no information.
+state, before the single force above); 0 is no information. ``--output hold`` (or
+``lift``) scores a factored net's P(hold | lift) (P(lift)) in place of R.
 """
 
 import argparse
@@ -27,8 +28,8 @@ from mixadv_ros.cell.objects import resolve_object
 from mixadv_ros.experiment.episodes import in_hand_robustness
 from mixadv_ros.experiment.probe import random_grasp
 from mixadv_ros.learning.checkpoints import load_checkpoint
-from mixadv_ros.learning.grasp_net import GraspNet
-from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
+from mixadv_ros.learning.grasp_net import NET_OUTPUTS, GraspNet
+from mixadv_ros.learning.policy import predict_rewards
 
 
 def auc(scores: np.ndarray, positive: np.ndarray) -> float:
@@ -66,6 +67,8 @@ def main() -> None:
     parser.add_argument("weights", nargs="+", type=Path)
     parser.add_argument("--grasps", type=int, default=300)
     parser.add_argument("--trials", type=int, default=8)
+    parser.add_argument("--output", choices=NET_OUTPUTS, default="reward",
+                        help="the net's output to score (hold, lift: a factored net's)")
     args = parser.parse_args()
     rows = trials(args.object, args.grasps, args.trials)
     lifted = np.array([r[4] for r in rows])
@@ -73,7 +76,8 @@ def main() -> None:
     robustness = np.array([r[6] for r in rows])
     print(f"{args.object}: {len(rows)} random grasps, {lifted.sum()} lifted, "
           f"{held.sum()} held against the force ({held.sum() / max(1, lifted.sum()):.2f} "
-          "of the lifted)\n")
+          "of the lifted)" + ("" if args.output == "reward" else
+                              f"; R here is the net's {args.output} output") + "\n")
     print("| weights | AUC of R: lifted vs not | AUC of R: held vs snatched (lifted only) | "
           f"rank corr. of R with in-hand robustness ({args.trials} forces; lifted only) |")
     print("|---|---|---|---|")
@@ -82,9 +86,8 @@ def main() -> None:
         net = GraspNet(checkpoint.config)
         net.load_state_dict(checkpoint.state_dict)
         net.eval()
-        policy = GraspPolicy(net, GraspPolicyConfig(num_patches=64))
-        r = np.array([float(policy.predict_rewards(img, np.array([u]), np.array([v]),
-                                                   np.array([t]))[0])
+        r = np.array([float(predict_rewards(net, img, np.array([u]), np.array([v]),
+                                            np.array([t]), output=args.output)[0])
                       for img, u, v, t, *_ in rows])
         rho = spearmanr(r[lifted], robustness[lifted]).statistic
         print(f"| {path.name} | {auc(r, lifted):.2f} | {auc(r[lifted], held[lifted]):.2f} | "
