@@ -73,3 +73,12 @@ def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, caps
     assert (f"--prior: {prior}: a net of input_pool 1, but input_pool is 2"
             in capsys.readouterr().err)
     assert not (tmp_path / "run").exists()
+    # A factored R: named, and a prior of the other model refused.
+    assert BringupConfig(reward_model="factored").reward_model == "factored"
+    with pytest.raises(ValueError, match="reward_model"):
+        BringupConfig(reward_model="product")
+    assert main(["--prior", str(prior), "--reward-model", "factored", "--out",
+                 str(tmp_path / "run")]) == 1
+    assert (f"--prior: {prior}: a net of reward_model 'direct', but reward_model is "
+            "'factored'" in capsys.readouterr().err)
+    assert not (tmp_path / "run").exists()

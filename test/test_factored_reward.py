@@ -214,3 +214,28 @@ def test_the_protocol_runs_factored_learners_that_vote_on_the_hold(tmp_path, mon
     assert seen[0].net == dataclasses.replace(FACTORED, factored_alpha=2.0)
     with pytest.raises(SystemExit):
         protocol.main(["--reward-model", "product"])
+
+
+def test_a_learning_run_and_the_learner_node_take_a_factored_net_from_its_checkpoint(
+        tmp_path):
+    """The node's way in: initial_weights of a factored net give a factored learner,
+    new or resumed, that votes on the hold; a direct net with vote_head "hold" is
+    refused with a message that says why, and so is the node without initial_weights."""
+    from mixadv_ros.learning.run import LearnerStore, LearningRun, RunConfig
+    from mixadv_ros.nodes.learner import LearnerNodeConfig
+
+    factored, direct = tmp_path / "factored.safetensors", tmp_path / "direct.safetensors"
+    save_checkpoint(factored, _net(), iteration=0, learner_kind="prior", seed=0)
+    save_checkpoint(direct, _net(GraspNetConfig(patch_size=48)), iteration=0,
+                    learner_kind="prior", seed=0)
+    config = RunConfig(LearnerConfig(kind="mixed", vote_head="hold"), 4, str(factored))
+    store = LearnerStore(tmp_path / "learner.safetensors")
+    for _ in range(2):  # new, then resumed from the store
+        run = LearningRun(config, store)
+        assert run.learner.net.config == FACTORED
+    with pytest.raises(ValueError, match="vote_head 'hold' needs a factored net"):
+        LearningRun(RunConfig(LearnerConfig(kind="mixed", vote_head="hold"), 4, str(direct)))
+    node = LearnerNodeConfig(vote_head="hold", initial_weights=str(factored))
+    assert node.learner_config().vote_head == "hold"
+    with pytest.raises(ValueError, match="initial_weights"):
+        LearnerNodeConfig(vote_head="hold")

@@ -82,6 +82,10 @@ class BringupConfig:
     input_pool: int = field(default=0, metadata={
         "help": "average the patch K x K before conv1; 0 = the prior's (a pretrained one: 1, "
                 "none); --patch-size 128 --input-pool 2 sees 128 px at the 64 px net's cost"})
+    reward_model: str = field(default="", metadata={
+        "help": "how the CNN predicts R: '' = the prior's (a pretrained one: direct, the "
+                "paper's one output); factored = P(lift) x P(hold | lift), the mixed "
+                "learner voting on P(hold | lift) (GraspNetConfig.reward_model)"})
     tests: int = field(default=2, metadata={"help": "the paper's tests per weights"})
     test_episodes: int = field(default=49, metadata={"help": "episodes per test"})
     probe_episodes: int = field(default=60, metadata={
@@ -115,6 +119,11 @@ class BringupConfig:
         from mixadv_ros.learning.grasp_net import GraspNetConfig
 
         GraspNetConfig().resized(self.patch_size, self.input_pool)  # refuses what it cannot take
+        from mixadv_ros.learning.grasp_net import REWARD_MODELS
+
+        if self.reward_model not in ("", *REWARD_MODELS):
+            raise ValueError(f"reward_model must be '' (the prior's) or one of "
+                             f"{REWARD_MODELS}, got {self.reward_model!r}")
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         from mixadv_ros.learning.agents import PersonAgent
@@ -302,7 +311,10 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
     """One learner of ``kind`` trained from ``prior`` by the node graph for ``minutes``;
     writes ``learner_<kind>.safetensors`` and ``bag_<kind>``; returns the monitor's last
     summary line."""
+    from mixadv_ros.learning.checkpoints import load_checkpoint
+
     out = config.out
+    factored = load_checkpoint(prior).config.factored
     checkpoint = out / f"learner_{kind}.safetensors"
     for stale in out.glob(f"learner_{kind}.*"):
         stale.unlink()
@@ -320,6 +332,8 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
             group.start("learner", parameters={
                 "cells": cells, "kind": kind, "initial_weights": str(prior),
                 "checkpoint": str(checkpoint), "seed": config.seed,
+                # A factored prior: the vote asks its P(hold | lift).
+                "vote_head": "hold" if factored else "reward",
                 "episodes_per_iteration": config.episodes_per_iteration,
                 "unclassified_iterations": config.unclassified_iterations,
                 # Longer than a state may wait at the planner for its weights (below):
@@ -386,7 +400,8 @@ def run(config: BringupConfig) -> int:
         log.info("the R^R prior: %d random grasps, %d updates", config.prior_episodes,
                  config.prior_updates)
         pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior,
-                 patch_size=config.patch_size, input_pool=config.input_pool)
+                 patch_size=config.patch_size, input_pool=config.input_pool,
+                 reward_model=config.reward_model)
     training = {}
     for kind in config.learner_kinds:
         training[kind] = train_through_graph(config, kind, prior, domain_id)
@@ -435,6 +450,11 @@ def main(argv: list[str] | None = None) -> int:
             # refused before anything starts
             given = load_checkpoint(Path(config.prior).expanduser())
             check_net_view(config.prior, given.config, config.patch_size, config.input_pool)
+            if config.reward_model and given.config.reward_model != config.reward_model:
+                raise CheckpointError(f"{config.prior}: a net of reward_model "
+                                      f"{given.config.reward_model!r}, but reward_model is "
+                                      f"{config.reward_model!r}; set it '' to take the "
+                                      "checkpoint's")
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201

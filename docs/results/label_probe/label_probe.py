@@ -113,20 +113,16 @@ SCHEMES = ("lifted, 8 forces", "lifted, 1 force", "Eq. 4, 1 force", "Eq. 4, 8 fo
            "Eq. 2 alpha 2, 1 force", "R^R only")
 
 
-class TwoHeads(Learner):
-    """A Learner of a net with 2 Na outputs: bins 0..Na-1 the lift, Na..2Na-1 the hold.
-    Its mirror augmentation maps the angle within each head."""
-
-    def _mirrored_angles(self, angles: np.ndarray) -> np.ndarray:
-        head, k = angles // NUM_ANGLES, angles % NUM_ANGLES
-        return head * NUM_ANGLES + (NUM_ANGLES - k) % NUM_ANGLES
-
-
 def fit_two_heads(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarray,
                   steps: int, seed: int) -> tuple[float, float]:
+    """The package's factored net (GraspNetConfig.reward_model "factored"; bins
+    0..Na-1 P(lift), Na..2Na-1 P(hold | lift), each mirrored within itself). Its rows in
+    the tables were computed before the package had it, with a subclass of Learner over a
+    net of 2 Na outputs: the same layers, initialisation, examples and augmentation (the
+    two gave equal logits after 20 training steps on random patches)."""
     torch.manual_seed(seed)
-    net = GraspNet(GraspNetConfig(patch_size=PATCH, num_angles=2 * NUM_ANGLES))
-    learner = TwoHeads(net, LearnerConfig(seed=seed, update_precision="float32"))
+    net = GraspNet(GraspNetConfig(patch_size=PATCH, reward_model="factored"))
+    learner = Learner(net, LearnerConfig(seed=seed, update_precision="float32"))
     lifted, first = data["lifted"], data["held"][:, 0]
     for k in train:
         angle = int(data["angles"][k])
@@ -135,9 +131,9 @@ def fit_two_heads(data: dict[str, np.ndarray], train: np.ndarray, test: np.ndarr
             learner.data.add(data["patches"][k], NUM_ANGLES + angle, float(first[k]))
     learner.update(steps)
     scored = test[lifted[test]]
-    p = net.predict(data["patches"][scored])
     rows, angle = np.arange(len(scored)), data["angles"][scored]
-    p_lift, p_hold = p[rows, angle], p[rows, NUM_ANGLES + angle]
+    p_lift = net.predict(data["patches"][scored], output="lift")[rows, angle]
+    p_hold = net.predict(data["patches"][scored], output="hold")[rows, angle]
     share = data["held"][scored].mean(axis=1)
     return (float(spearmanr(p_hold, share).statistic),
             float(spearmanr(p_lift * (0.5 + 0.5 * p_hold), share).statistic))
