@@ -1,0 +1,86 @@
+"""The factored R's run against this machine's direct (one-output) runs of the same
+setting: robust rates per learner with 95 % CIs over seeds, Welch tests over seeds x tests
+(within the factored run, and each factored learner against its direct twin), and
+Table II of each run's mixed learner on the forces the object survived, against intent.
+
+    python docs/results/paper_person_reseat_factored/compare.py [FACTORED_ROWS]
+
+FACTORED_ROWS holds this run's ``results.csv`` and ``classification.csv.gz`` (default:
+``rows/`` beside this file). The direct rows are the ones the README's reading rule
+names: mixed from ``../paper_person_reseat_lifted/`` (s only), baseline and prior from
+``../paper_person_reseat_table_vote/rows_baseline/``.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from mixadv_ros.experiment.stats import mean_interval
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+DIRECT = {
+    ("t_shape", "mixed"): RESULTS / "paper_person_reseat_lifted/rows_t_shape/s_only",
+    ("bottle", "mixed"): RESULTS / "paper_person_reseat_lifted/rows/s_only",
+    ("t_shape", "baseline"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
+    ("bottle", "baseline"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
+    ("t_shape", "prior"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
+    ("bottle", "prior"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
+}
+
+
+def rates(rows: pd.DataFrame, obj: str, learner: str) -> pd.DataFrame:
+    return rows[(rows.object == obj) & (rows.learner == learner)]
+
+
+def interval(r: pd.DataFrame) -> str:
+    per_seed = r.groupby("seed").robust_rate.mean().to_numpy()
+    mean, low, high = mean_interval(per_seed)
+    return f"{mean:.3f} [{low:.3f}, {high:.3f}]"
+
+
+def welch(a: pd.DataFrame, b: pd.DataFrame) -> str:
+    test = stats.ttest_ind(a.robust_rate, b.robust_rate, equal_var=False)
+    return f"{a.robust_rate.mean() - b.robust_rate.mean():+.3f} (p = {test.pvalue:.2g})"
+
+
+def table_ii(forces: pd.DataFrame) -> str:
+    held = forces[(forces.learner == "mixed") & ~forces.snatched.astype(bool)
+                  & (forces.votes > 0)]
+    parts = []
+    for intent in ("adversarial", "collaborative"):
+        mine = held[held.intent == intent]
+        right = (mine.label == intent).mean() if len(mine) else float("nan")
+        parts.append(f"{right:.2f} ({len(mine)})")
+    return " / ".join(parts)
+
+
+def main() -> None:
+    rows = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "rows"
+    factored = pd.read_csv(rows / "results.csv")
+    forces = pd.read_csv(rows / "classification.csv.gz")
+    print("| object | learner | direct R (earlier runs) | factored R (this run) | "
+          "factored − direct (Welch over seeds × tests) |")
+    print("|---|---|---|---|---|")
+    for obj in ("t_shape", "bottle"):
+        for learner in ("mixed", "baseline", "prior"):
+            direct = rates(pd.read_csv(DIRECT[obj, learner] / "results.csv"), obj, learner)
+            mine = rates(factored, obj, learner)
+            print(f"| {obj} | {learner} | {interval(direct)} | {interval(mine)} | "
+                  f"{welch(mine, direct)} |")
+    print("\n| object | factored: mixed − baseline (Welch over seeds × tests) | "
+          "Table II, mixed, held forces vs intent: attacks / helps (n), direct → factored |")
+    print("|---|---|---|")
+    for obj in ("t_shape", "bottle"):
+        direct_forces = pd.read_csv(DIRECT[obj, "mixed"] / "classification.csv.gz")
+        print(f"| {obj} | {welch(rates(factored, obj, 'mixed'), rates(factored, obj, 'baseline'))}"
+              f" | {table_ii(direct_forces[direct_forces.object == obj])} → "
+              f"{table_ii(forces[forces.object == obj])} |")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
