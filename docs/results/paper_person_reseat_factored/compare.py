@@ -3,12 +3,14 @@ setting: robust rates per learner with 95 % CIs over seeds, Welch tests over see
 (within the factored run, and each factored learner against its direct twin), and
 Table II of each run's mixed learner on the forces the object survived, against intent.
 
-    python docs/results/paper_person_reseat_factored/compare.py [FACTORED_ROWS]
+    python docs/results/paper_person_reseat_factored/compare.py [FACTORED_ROWS ...]
 
-FACTORED_ROWS holds this run's ``results.csv`` and ``classification.csv.gz`` (default:
-``rows/`` beside this file). The direct rows are the ones the README's reading rule
-names: mixed from ``../paper_person_reseat_lifted/`` (s only), baseline and prior from
-``../paper_person_reseat_table_vote/rows_baseline/``.
+Each FACTORED_ROWS holds a factored run's ``results.csv`` and ``classification.csv.gz``
+(default: ``rows/`` and ``rows_rest/`` beside this file, the five objects). The direct rows
+are the ones the README's reading rules name: for the T-shape, the bottle and the bar,
+mixed from ``../paper_person_reseat_lifted/`` (s only), baseline and prior from
+``../paper_person_reseat_table_vote/rows_baseline/``; for the nuts, their direct twin
+``rows_direct_nuts/``.
 """
 
 import sys
@@ -22,13 +24,15 @@ from mixadv_ros.experiment.stats import mean_interval
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
+OBJECTS = ("bottle", "t_shape", "bar", "half_nut", "round_nut")
 DIRECT = {
     ("t_shape", "mixed"): RESULTS / "paper_person_reseat_lifted/rows_t_shape/s_only",
     ("bottle", "mixed"): RESULTS / "paper_person_reseat_lifted/rows/s_only",
-    ("t_shape", "baseline"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
-    ("bottle", "baseline"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
-    ("t_shape", "prior"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
-    ("bottle", "prior"): RESULTS / "paper_person_reseat_table_vote/rows_baseline",
+    ("bar", "mixed"): RESULTS / "paper_person_reseat_lifted/rows/s_only",
+    **{(obj, learner): RESULTS / "paper_person_reseat_table_vote/rows_baseline"
+       for obj in ("t_shape", "bottle", "bar") for learner in ("baseline", "prior")},
+    **{(obj, learner): HERE / "rows_direct_nuts" for obj in ("half_nut", "round_nut")
+       for learner in ("mixed", "baseline", "prior")},
 }
 
 
@@ -47,6 +51,12 @@ def welch(a: pd.DataFrame, b: pd.DataFrame) -> str:
     return f"{a.robust_rate.mean() - b.robust_rate.mean():+.3f} (p = {test.pvalue:.2g})"
 
 
+def over_seeds(a: pd.DataFrame, b: pd.DataFrame) -> str:
+    """Welch's test on the per-seed means (seeds as the replicates)."""
+    ma, mb = (x.groupby("seed").robust_rate.mean() for x in (a, b))
+    return f"p = {stats.ttest_ind(ma, mb, equal_var=False).pvalue:.2g}"
+
+
 def table_ii(forces: pd.DataFrame) -> str:
     held = forces[(forces.learner == "mixed") & ~forces.snatched.astype(bool)
                   & (forces.votes > 0)]
@@ -59,24 +69,28 @@ def table_ii(forces: pd.DataFrame) -> str:
 
 
 def main() -> None:
-    rows = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "rows"
-    factored = pd.read_csv(rows / "results.csv")
-    forces = pd.read_csv(rows / "classification.csv.gz")
+    folders = [Path(a) for a in sys.argv[1:]] or [HERE / "rows", HERE / "rows_rest"]
+    folders = [f for f in folders if (f / "results.csv").exists()]
+    factored = pd.concat(pd.read_csv(f / "results.csv") for f in folders)
+    forces = pd.concat(pd.read_csv(f / "classification.csv.gz") for f in folders)
+    objects = [o for o in OBJECTS if o in set(factored.object)]
     print("| object | learner | direct R (earlier runs) | factored R (this run) | "
           "factored − direct (Welch over seeds × tests) |")
     print("|---|---|---|---|---|")
-    for obj in ("t_shape", "bottle"):
+    for obj in objects:
         for learner in ("mixed", "baseline", "prior"):
             direct = rates(pd.read_csv(DIRECT[obj, learner] / "results.csv"), obj, learner)
             mine = rates(factored, obj, learner)
             print(f"| {obj} | {learner} | {interval(direct)} | {interval(mine)} | "
                   f"{welch(mine, direct)} |")
-    print("\n| object | factored: mixed − baseline (Welch over seeds × tests) | "
-          "Table II, mixed, held forces vs intent: attacks / helps (n), direct → factored |")
-    print("|---|---|---|")
-    for obj in ("t_shape", "bottle"):
+    print("\n| object | factored: mixed − baseline (Welch over seeds × tests) | the same "
+          "over the seeds' means | Table II, mixed, held forces vs intent: attacks / helps "
+          "(n), direct → factored |")
+    print("|---|---|---|---|")
+    for obj in objects:
         direct_forces = pd.read_csv(DIRECT[obj, "mixed"] / "classification.csv.gz")
-        print(f"| {obj} | {welch(rates(factored, obj, 'mixed'), rates(factored, obj, 'baseline'))}"
+        mixed, baseline = rates(factored, obj, "mixed"), rates(factored, obj, "baseline")
+        print(f"| {obj} | {welch(mixed, baseline)} | {over_seeds(mixed, baseline)}"
               f" | {table_ii(direct_forces[direct_forces.object == obj])} → "
               f"{table_ii(forces[forces.object == obj])} |")
 
