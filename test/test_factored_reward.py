@@ -12,6 +12,7 @@ from mixadv_ros.learning.checkpoints import load_checkpoint, save_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, reward_predictor
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig, extract_patches, preprocess
 from mixadv_ros.learning.policy import GraspPolicy, GraspPose
+from mixadv_ros.learning.rewards import robot_reward
 
 FACTORED = GraspNetConfig(patch_size=48, reward_model="factored")
 NA = FACTORED.num_angles
@@ -239,3 +240,24 @@ def test_a_learning_run_and_the_learner_node_take_a_factored_net_from_its_checkp
     assert node.learner_config().vote_head == "hold"
     with pytest.raises(ValueError, match="initial_weights"):
         LearnerNodeConfig(vote_head="hold")
+
+
+def test_a_vote_on_an_untaught_hold_output_is_logged(caplog):
+    """With no recorded force the hold output is what the prior left (0.5 everywhere):
+    the learner says so once, naming the setting that avoids it."""
+    net = _net()
+    _constant_heads(net, 1.0, 0.0)
+    learner = Learner(net, LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                         vote_head="hold"))
+    with caplog.at_level("WARNING", logger="mixadv_ros.learning.algorithm"):
+        learner.observe(_transition(snatched=False))
+        learner.observe(_transition(snatched=False, episode=1))
+    warnings = [r for r in caplog.records if "no recorded force" in r.getMessage()]
+    assert len(warnings) == 1 and "unclassified_iterations" in warnings[0].getMessage()
+    caplog.clear()
+    taught = Learner(net, LearnerConfig(kind="mixed", unclassified_iterations=0,
+                                        vote_head="hold"))
+    taught.record(IMAGE, GRASP, robot_reward(True, True), force_met=True)  # a snatch
+    with caplog.at_level("WARNING", logger="mixadv_ros.learning.algorithm"):
+        taught.observe(_transition(snatched=False, episode=1))
+    assert not [r for r in caplog.records if "no recorded force" in r.getMessage()]

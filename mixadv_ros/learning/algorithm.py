@@ -254,6 +254,12 @@ class ReplayData:
     def targets(self) -> np.ndarray:
         return self._targets[: self._size].copy()
 
+    def angle_bins(self) -> np.ndarray:
+        """A read-only view of the recorded angle bins (no copy)."""
+        view = self._angles[: self._size]
+        view.flags.writeable = False
+        return view
+
 
 def _grown(array: np.ndarray, capacity: int) -> np.ndarray:
     out = np.zeros((capacity, *array.shape[1:]), array.dtype)
@@ -338,6 +344,7 @@ class Learner:
         self._check_net()
         self._always = AlwaysAdversarial()
         self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
+        self._warned_flat_hold = False
 
     def _check_net(self) -> None:
         cfg, net = self.config, self.net.config
@@ -360,6 +367,19 @@ class Learner:
         if self._predictor is not None:
             return self._predictor
         return reward_predictor(self.net, self.config.vote_head)
+
+    def _warn_if_hold_untrained(self) -> None:
+        """Log once when the vote asks a P(hold | lift) that no recorded force has taught
+        (a factored prior's is 0.5 everywhere, so every vote ties and the printed rule
+        calls every held force collaborative)."""
+        if self._warned_flat_hold or self.config.vote_head != "hold" \
+                or self.config.vote_weights == "prior":
+            return
+        if not np.any(self.data.angle_bins() >= self.net.num_angles):
+            log.warning("the vote compares P(hold | lift), but no recorded force has taught "
+                        "it yet: keep unclassified_iterations > 0 so that the first forces "
+                        "are recorded before the vote starts")
+            self._warned_flat_hold = True
 
     def _vote_classifier(self, predict: RewardPredictor) -> VotingForceClassifier:
         return VotingForceClassifier(predict, self.config.vote_samples,
@@ -418,6 +438,7 @@ class Learner:
         classifier = self._always
         if self.classifying:
             classifier = self._vote_classifier(self._vote_predictor())
+            self._warn_if_hold_untrained()
         if self.classifying and not t.snatched and (t.image_lifted is None
                                                     or t.image_after is None):
             raise ValueError(f"episode {t.episode}: classifying a force needs the images "
