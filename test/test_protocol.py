@@ -257,6 +257,11 @@ def test_pretrain_command_writes_a_prior_checkpoint(tmp_path):
                       input_pool=2)
     config = load_checkpoint(pooled).config
     assert (config.patch_size, config.input_pool, config.stride) == (64, 2, 16)
+    # A factored prior combines at the config's alpha.
+    factored = pretrain("bar", 10, 2, 0, tmp_path / "factored.safetensors",
+                        dataclasses.replace(TINY, alpha=2.0), reward_model="factored")
+    config = load_checkpoint(factored).config
+    assert (config.reward_model, config.factored_alpha) == ("factored", 2.0)
 
 
 def test_the_shared_iterations_can_meet_another_agent_than_the_learners(tmp_path, monkeypatch):

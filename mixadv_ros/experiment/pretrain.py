@@ -40,13 +40,13 @@ def pretrain(obj: str, episodes: int, updates: int, seed: int, out: Path,
     factored prior learns P(lift) only)."""
     config = config or ExperimentConfig()
     net = config.net.resized(patch_size, input_pool)
-    if reward_model:
-        net = dataclasses.replace(net, reward_model=reward_model, factored_alpha=1.0)
+    if reward_model:  # a factored net combines at the config's alpha (ExperimentConfig)
+        net = dataclasses.replace(net, reward_model=reward_model)
     config = dataclasses.replace(config, net=net)
     torch.manual_seed(seed)
     configure_cpu(1)
     net = GraspNet(config.net)
-    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed))
+    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha))
     cell = RobotCell(render=True)
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=config.num_patches))
     start = time.perf_counter()

@@ -344,7 +344,7 @@ class Learner:
         self._check_net()
         self._always = AlwaysAdversarial()
         self._vote_net: GraspNet | None = None  # the frozen net of Learner.vote_with
-        self._warned_flat_hold = False
+        self._hold_checked = False  # see _warn_if_hold_untrained
 
     def _check_net(self) -> None:
         cfg, net = self.config, self.net.config
@@ -369,17 +369,18 @@ class Learner:
         return reward_predictor(self.net, self.config.vote_head)
 
     def _warn_if_hold_untrained(self) -> None:
-        """Log once when the vote asks a P(hold | lift) that no recorded force has taught
-        (a factored prior's is 0.5 everywhere, so every vote ties and the printed rule
-        calls every held force collaborative)."""
-        if self._warned_flat_hold or self.config.vote_head != "hold" \
+        """Log when the vote asks a P(hold | lift) that no recorded force has taught (a
+        factored prior's is 0.5 everywhere, so every vote ties and the printed rule calls
+        every held force collaborative). Checked at the first vote only: the recorded data
+        only grow, so a hold taught then stays taught."""
+        if self._hold_checked or self.config.vote_head != "hold" \
                 or self.config.vote_weights == "prior":
             return
+        self._hold_checked = True
         if not np.any(self.data.angle_bins() >= self.net.num_angles):
             log.warning("the vote compares P(hold | lift), but no recorded force has taught "
                         "it yet: keep unclassified_iterations > 0 so that the first forces "
                         "are recorded before the vote starts")
-            self._warned_flat_hold = True
 
     def _vote_classifier(self, predict: RewardPredictor) -> VotingForceClassifier:
         return VotingForceClassifier(predict, self.config.vote_samples,

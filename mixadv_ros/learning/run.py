@@ -91,20 +91,23 @@ class RunConfig:
 
 
 def check_net_view(source: str, found: GraspNetConfig, patch_size: int,
-                   input_pool: int = 0) -> None:
-    """Refuse a net whose patch side or input pool is not the one asked for (0: any).
+                   input_pool: int = 0, reward_model: str = "") -> None:
+    """Refuse a net whose patch side, input pool or reward model is not the one asked
+    for (0 or "": any).
 
     Raises
     ------
     CheckpointError
         Naming ``source`` (the checkpoint), the setting and both values.
     """
-    for name, asked in (("patch_size", patch_size), ("input_pool", input_pool)):
+    for name, asked in (("patch_size", patch_size), ("input_pool", input_pool),
+                        ("reward_model", reward_model)):
         have = getattr(found, name)
         if asked and have != asked:
-            what = f"{have} px patches" if name == "patch_size" else f"input_pool {have}"
-            raise CheckpointError(f"{source}: a net of {what}, but {name} is {asked}; set "
-                                  f"{name} 0 to take the checkpoint's")
+            what = {"patch_size": f"{have} px patches", "input_pool": f"input_pool {have}",
+                    "reward_model": f"reward_model {have!r}"}[name]
+            raise CheckpointError(f"{source}: a net of {what}, but {name} is {asked!r}; set "
+                                  f"{name} {type(asked)()!r} to take the checkpoint's")
 
 
 def initial_net(initial_weights: str, seed: int, patch_size: int = 0) -> GraspNet:

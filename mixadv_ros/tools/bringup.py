@@ -307,14 +307,12 @@ def _plot(config: BringupConfig, evaluations: dict) -> None:
 
 
 # ------------------------------------------------------------------------- training
-def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id: int) -> str:
+def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id: int,
+                        factored: bool = False) -> str:
     """One learner of ``kind`` trained from ``prior`` by the node graph for ``minutes``;
     writes ``learner_<kind>.safetensors`` and ``bag_<kind>``; returns the monitor's last
-    summary line."""
-    from mixadv_ros.learning.checkpoints import load_checkpoint
-
+    summary line. ``factored``: the prior's R is factored (its learner votes on the hold)."""
     out = config.out
-    factored = load_checkpoint(prior).config.factored
     checkpoint = out / f"learner_{kind}.safetensors"
     for stale in out.glob(f"learner_{kind}.*"):
         stale.unlink()
@@ -394,17 +392,16 @@ def run(config: BringupConfig) -> int:
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id))
     started = time.monotonic()
     prior = Path(config.prior).expanduser() if config.prior else out / "prior.safetensors"
-    if config.prior:
-        load_checkpoint(prior)  # refused before anything starts
-    else:
+    if not config.prior:
         log.info("the R^R prior: %d random grasps, %d updates", config.prior_episodes,
                  config.prior_updates)
         pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior,
                  patch_size=config.patch_size, input_pool=config.input_pool,
                  reward_model=config.reward_model)
+    factored = load_checkpoint(prior).config.factored  # a given prior: refused before here
     training = {}
     for kind in config.learner_kinds:
-        training[kind] = train_through_graph(config, kind, prior, domain_id)
+        training[kind] = train_through_graph(config, kind, prior, domain_id, factored)
     log.info("the paper's tests (%d x %d episodes) of the prior and of %s", config.tests,
              config.test_episodes, ", ".join(config.learner_kinds))
     evaluations = {"prior (R^R only)": evaluate_checkpoint(prior, config, "prior")}
@@ -449,12 +446,8 @@ def main(argv: list[str] | None = None) -> int:
         if config.prior:
             # refused before anything starts
             given = load_checkpoint(Path(config.prior).expanduser())
-            check_net_view(config.prior, given.config, config.patch_size, config.input_pool)
-            if config.reward_model and given.config.reward_model != config.reward_model:
-                raise CheckpointError(f"{config.prior}: a net of reward_model "
-                                      f"{given.config.reward_model!r}, but reward_model is "
-                                      f"{config.reward_model!r}; set it '' to take the "
-                                      "checkpoint's")
+            check_net_view(config.prior, given.config, config.patch_size, config.input_pool,
+                           config.reward_model)
     except CheckpointError as error:
         # One line, as the nodes answer bad weights; never a traceback.
         print(f"bringup: error: --prior: {error}", file=sys.stderr)  # noqa: T201
