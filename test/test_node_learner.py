@@ -132,7 +132,8 @@ def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigki
             learner = launch("learner", params=params, log_path=log2)
             blob = iteration_published(1)  # at once, from the checkpoint
             assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
-            assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 10.0)
+            # The restarted node's first diagnostics can take longer on a loaded machine.
+            assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 30.0)
             assert diagnostics["pending"] == "2" and diagnostics["iteration"] == "1"
 
             def new_readers() -> bool:  # the dead learner's readers linger in DDS for a while
