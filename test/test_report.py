@@ -376,6 +376,41 @@ def test_table_two_by_lever_arm_scores_the_helps_of_fragile_grasps_apart(tmp_pat
     assert (adv, "2–4") not in rows  # snatched or not voted on
 
 
+def test_the_dilution_table_shows_kept_helps_making_fragile_grasps_look_robust(tmp_path):
+    """Near the centre of mass one attack in four snatches and nothing is helped; far from
+    it every attack snatches but four forces in five are helps. Ignoring the helps ranks
+    the far grasps worst (hold target 0 against 0.75); keeping them, as the baseline does,
+    ranks them best (0.8). Forces of other learners, of the random agent and without a
+    lever arm are left out."""
+    from mixadv_ros.experiment.stats import help_dilution
+
+    adv, col = "adversarial", "collaborative"
+
+    def force(intent, arm, snatched=False, learner=BASELINE):
+        return ForceRecord("bottle", learner, 0, 40, intent, snatched,
+                           adv if intent == adv else col, lever_arm_cm=arm)
+
+    records = [force(adv, 0.5, snatched=True)] + [force(adv, 0.5)] * 3
+    records += [force(adv, 7.0, snatched=True)] + [force(col, 7.0)] * 4
+    records += [force(adv, 7.0, learner=MIXED), force("unknown", 7.0, True),
+                force(adv, math.nan, True)]
+    near, far = help_dilution(records)
+    assert (near.low_cm, near.high_cm, far.low_cm, far.high_cm) == (0.0, 1.0, 6.0, math.inf)
+    assert (near.forces, near.attacks, near.helps) == (4, 4, 0)
+    assert near.kept_target == near.ignored_target == 0.75
+    assert (far.forces, far.attacks, far.helps, far.help_share) == (5, 1, 4, 0.8)
+    assert (far.snatch_rate, far.ignored_target) == (1.0, 0.0)
+    assert far.kept_target == pytest.approx(0.8)
+    with pytest.raises(ValueError, match="rise strictly"):
+        help_dilution(records, bins_cm=(0.0, 2.0, 1.0))
+
+    markdown = write_report(tmp_path, make_results(), records).report_md.read_text("utf-8")
+    rows = table_after(markdown, "### Kept helps: the baseline's hold target by lever arm")
+    assert [(r["lever arm (cm)"], r["hold target, helps kept"],
+             r["hold target, helps ignored"]) for r in rows] == [
+        ("0–1", "0.750", "0.750"), ("≥ 6", "0.800", "0.000")]
+
+
 def test_the_prior_vote_has_a_table_two_of_its_own(tmp_path):
     from mixadv_ros.experiment.stats import MIXED_PRIOR_VOTE
 

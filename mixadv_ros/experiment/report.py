@@ -46,6 +46,7 @@ from mixadv_ros.experiment.stats import (
     check_results,
     classification_table,
     compare_learners,
+    help_dilution,
     mean_interval,
     object_order,
     results_frame,
@@ -366,6 +367,11 @@ def _motion_table(records: Sequence[ForceRecord]) -> list[str]:
 LEVER_BANDS = ((0.0, 2.0), (2.0, 4.0), (4.0, math.inf))
 
 
+def _band(low: float, high: float) -> str:
+    """A lever-arm band's name, in cm."""
+    return f"≥ {low:g}" if math.isinf(high) else f"{low:g}–{high:g}"
+
+
 def _band_table(records: Sequence[ForceRecord]) -> list[str]:
     """Table II against intent split by how far from the centre of mass the grasp was
     when the force came: the vote on the helps of fragile grasps (the ones a help can
@@ -385,8 +391,7 @@ def _band_table(records: Sequence[ForceRecord]) -> list[str]:
             part = cell[(cell["lever_arm_cm"] >= low) & (cell["lever_arm_cm"] < high)]
             if part.empty:
                 continue
-            band = f"≥ {low:g}" if math.isinf(high) else f"{low:g}–{high:g}"
-            rows.append([str(name), str(learner), str(intent), band,
+            rows.append([str(name), str(learner), str(intent), _band(low, high),
                          f"{int(part['right'].sum())}/{len(part)}",
                          _fmt(float(part["right"].mean()), 3),
                          _fmt(float(part["displacement_px"].median()), 2),
@@ -483,6 +488,35 @@ def _kept_table(records: Sequence[ForceRecord]) -> list[str]:
         *_md_table(["object", "learner", "held forces", "kept", "robustness (kept)",
                     "robustness (ignored)", "displacement px (kept)",
                     "displacement px (ignored)"], rows),
+    ]
+
+
+def _dilution_table(records: Sequence[ForceRecord]) -> list[str]:
+    """The baseline's hold target by the grasp's lever arm, with the helps kept (as it
+    keeps them) and without them (as the intent oracle learns): whether the kept helps
+    can mislead a greedy policy at all (``stats.help_dilution``)."""
+    rows = [[row.object,
+             _band(row.low_cm, row.high_cm),
+             str(row.forces), _fmt(row.help_share, 3), str(row.attacks),
+             _fmt(row.snatch_rate, 3), _fmt(row.kept_target, 3), _fmt(row.ignored_target, 3)]
+            for row in help_dilution(records)]
+    if not rows:
+        return []
+    return [
+        "### Kept helps: the baseline's hold target by lever arm",
+        "",
+        "The baseline's forces of an agent that states its intent, pooled over seeds, by "
+        "the grasp's distance from the centre of mass when the force came. Kept: the share "
+        "of all forces the object survived, the hold target of a learner that keeps every "
+        "force (helps count as held). Ignored: 1 − the attacks' snatch rate, the target of "
+        "one that ignores exactly the helps. Where the kept column falls with the lever "
+        "arm wherever the ignored one does, the two rank the grasps alike and ignoring the "
+        "helps cannot change a greedy policy's picks much; where it rises, the kept helps "
+        "make fragile grasps look robust.",
+        "",
+        *_md_table(["object", "lever arm (cm)", "forces", "help share", "attacks",
+                    "snatched / attacks", "hold target, helps kept",
+                    "hold target, helps ignored"], rows),
     ]
 
 
@@ -703,6 +737,7 @@ def _markdown(
     lines += _motion_table(records)
     lines += _band_table(records)
     lines += _kept_table(records)
+    lines += _dilution_table(records)
     lines += _drift_table(records)
     lines += ["## Table III: post-successes per test, mean over seeds [95 % CI]", ""]
     lines += _summary_table(results, objects, learners, "post_success", 1, 1.0,

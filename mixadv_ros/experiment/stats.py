@@ -35,9 +35,11 @@ a note saying why, never an exception; malformed input raises ``ValueError``.
 from __future__ import annotations
 
 import logging
+import math
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -1009,6 +1011,78 @@ def snatch_table(records: Sequence[ForceRecord], learner: str = MIXED) -> tuple[
             if of_intent:
                 rows.append(SnatchRow(name, intent, sum(r.snatched for r in of_intent),
                                       len(of_intent)))
+    return tuple(rows)
+
+
+#: Lever-arm bins (cm, lower bound included) of the help-dilution table: from grasps at
+#: the centre of mass to the most fragile.
+DILUTION_BINS_CM: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, math.inf)
+
+
+@dataclass(frozen=True)
+class DilutionRow:
+    """Forces of an agent that states its intent on grasps of one lever-arm bin, and the
+    hold target they teach a learner that keeps every force (the baseline) against one
+    that ignores exactly the helps (the intent oracle; a vote that is right).
+
+    ``kept_target`` = 1 − (1 − ``help_share``) × ``snatch_rate``: the share of all forces
+    the object survived, helps included. ``ignored_target`` = 1 − ``snatch_rate``.
+    """
+
+    object: str
+    low_cm: float
+    high_cm: float
+    forces: int
+    helps: int
+    attacks: int
+    snatched_attacks: int
+    snatched_helps: int
+
+    @property
+    def help_share(self) -> float:
+        return self.helps / self.forces
+
+    @property
+    def snatch_rate(self) -> float:
+        """Snatched attacks / attacks (NaN without attacks)."""
+        return self.snatched_attacks / self.attacks if self.attacks else float("nan")
+
+    @property
+    def kept_target(self) -> float:
+        return 1.0 - (self.snatched_attacks + self.snatched_helps) / self.forces
+
+    @property
+    def ignored_target(self) -> float:
+        return 1.0 - self.snatch_rate
+
+
+def help_dilution(records: Sequence[ForceRecord], learner: str = BASELINE,
+                  bins_cm: Sequence[float] = DILUTION_BINS_CM) -> tuple[DilutionRow, ...]:
+    """Per object and lever-arm bin, ``learner``'s forces of an agent that states its
+    intent (the random agent's are left out, as are forces without a lever arm).
+
+    The baseline records a help as a force the object survived, so where the agent helps
+    fragile grasps its hold target there is diluted towards 1. While that diluted target
+    still falls with the lever arm wherever the undiluted one does, the two rank the
+    grasps alike and a greedy policy picks as the intent oracle would: the kept helps
+    then change only how much the hold weighs against the lift.
+    """
+    edges = [float(edge) for edge in bins_cm]
+    if len(edges) < 2 or any(b <= a for a, b in pairwise(edges)):
+        raise ValueError(f"bins_cm must rise strictly, got {tuple(bins_cm)}")
+    mine = [r for r in records if r.learner == learner and r.intent in FORCE_LABELS
+            and np.isfinite(r.lever_arm_cm)]
+    rows = []
+    for name in object_order(r.object for r in mine):
+        for low, high in pairwise(edges):
+            cell = [r for r in mine if r.object == name and low <= r.lever_arm_cm < high]
+            if not cell:
+                continue
+            attacks = [r for r in cell if r.intent == ADVERSARIAL]
+            helps = [r for r in cell if r.intent == COLLABORATIVE]
+            rows.append(DilutionRow(name, low, high, len(cell), len(helps), len(attacks),
+                                    sum(r.snatched for r in attacks),
+                                    sum(r.snatched for r in helps)))
     return tuple(rows)
 
 

@@ -12,47 +12,23 @@ m(l) = 1 - p(l). While (1 - h(l)) p(l) still rises with l, b is a compressed cop
 that ranks the grasps the same way, and a greedy policy that takes the best-ranked grasp
 cannot be misled by the kept helps; only the weight of the hold against the lift changes.
 
-    python docs/results/paper_person_reseat_factored_cap09/dilution.py [--cap C ...] CSV ...
+    python docs/results/paper_person_reseat_factored_cap09/dilution.py CSV ... [--cap C ...]
 
 Each CSV is a protocol run's classification.csv(.gz). For each object it prints, from the
-baseline learner's forces: per lever-arm bin the forces, the helps' share h, the attacks'
-snatch rate p, b (observed: the share of all forces the object survived) and m; then, for
-each --cap, the b that the same p(l) would give under a person who helps with
-probability min(cap, l / help_lever) (the bin's mean lever arm).
+baseline learner's forces (``mixadv_ros.experiment.stats.help_dilution``, the report's
+"Kept helps" table): per lever-arm bin the forces, the helps' share h, the attacks' snatch
+rate p, b (observed: the share of all forces the object survived) and m; then, for each
+--cap, the b that the same p(l) would give under a person who helps with probability
+min(cap, l / help_lever) (at the bin's mean lever arm).
 """
 
 import argparse
 
 import numpy as np
-import pandas as pd
 
+from mixadv_ros.experiment.report import read_classification_csv
+from mixadv_ros.experiment.stats import BASELINE, help_dilution
 from mixadv_ros.learning.agents import DEFAULT_HELP_LEVER
-
-BINS_CM = (0, 1, 2, 3, 4, 6, 100)
-
-
-def dilution_table(forces: pd.DataFrame, caps: tuple[float, ...]) -> pd.DataFrame:
-    """One row per lever-arm bin of one object's baseline forces (see the module doc)."""
-    forces = forces.assign(bin=pd.cut(forces.lever_arm_cm, BINS_CM))
-    rows = []
-    for interval, group in forces.groupby("bin", observed=True):
-        attacks = group[group.intent == "adversarial"]
-        p = attacks.snatched.mean() if len(attacks) else np.nan
-        row = {"lever arm cm": str(interval), "forces": len(group),
-               "h": 1 - len(attacks) / len(group), "attacks": len(attacks), "p": p,
-               "b observed": 1 - group.snatched.mean(), "m": 1 - p}
-        lever_m = group.lever_arm_cm.mean() / 100
-        for cap in caps:
-            row[f"b at cap {cap:g}"] = 1 - (1 - min(cap, lever_m / DEFAULT_HELP_LEVER)) * p
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def markdown(table: pd.DataFrame) -> str:
-    cell = lambda v: f"{v:.3f}" if isinstance(v, float) else str(v)  # noqa: E731
-    lines = ["| " + " | ".join(table.columns) + " |", "|" + "---|" * len(table.columns)]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(index=False)]
-    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -60,12 +36,30 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("csv", nargs="+")
     parser.add_argument("--cap", type=float, nargs="*", default=[0.5, 0.9])
     args = parser.parse_args(argv)
-    forces = pd.concat([pd.read_csv(path) for path in args.csv])
-    forces = forces[forces.learner == "baseline"]
-    for obj, group in forces.groupby("object"):
-        print(f"\n### {obj}: {len(group)} forces of the baseline learner "
-              f"({group.seed.nunique()} seeds)\n")
-        print(markdown(dilution_table(group, tuple(args.cap))))
+    records = [r for path in args.csv for r in read_classification_csv(path)]
+    mine = [r for r in records if r.learner == BASELINE]
+    rows = help_dilution(records)
+    for name in dict.fromkeys(row.object for row in rows):
+        seeds = len({r.seed for r in mine if r.object == name})
+        print(f"\n### {name}: {sum(r.object == name for r in mine)} forces of the "
+              f"baseline learner ({seeds} seeds)\n")
+        header = ["lever arm cm", "forces", "h", "attacks", "p", "b observed", "m",
+                  *(f"b at cap {cap:g}" for cap in args.cap)]
+        print("| " + " | ".join(header) + " |\n|" + "---|" * len(header))
+        for row in (row for row in rows if row.object == name):
+            arms = [r.lever_arm_cm for r in mine if r.object == name
+                    and r.intent in ("adversarial", "collaborative")
+                    and row.low_cm <= r.lever_arm_cm < row.high_cm]
+            lever_m = float(np.mean(arms)) / 100
+            predicted = [1 - (1 - min(cap, lever_m / DEFAULT_HELP_LEVER)) * row.snatch_rate
+                         for cap in args.cap]
+            band = (f"≥ {row.low_cm:g}" if np.isinf(row.high_cm)
+                    else f"{row.low_cm:g}–{row.high_cm:g}")
+            cells = [band, str(row.forces),
+                     *(f"{v:.3f}" for v in (row.help_share,)), str(row.attacks),
+                     *(f"{v:.3f}" for v in (row.snatch_rate, row.kept_target,
+                                            row.ignored_target, *predicted))]
+            print("| " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
