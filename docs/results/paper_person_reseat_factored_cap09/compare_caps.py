@@ -1,0 +1,65 @@
+"""The help_cap 0.9 runs against their help_cap 0.5 twins (`../paper_person_reseat_factored/`):
+the README's reading rule, H1–H3, and the determinism check of the shared priors.
+
+    python docs/results/paper_person_reseat_factored_cap09/compare_caps.py
+
+Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this file, where
+present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+CAP05 = HERE.parent / "paper_person_reseat_factored"
+sys.path.insert(0, str(CAP05))
+from compare import OBJECTS, interval, over_seeds, rates, table_ii, welch  # noqa: E402
+
+
+def load(folders: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    folders = [f for f in folders if (f / "results.csv").exists()]
+    results = pd.concat(pd.read_csv(f / "results.csv") for f in folders)
+    forces = pd.concat(pd.read_csv(f / "classification.csv.gz") for f in folders)
+    return results, forces
+
+
+def main() -> None:
+    cap09, forces09 = load([HERE / "rows", HERE / "rows_rest"])
+    cap05, forces05 = load([CAP05 / "rows", CAP05 / "rows_rest"])
+    objects = [o for o in OBJECTS if o in set(cap09.object)]
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    for obj in objects:
+        mine = rates(cap09, obj, "prior")[keys].sort_values(keys).to_numpy()
+        twin = rates(cap05, obj, "prior")[keys].sort_values(keys).to_numpy()
+        same = mine.shape == twin.shape and (mine == twin).all()
+        print(f"- {obj}: prior's {len(mine)} test rows equal the cap 0.5 run's: {same}")
+    learners = [le for le in ("mixed", "baseline", "mixed_intent") if le in set(cap09.learner)]
+    print("\n| object | prior | " + " | ".join(f"{le}, cap 0.9" for le in learners)
+          + " | mixed, cap 0.5 | baseline, cap 0.5 |")
+    print("|---|---|" + "---|" * (len(learners) + 2))
+    for obj in objects:
+        cells = [interval(rates(cap09, obj, le)) for le in ("prior", *learners)]
+        cells += [interval(rates(cap05, obj, le)) for le in ("mixed", "baseline")]
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+    print("\n| object | H1: intent oracle − baseline | H2: mixed − baseline | H3: baseline "
+          "cap 0.9 − cap 0.5 | intent oracle cap 0.9 − mixed cap 0.5 | Table II, mixed, "
+          "held vs intent: attacks / helps (n), cap 0.5 → 0.9 |")
+    print("|---|---|---|---|---|---|")
+    for obj in objects:
+        base = rates(cap09, obj, "baseline")
+        pairs = [(rates(cap09, obj, "mixed_intent"), base), (rates(cap09, obj, "mixed"), base),
+                 (base, rates(cap05, obj, "baseline")),
+                 (rates(cap09, obj, "mixed_intent"), rates(cap05, obj, "mixed"))]
+        cells = [f"{welch(a, b)}, seeds {over_seeds(a, b)}" if len(a) and len(b) else "n/a"
+                 for a, b in pairs]
+        cells.append(f"{table_ii(forces05[forces05.object == obj])} → "
+                     f"{table_ii(forces09[forces09.object == obj])}")
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
