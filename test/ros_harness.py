@@ -6,6 +6,7 @@ this test run's ROS_DOMAIN_ID (see conftest.py)."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -67,16 +68,31 @@ def test_node(name: str = "test_driver") -> Iterator[tuple[Node, SingleThreadedE
     """An rclpy node in a context of its own, shut down in ``finally``."""
     context = Context()
     rclpy.init(context=context)
-    node = None
+    node = executor = None
     try:
         node = rclpy.create_node(name, context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         yield node, executor
     finally:
+        if executor is not None:  # it lets go of the node's entities before they go
+            executor.remove_node(node)
+            executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def kill_peer(process: subprocess.Popen, executor: SingleThreadedExecutor,
+              settle: float = 2.0) -> None:
+    """SIGKILL a node process that this test's node publishes to, then keep spinning for
+    ``settle`` s before anything is destroyed: the reliable writers still hold samples
+    for the dead reader, and a writer destroyed while Fast DDS is still resending to it
+    (or dropping its shared-memory port) crashed the test process once, in
+    ``destroy_node``, under load."""
+    process.send_signal(signal.SIGKILL)
+    process.wait(10)
+    spin_until(executor, lambda: False, settle)
 
 
 def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool],

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 from rclpy.duration import Duration
-from ros_harness import ROOT, launch, node_env, spin_until, stop
+from ros_harness import ROOT, kill_peer, launch, node_env, spin_until, stop
 from ros_harness import test_node as driver_node
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
@@ -122,8 +122,7 @@ def test_a_killed_recorder_keeps_all_but_about_the_last_second(tmp_path, storage
                 driver.publish(episode)
                 sent.append((elapsed, episode.key))
                 spin_until(executor, lambda: False, EPISODE_PERIOD)
-            recorder.send_signal(signal.SIGKILL)
-            recorder.wait(10)
+            kill_peer(recorder, executor)
     finally:
         stop(recorder)
     assert not (bag / "metadata.yaml").exists()  # killed: nothing was closed
@@ -213,8 +212,7 @@ def test_reindex_command_repairs_a_killed_bag_and_refuses_a_non_bag(tmp_path):
             for publisher in driver.publishers.values():
                 assert publisher.wait_for_all_acked(Duration(seconds=20))
             spin_until(executor, lambda: False, 1.5)  # > flush_period: on disk
-            recorder.send_signal(signal.SIGKILL)
-            recorder.wait(10)
+            kill_peer(recorder, executor)
     finally:
         stop(recorder)
     command = [sys.executable, "-m", "mixadv_ros.tools.reindex"]
