@@ -4,7 +4,8 @@ the README's reading rule, H1–H3, and the determinism check of the shared prio
     python docs/results/paper_person_reseat_factored_cap09/compare_caps.py
 
 Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this file, where
-present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``.
+present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replication on seeds
+3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2.
 """
 
 import sys
@@ -60,6 +61,29 @@ def main() -> None:
         print(f"| {obj} | " + " | ".join(cells) + " |")
 
 
+def replication() -> None:
+    if not (HERE / "rows_seeds345" / "results.csv").exists():
+        return
+    first, _ = load([HERE / "rows"])
+    again, forces = load([HERE / "rows_seeds345"])
+    pooled = pd.concat([first, again])
+    print("\n### Replication: seeds 3–5, and seeds 0–5 pooled\n")
+    print("| object | seeds | prior | mixed | baseline | intent oracle | H1: intent oracle − "
+          "baseline | H2: mixed − baseline | Table II, mixed: attacks / helps (n) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for obj in [o for o in OBJECTS if o in set(again.object)]:
+        for name, rows in (("3–5", again), ("0–5", pooled)):
+            cells = [interval(rates(rows, obj, le))
+                     for le in ("prior", "mixed", "baseline", "mixed_intent")]
+            base = rates(rows, obj, "baseline")
+            for learner in ("mixed_intent", "mixed"):
+                mine = rates(rows, obj, learner)
+                cells.append(f"{welch(mine, base)}, seeds {over_seeds(mine, base)}")
+            cells.append(table_ii(forces[forces.object == obj]) if name == "3–5" else "")
+            print(f"| {obj} | {name} | " + " | ".join(cells) + " |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
+    replication()
