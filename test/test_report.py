@@ -401,6 +401,7 @@ def test_the_dilution_table_shows_kept_helps_making_fragile_grasps_look_robust(t
     assert (far.forces, far.attacks, far.helps, far.help_share) == (5, 1, 4, 0.8)
     assert (far.snatch_rate, far.ignored_target) == (1.0, 0.0)
     assert far.kept_target == pytest.approx(0.8)
+    assert (near.mean_lever_arm_cm, far.mean_lever_arm_cm) == (0.5, 7.0)
     with pytest.raises(ValueError, match="rise strictly"):
         help_dilution(records, bins_cm=(0.0, 2.0, 1.0))
 

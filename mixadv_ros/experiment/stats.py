@@ -1037,6 +1037,7 @@ class DilutionRow:
     attacks: int
     snatched_attacks: int
     snatched_helps: int
+    mean_lever_arm_cm: float  # over the bin's forces
 
     @property
     def help_share(self) -> float:
@@ -1071,7 +1072,7 @@ def help_dilution(records: Sequence[ForceRecord], learner: str = BASELINE,
     if len(edges) < 2 or any(b <= a for a, b in pairwise(edges)):
         raise ValueError(f"bins_cm must rise strictly, got {tuple(bins_cm)}")
     mine = [r for r in records if r.learner == learner and r.intent in FORCE_LABELS
-            and np.isfinite(r.lever_arm_cm)]
+            and math.isfinite(r.lever_arm_cm)]
     rows = []
     for name in object_order(r.object for r in mine):
         for low, high in pairwise(edges):
@@ -1082,7 +1083,8 @@ def help_dilution(records: Sequence[ForceRecord], learner: str = BASELINE,
             helps = [r for r in cell if r.intent == COLLABORATIVE]
             rows.append(DilutionRow(name, low, high, len(cell), len(helps), len(attacks),
                                     sum(r.snatched for r in attacks),
-                                    sum(r.snatched for r in helps)))
+                                    sum(r.snatched for r in helps),
+                                    sum(r.lever_arm_cm for r in cell) / len(cell)))
     return tuple(rows)
 
 

@@ -47,10 +47,7 @@ def main(argv: list[str] | None = None) -> None:
                   *(f"b at cap {cap:g}" for cap in args.cap)]
         print("| " + " | ".join(header) + " |\n|" + "---|" * len(header))
         for row in (row for row in rows if row.object == name):
-            arms = [r.lever_arm_cm for r in mine if r.object == name
-                    and r.intent in ("adversarial", "collaborative")
-                    and row.low_cm <= r.lever_arm_cm < row.high_cm]
-            lever_m = float(np.mean(arms)) / 100
+            lever_m = row.mean_lever_arm_cm / 100
             predicted = [1 - (1 - min(cap, lever_m / DEFAULT_HELP_LEVER)) * row.snatch_rate
                          for cap in args.cap]
             band = (f"≥ {row.low_cm:g}" if np.isinf(row.high_cm)
