@@ -5,7 +5,8 @@ the README's reading rule, H1–H3, and the determinism check of the shared prio
 
 Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this file, where
 present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replication on seeds
-3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2.
+3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2; last, where the vote misses the
+helps (seeds 0–5 pooled).
 """
 
 import sys
@@ -83,7 +84,34 @@ def replication() -> None:
             print(f"| {obj} | {name} | " + " | ".join(cells) + " |")
 
 
+def vote_misses() -> None:
+    """The mixed learner's voted helps the object survived, fragile (lever arm >= 4 cm) and
+    robust apart: how many the vote called collaborative, how far the help moved the
+    object and the vote's predicted P(hold | lift) before it, hits against misses."""
+    folders = [HERE / "rows", HERE / "rows_seeds345"]
+    if not all((f / "results.csv").exists() for f in folders):
+        return
+    _, forces = load(folders)
+    helps = forces[(forces.learner == "mixed") & ~forces.snatched.astype(bool)
+                   & (forces.votes > 0) & (forces.intent == "collaborative")]
+    print("\n### Where the vote misses the helps (seeds 0–5 pooled)\n")
+    print("| object | grasps | helps | called collaborative | median displacement px, "
+          "right / wrong | vote's P(hold) before, right / wrong |")
+    print("|---|---|---|---|---|---|")
+    for obj in [o for o in OBJECTS if o in set(helps.object)]:
+        mine = helps[helps.object == obj]
+        for name, part in (("fragile", mine[mine.lever_arm_cm >= 4]),
+                           ("robust", mine[mine.lever_arm_cm < 4])):
+            right = part.label == "collaborative"
+            print(f"| {obj} | {name} | {len(part)} | {right.mean():.2f} | "
+                  f"{part[right].displacement_px.median():.1f} / "
+                  f"{part[~right].displacement_px.median():.1f} | "
+                  f"{part[right].predicted_before.mean():.2f} / "
+                  f"{part[~right].predicted_before.mean():.2f} |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
     replication()
+    vote_misses()
