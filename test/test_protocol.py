@@ -248,6 +248,31 @@ def test_a_tiny_seeded_training_run_lifts_the_bar_more_often_than_random_grasps(
     assert lifted_greedy / 30 > lifted_random / 150 + 0.25, (lifted_greedy, lifted_random)
 
 
+def test_a_prior_with_forces_learns_the_hold_from_its_random_grasps(tmp_path, monkeypatch):
+    """``prior_forces``: every lifted random grasp of the prior meets a random force and
+    its outcome is recorded for a factored prior's P(hold | lift) (without it no example
+    reaches that output), and the command line sets it."""
+    from mixadv_ros.experiment import protocol
+
+    config = dataclasses.replace(TINY, seeds=(0,), pretrain_episodes=60, test_prior=False,
+                                 net=GraspNetConfig(patch_size=48, reward_model="factored"))
+    for forces in (False, True):
+        out = tmp_path / str(forces)
+        out.mkdir()
+        run, stage = protocol.prior_job("bar", 0, dataclasses.replace(
+            config, prior_forces=forces), out)
+        learner = stage.learner
+        hold_examples = learner.data.angle_bins() >= learner.net.num_angles
+        assert learner.stats.forces == hold_examples.sum() == (run.lifted if forces else 0)
+        assert len(hold_examples) == learner.stats.observed + hold_examples.sum()
+        assert learner.iteration == 0
+    assert run.lifted > 0
+    configs = []
+    monkeypatch.setattr(protocol, "run_experiment", lambda c, *a, **k: configs.append(c))
+    assert protocol.main(["--profile", "quick", "--prior-forces"]) == 0
+    assert configs[0].prior_forces and not PROFILES["quick"].prior_forces
+
+
 def test_pretrain_command_writes_a_prior_checkpoint(tmp_path):
     assert TINY.net.patch_size == 48
     path = pretrain("bar", 10, 2, 0, tmp_path / "prior.safetensors", TINY, patch_size=32)

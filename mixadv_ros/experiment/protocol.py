@@ -137,6 +137,13 @@ class ExperimentConfig:
     # The second agent of the shared iterations (None: ``agent``); "random" is the
     # paper's "refine the network by training it briefly with random external forces".
     shared_agent: str | None = None
+    # The prior's lifted random grasps also meet the random agent's force (at the training
+    # scale) and are recorded by Eq. 2, so that P(hold | lift) (or the direct R) has seen
+    # held configurations all over the object, not only the policy's, before the vote
+    # first compares two of them: the paper's "refine the network by training it briefly
+    # with random external forces", on the prior's random grasps. False: the R^R-only
+    # prior (the paper's initialisation).
+    prior_forces: bool = False
     p_help: float = 0.5  # mixed agent: probability of helping
     # Person agent: its largest probability of helping (PersonAgent.help_cap; 1 = helps
     # every grasp beyond help_lever).
@@ -351,15 +358,18 @@ def _progress(iterable, desc: str, total: int | None = None):
 
 
 def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPolicy,
-                   streams: EpisodeStreams, episodes: int, updates: int, scale: float) -> int:
+                   streams: EpisodeStreams, episodes: int, updates: int, scale: float,
+                   forces: bool = False) -> int:
     """Initialise W on R^R only (the paper's prior, in place of Pinto et al.'s weights):
     random grasps on the object, -1 failed / +1 lifted, then ``updates`` gradient steps.
+    With ``forces`` every lifted grasp also meets the paper's random force at ``scale``
+    and the learner records its outcome (Eq. 2; ``ExperimentConfig.prior_forces``).
     Leaves the learner at iteration 0; returns how many grasps lifted."""
     lifted = 0
-    agent = RandomAgent()  # never called: no force in this phase
+    agent = RandomAgent(ForceRange())  # without ``forces`` never called
     for k in _progress(range(episodes), f"{obj} prior"):
         result = safe_episode(cell, obj, policy, agent, streams, k, previous_failed=True,
-                              scale=scale, apply_force=False, images=False)
+                              scale=scale, apply_force=forces, images=False)
         if result is not None:
             lifted += result.transition.pre_success
             learner.observe(result.transition)
@@ -653,10 +663,10 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
                                          update_precision=config.update_precision))
     policy = _policy(net, config)
     clock = PhaseClock()
-    scale = resolve_object(obj).force_scale
     with clock.phase("prior_episodes"), clock.timing(learner, "update", "prior_updates"):
         lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
-                                config.pretrain_updates, scale)
+                                config.pretrain_updates, config.train_scale(obj),
+                                forces=config.prior_forces)
     clock.seconds["prior_episodes"] -= clock.seconds["prior_updates"]
     clock.seconds["prior_episodes:cpu"] -= clock.seconds["prior_updates:cpu"]
     log.info("%s seed %d: prior on %d random grasps (%.0f %% lifted) in %.0f s", obj, seed,
@@ -966,7 +976,10 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
            f"{setting.shared_agent}" if setting.shared_agent else ""),
         f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
         "1000 + training seed, the same for every learner and the prior",
-        f"sizes: {config.pretrain_episodes} prior grasps, {config.pretrain_updates} prior "
+        f"sizes: {config.pretrain_episodes} prior grasps"
+        + (" (each lifted one met a random force: prior_forces)" if config.prior_forces
+           else "")
+        + f", {config.pretrain_updates} prior "
         f"updates; {config.iterations} iterations of M = {config.episodes_per_iteration} "
         f"({config.unclassified_iterations} shared, unclassified), "
         f"{config.updates_per_iteration} updates each; {config.tests} tests x "
@@ -1039,6 +1052,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--shared-agent", choices=AGENT_KINDS, default=None,
                         help="the second agent of the shared, unclassified iterations "
                              "(default: --agent; random = the paper's prior refinement)")
+    parser.add_argument("--prior-forces", action="store_true",
+                        help="the prior's lifted random grasps also meet a random force, "
+                             "recorded by Eq. 2 (default: the R^R-only prior)")
     parser.add_argument("--seeds", type=int, nargs="*", default=None,
                         help="training seeds (default: the profile's)")
     parser.add_argument("--calibration", type=Path, default=None,
@@ -1102,6 +1118,8 @@ def main(argv: list[str] | None = None) -> int:
         changes["test_force_scales"] = load_test_force_scales(args.calibration)
     if args.train_at_test_scale:
         changes["train_at_test_scale"] = True
+    if args.prior_forces:
+        changes["prior_forces"] = True
     if args.lifted_views:
         changes["lifted_views"] = True
     if args.patch_size is not None or args.input_pool is not None:
