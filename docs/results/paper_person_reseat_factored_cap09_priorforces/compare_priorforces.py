@@ -1,0 +1,72 @@
+"""The help_cap 0.9 run with ``--prior-forces`` against the same run without it
+(`../paper_person_reseat_factored_cap09/`, seeds 0–2): the README's reading rule P1–P3.
+
+    python docs/results/paper_person_reseat_factored_cap09_priorforces/compare_priorforces.py
+
+Reads ``rows/`` beside this file and the cap 0.9 run's ``rows/``.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+CAP09 = HERE.parent / "paper_person_reseat_factored_cap09"
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
+from compare import OBJECTS, interval, over_seeds, rates, table_ii, welch  # noqa: E402
+
+LEARNERS = ("mixed", "baseline", "mixed_intent")
+
+
+def load(folder: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return (pd.read_csv(folder / "results.csv"),
+            pd.read_csv(folder / "classification.csv.gz"))
+
+
+def fragile_helps(forces: pd.DataFrame) -> str:
+    """The mixed learner's voted helps on grasps with a lever arm >= 4 cm that the object
+    survived: the share called collaborative (n)."""
+    helps = forces[(forces.learner == "mixed") & ~forces.snatched.astype(bool)
+                   & (forces.votes > 0) & (forces.intent == "collaborative")
+                   & (forces.lever_arm_cm >= 4)]
+    return f"{(helps.label == 'collaborative').mean():.2f} ({len(helps)})"
+
+
+def main() -> None:
+    new, new_forces = load(HERE / "rows")
+    old, old_forces = load(CAP09 / "rows")
+    objects = [o for o in OBJECTS if o in set(new.object)]
+    print("Robust rate, mean over seeds [95 % CI over seeds]; *before*: the cap 0.9 run "
+          "without prior forces, the same seeds and tests.\n")
+    print("| object | prior (forced) | prior (R^R), before | "
+          + " | ".join(f"{le} | {le}, before" for le in LEARNERS) + " |")
+    print("|---|---|---|" + "---|---|" * len(LEARNERS))
+    for obj in objects:
+        cells = [interval(rates(new, obj, "prior")), interval(rates(old, obj, "prior"))]
+        for learner in LEARNERS:
+            cells += [interval(rates(new, obj, learner)), interval(rates(old, obj, learner))]
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+    print("\n| object | P2: mixed − baseline | P3: intent oracle − baseline | "
+          + " | ".join(f"{le}: forced − before" for le in ("prior", *LEARNERS))
+          + " | P1: Table II, mixed, held vs intent: attacks / helps (n), before → forced "
+            "| fragile-grasp helps called right (n), before → forced |")
+    print("|---|---|---|" + "---|" * (len(LEARNERS) + 1) + "---|---|")
+    for obj in objects:
+        base = rates(new, obj, "baseline")
+        cells = []
+        for learner in ("mixed", "mixed_intent"):
+            mine = rates(new, obj, learner)
+            cells.append(f"{welch(mine, base)}, seeds {over_seeds(mine, base)}")
+        for learner in ("prior", *LEARNERS):
+            cells.append(welch(rates(new, obj, learner), rates(old, obj, learner)))
+        mine, theirs = new_forces[new_forces.object == obj], old_forces[old_forces.object == obj]
+        cells.append(f"{table_ii(theirs)} → {table_ii(mine)}")
+        cells.append(f"{fragile_helps(theirs)} → {fragile_helps(mine)}")
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
