@@ -17,8 +17,9 @@ def test_bringup_trains_both_learners_through_the_graph_and_compares_them(tmp_pa
     assert run(config) == 0
     out = config.out
     text = (out / "results.md").read_text()
-    assert text.startswith("# mixadv_ros run: bar, 1 cell(s), agent person (help_cap 0.5) "
-                           "(helps: reseat), learners baseline, mixed")
+    assert text.startswith("# mixadv_ros run: t_shape, 1 cell(s), agent person (help_cap "
+                           "0.9) (helps: reseat), learners baseline, mixed")
+    assert load_checkpoint(out / "prior.safetensors").config.factored  # make run's prior
     for kind in ("baseline", "mixed"):
         checkpoint = load_checkpoint(out / f"learner_{kind}.safetensors")
         assert checkpoint.learner_kind == kind and checkpoint.iteration >= 2
@@ -31,6 +32,7 @@ def test_bringup_trains_both_learners_through_the_graph_and_compares_them(tmp_pa
         assert terminals >= checkpoint.iteration * config.episodes_per_iteration
         # The monitor's line counts the cell's episodes from the bridge's diagnostics.
         assert f"- {kind}: " in text and " episodes (grasp_failed " in text
+    assert "random forces at force scale 2.521, no updates" in text  # calibrated, T-shape
     assert "| prior (R^R only) | 1 |" in text
     assert "Classification probe of the mixed learner: 6 fresh episodes" in text
     assert "| adversarial |" in text and "| collaborative |" in text
@@ -45,6 +47,28 @@ def test_bringup_refuses_a_bad_help_setting():
         BringupConfig(help_mode="shove")
     with pytest.raises(ValueError, match="help_cap"):
         BringupConfig(help_cap=2.0)
+
+
+def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monkeypatch):
+    """The tests' forces: the protocol's calibrated scale (config/experiment.yaml), so that
+    they separate policies on every object (at its training scale the T-shape's prior
+    scores about 0.97); a given scale wins; an unlisted object is tested at its own
+    force_scale; a bad scale is refused."""
+    import pytest
+
+    from mixadv_ros.cell.objects import resolve_object
+    from mixadv_ros.experiment import protocol
+
+    calibrated = dict(protocol.load_test_force_scales())
+    for obj in ("t_shape", "bar", "round_nut"):
+        assert BringupConfig(object=obj).test_scale() == calibrated[obj]
+    assert BringupConfig(object="t_shape").test_scale() != resolve_object("t_shape").force_scale
+    assert BringupConfig(object="t_shape", test_force_scale=1.3).test_scale() == 1.3
+    monkeypatch.setattr(protocol, "load_test_force_scales", lambda: (("bar", 1.7),))
+    assert BringupConfig(object="t_shape").test_scale() == resolve_object("t_shape").force_scale
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="test_force_scale"):
+            BringupConfig(test_force_scale=bad)
 
 
 def test_bringup_refuses_a_patch_its_prior_or_the_net_cannot_take(tmp_path, capsys):

@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
+import math
 import os
 import shutil
 import sys
@@ -47,11 +48,19 @@ from mixadv_ros.tools.processes import pick_domain_id, running_nodes
 log = logging.getLogger("bringup")
 
 
+#: The reward model of a prior that ``make run`` pretrains itself (``reward_model`` '').
+PRETRAINED_REWARD_MODEL = "factored"
+
+
 @dataclass(frozen=True)
 class BringupConfig:
     """What ``make run`` runs; every field is a command-line option."""
 
-    object: str = field(default="bar", metadata={"help": "the object of the cell"})
+    # The defaults are the setting where this cell shows the paper's premise (a kept help
+    # misleads the baseline) with a vote that hears the helps: the T-shape against a person
+    # who helps its fragile grasps nine times in ten, the factored R (chosen by the rule in
+    # docs/results/make_run/README.md, fifteenth session; before: bar, help_cap 0.5, direct).
+    object: str = field(default="t_shape", metadata={"help": "the object of the cell"})
     learners: str = field(default="baseline,mixed", metadata={
         "help": "learners trained one after the other, comma-separated: baseline, mixed"})
     minutes: float = field(default=2.5, metadata={
@@ -62,9 +71,10 @@ class BringupConfig:
         "help": "the perturber's mode during training: the person-like mixed agent of the "
                 "paper's user study (helps fragile grasps, challenges robust ones)"})
     p_help: float = field(default=0.5, metadata={"help": "mixed agent: P(help)"})
-    help_cap: float = field(default=0.5, metadata={
-        "help": "person agent: its largest probability of helping (0.5: every grasp "
-                "meets attacks at least half the time; 1: it helps every fragile grasp)"})
+    help_cap: float = field(default=0.9, metadata={
+        "help": "person agent: its largest probability of helping (0.9: even the most "
+                "fragile grasp meets an attack one time in ten; 0.5: every grasp at least "
+                "half the time; 1: it helps every fragile grasp)"})
     help_mode: str = field(default="reseat", metadata={
         "help": "how the helping agents help: reseat (the person's second hand slides the "
                 "object towards its centre of mass) or push (at the centre of mass)"})
@@ -83,10 +93,15 @@ class BringupConfig:
         "help": "average the patch K x K before conv1; 0 = the prior's (a pretrained one: 1, "
                 "none); --patch-size 128 --input-pool 2 sees 128 px at the 64 px net's cost"})
     reward_model: str = field(default="", metadata={
-        "help": "how the CNN predicts R: '' = the prior's (a pretrained one: direct, the "
-                "paper's one output); factored = P(lift) x P(hold | lift), the mixed "
-                "learner voting on P(hold | lift) (GraspNetConfig.reward_model)"})
+        "help": "how the CNN predicts R: '' = the prior's (a pretrained one: factored); "
+                "factored = P(lift) x P(hold | lift), the mixed learner voting on P(hold | "
+                "lift); direct = the paper's one output (GraspNetConfig.reward_model)"})
     tests: int = field(default=2, metadata={"help": "the paper's tests per weights"})
+    test_force_scale: float = field(default=0.0, metadata={
+        "help": "force scale of the tests' random forces; 0 = the object's calibrated test "
+                "scale (config/experiment.yaml, as the protocol's --calibration: the prior's "
+                "robust rate about 0.7, so the tests separate policies), or its own "
+                "force_scale for an object that file does not list"})
     test_episodes: int = field(default=49, metadata={"help": "episodes per test"})
     probe_episodes: int = field(default=60, metadata={
         "help": "episodes of the mixed learner's classification probe (0 = none)"})
@@ -112,6 +127,9 @@ class BringupConfig:
                 and self.test_episodes >= 1 and self.episodes_per_iteration >= 1):
             raise ValueError("minutes, cells, tests, test_episodes and episodes_per_iteration "
                              "must be positive")
+        if not (math.isfinite(self.test_force_scale) and self.test_force_scale >= 0):
+            raise ValueError(f"test_force_scale must be a finite scale >= 0 (0: the "
+                             f"calibrated one), got {self.test_force_scale}")
         if self.unclassified_iterations < 0 or self.probe_episodes < 0:
             raise ValueError("unclassified_iterations and probe_episodes must be >= 0")
         if self.patch_size < 0 or self.input_pool < 0:
@@ -130,6 +148,20 @@ class BringupConfig:
 
         PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
 
+    def test_scale(self) -> float:
+        """The tests' force scale: ``test_force_scale``, or (0) the object's calibrated one
+        from ``config/experiment.yaml``, or its own force_scale where none is listed."""
+        if self.test_force_scale > 0:
+            return self.test_force_scale
+        from mixadv_ros.cell.objects import resolve_object
+        from mixadv_ros.experiment.protocol import CALIBRATION_FILE, load_test_force_scales
+
+        calibrated = dict(load_test_force_scales()) if CALIBRATION_FILE.exists() else {}
+        if self.object not in calibrated:
+            log.info("no calibrated test force scale for %s in %s: testing at its own "
+                     "force_scale", self.object, CALIBRATION_FILE)
+        return calibrated.get(self.object, resolve_object(self.object).force_scale)
+
     @property
     def learner_kinds(self) -> tuple[str, ...]:
         return tuple(k.strip() for k in self.learners.split(",") if k.strip())
@@ -139,7 +171,6 @@ class BringupConfig:
 def evaluate_checkpoint(path: Path, config: BringupConfig, label: str):
     """The paper's tests on the weights in ``path`` (in-process, no updates)."""
     from mixadv_ros.cell.cell import RobotCell
-    from mixadv_ros.cell.objects import resolve_object
     from mixadv_ros.experiment.protocol import ExperimentConfig, evaluate
     from mixadv_ros.learning.checkpoints import load_checkpoint
 
@@ -148,8 +179,8 @@ def evaluate_checkpoint(path: Path, config: BringupConfig, label: str):
     protocol = dataclasses.replace(ExperimentConfig(objects=(config.object,)),
                                    tests=config.tests, test_episodes=config.test_episodes)
     try:
-        return evaluate(net, cell, config.object, protocol,
-                        resolve_object(config.object).force_scale, label, config.seed + 1000)
+        return evaluate(net, cell, config.object, protocol, config.test_scale(), label,
+                        config.seed + 1000)
     finally:
         cell.close()
 
@@ -278,7 +309,8 @@ def write_results(config: BringupConfig, evaluations: dict, training: dict[str, 
             f"learners {', '.join(config.learner_kinds)}, {config.minutes:g} min each\n\n"
             f"Training through the graph:\n{trained}\n\n"
             f"The paper's tests ({config.tests} x {config.test_episodes} episodes, greedy, "
-            f"random forces, no updates):\n\n{table}\n")
+            f"random forces at force scale {config.test_scale():g}, no updates):\n\n"
+            f"{table}\n")
     (config.out / "results.md").write_text(text)
     _plot(config, evaluations)
     return table
@@ -397,7 +429,7 @@ def run(config: BringupConfig) -> int:
                  config.prior_updates)
         pretrain(config.object, config.prior_episodes, config.prior_updates, config.seed, prior,
                  patch_size=config.patch_size, input_pool=config.input_pool,
-                 reward_model=config.reward_model)
+                 reward_model=config.reward_model or PRETRAINED_REWARD_MODEL)
     factored = load_checkpoint(prior).config.factored  # a given prior: refused before here
     training = {}
     for kind in config.learner_kinds:
