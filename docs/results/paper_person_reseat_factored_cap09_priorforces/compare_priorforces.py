@@ -3,7 +3,8 @@
 
     python docs/results/paper_person_reseat_factored_cap09_priorforces/compare_priorforces.py
 
-Reads ``rows/`` beside this file and the cap 0.9 run's ``rows/``.
+Reads ``rows/`` beside this file and the cap 0.9 run's ``rows/``; then the random-keep
+control (``rows_random/``).
 """
 
 import sys
@@ -67,6 +68,30 @@ def main() -> None:
         print(f"| {obj} | " + " | ".join(cells) + " |")
 
 
+def control() -> None:
+    """The random-keep control (``rows_random/``): the README's rule for it."""
+    if not (HERE / "rows_random" / "results.csv").exists():
+        return
+    new, _ = load(HERE / "rows")
+    random, forces = load(HERE / "rows_random")
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    mine = rates(random, "bottle", "prior")[keys].sort_values(keys).to_numpy()
+    twin = rates(new, "bottle", "prior")[keys].sort_values(keys).to_numpy()
+    same = mine.shape == twin.shape and (mine == twin).all()
+    held = forces[~forces.snatched.astype(bool)]
+    print(f"\n### Random-keep control (bottle)\n\n- the prior's {len(mine)} test rows equal "
+          f"the run's: {same}\n- mixed_random keeps {(held.label == 'adversarial').mean():.3f} "
+          f"of its {len(held)} held forces\n")
+    kept = rates(random, "bottle", "mixed_random")
+    print("| mixed_random | − baseline | − mixed |\n|---|---|---|")
+    cells = [interval(kept)]
+    for other in ("baseline", "mixed"):
+        theirs = rates(new, "bottle", other)
+        cells.append(f"{welch(kept, theirs)}, seeds {over_seeds(kept, theirs)}")
+    print("| " + " | ".join(cells) + " |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
+    control()
