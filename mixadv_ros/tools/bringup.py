@@ -2,18 +2,21 @@
 
 The paper's tests then compare them with the prior.
 
-1. The R^R prior for the object (in-process, ``experiment.pretrain``), unless given.
+1. The R^R prior for the object (in-process, ``experiment.pretrain``; by default the
+   T-shape, ``--object``, with a factored R, ``--reward-model``), unless given.
 2. For each learner in turn (``--learners``, default ``baseline,mixed``): the graph — a
    learner, a recorder, and per cell a sim_bridge, a grasp_planner and a perturber with
-   the person-like second agent (``--agent``; by default it helps at most half the time,
-   ``--help-cap 0.5``, with its second hand, ``--help-mode reseat``, the setting of
-   ``docs/results/paper_person_reseat/``) — each its own process with DDS on
+   the person-like second agent (``--agent``; by default it helps the most fragile grasps
+   nine times in ten, ``--help-cap 0.9``, with its second hand, ``--help-mode reseat``,
+   the setting of ``docs/results/paper_person_reseat_factored_cap09/``) — each its own
+   process with DDS on
    loopback, trains from the prior for ``--minutes``, with progress lines from the one
    monitor (``mixadv_ros.tools.monitor``: the nodes' ``/diagnostics`` and the learner's
    ``episode/learned`` acknowledgements). The two learners run one after the other, from
    the same prior and seeds, on the same cell, so the only difference between them is the
    force classification.
-3. The paper's tests (greedy, no updates, random forces) of the prior and of each
+3. The paper's tests (greedy, no updates, random forces at the object's calibrated test
+   scale, ``--test-force-scale``) of the prior and of each
    learner's weights, and a classification probe of the mixed learner: fresh held
    episodes against the same second agent, the trained learner's vote on every force the
    object survived, scored against the agent's intent (snatches reported apart). A table
