@@ -4,7 +4,7 @@
     python docs/results/paper_person_reseat_factored_cap09_priorforces/compare_priorforces.py
 
 Reads ``rows/`` beside this file and the cap 0.9 run's ``rows/``; then the random-keep
-control (``rows_random/``).
+control (``rows_random/``) and the replication on seeds 3–5 (``rows_seeds345/``).
 """
 
 import sys
@@ -91,7 +91,40 @@ def control() -> None:
     print("| " + " | ".join(cells) + " |")
 
 
+def anova(a: pd.DataFrame, b: pd.DataFrame) -> str:
+    """One-way ANOVA of two learners over the seeds' mean robust rates."""
+    from scipy.stats import f_oneway
+
+    ma, mb = (x.groupby("seed").robust_rate.mean() for x in (a, b))
+    return f"ANOVA over seeds p = {f_oneway(ma, mb).pvalue:.2g}"
+
+
+def replication() -> None:
+    """Seeds 3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2 (``rows/`` and
+    ``rows_random/``): the README's rule for the replication."""
+    if not (HERE / "rows_seeds345" / "results.csv").exists():
+        return
+    first = pd.concat([load(HERE / "rows")[0], load(HERE / "rows_random")[0]])
+    again, forces = load(HERE / "rows_seeds345")
+    print("\n### Replication on the bottle: seeds 3–5, and seeds 0–5 pooled\n")
+    print("| seeds | prior | mixed | baseline | intent oracle | mixed_random | mixed − baseline "
+          "| intent oracle − baseline | mixed_random − mixed | mixed_random − baseline | "
+          "Table II, mixed: attacks / helps (n) |")
+    print("|---|" + "---|" * 10)
+    for name, rows in (("3–5", again), ("0–5", pd.concat([first, again]))):
+        cells = [interval(rates(rows, "bottle", le)) for le in
+                 ("prior", "mixed", "baseline", "mixed_intent", "mixed_random")]
+        for a, b in (("mixed", "baseline"), ("mixed_intent", "baseline"),
+                     ("mixed_random", "mixed"), ("mixed_random", "baseline")):
+            mine, theirs = rates(rows, "bottle", a), rates(rows, "bottle", b)
+            cells.append(f"{welch(mine, theirs)}, seeds {over_seeds(mine, theirs)}, "
+                         f"{anova(mine, theirs)}")
+        cells.append(table_ii(forces) if name == "3–5" else "")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
     control()
+    replication()
