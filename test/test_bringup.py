@@ -61,11 +61,11 @@ def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monke
 
     calibrated = dict(protocol.load_test_force_scales())
     for obj in ("t_shape", "bar", "round_nut"):
-        assert BringupConfig(object=obj).test_scale() == calibrated[obj]
-    assert BringupConfig(object="t_shape").test_scale() != resolve_object("t_shape").force_scale
-    assert BringupConfig(object="t_shape", test_force_scale=1.3).test_scale() == 1.3
+        assert BringupConfig(object=obj).test_scale == calibrated[obj]
+    assert BringupConfig(object="t_shape").test_scale != resolve_object("t_shape").force_scale
+    assert BringupConfig(object="t_shape", test_force_scale=1.3).test_scale == 1.3
     monkeypatch.setattr(protocol, "load_test_force_scales", lambda: (("bar", 1.7),))
-    assert BringupConfig(object="t_shape").test_scale() == resolve_object("t_shape").force_scale
+    assert BringupConfig(object="t_shape").test_scale == resolve_object("t_shape").force_scale
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="test_force_scale"):
             BringupConfig(test_force_scale=bad)

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import logging
 import math
 import os
@@ -151,9 +152,11 @@ class BringupConfig:
 
         PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
 
+    @functools.cached_property
     def test_scale(self) -> float:
         """The tests' force scale: ``test_force_scale``, or (0) the object's calibrated one
-        from ``config/experiment.yaml``, or its own force_scale where none is listed."""
+        from ``config/experiment.yaml``, or its own force_scale where none is listed (read
+        once per config)."""
         if self.test_force_scale > 0:
             return self.test_force_scale
         from mixadv_ros.cell.objects import resolve_object
@@ -182,7 +185,7 @@ def evaluate_checkpoint(path: Path, config: BringupConfig, label: str):
     protocol = dataclasses.replace(ExperimentConfig(objects=(config.object,)),
                                    tests=config.tests, test_episodes=config.test_episodes)
     try:
-        return evaluate(net, cell, config.object, protocol, config.test_scale(), label,
+        return evaluate(net, cell, config.object, protocol, config.test_scale, label,
                         config.seed + 1000)
     finally:
         cell.close()
@@ -312,7 +315,7 @@ def write_results(config: BringupConfig, evaluations: dict, training: dict[str, 
             f"learners {', '.join(config.learner_kinds)}, {config.minutes:g} min each\n\n"
             f"Training through the graph:\n{trained}\n\n"
             f"The paper's tests ({config.tests} x {config.test_episodes} episodes, greedy, "
-            f"random forces at force scale {config.test_scale():g}, no updates):\n\n"
+            f"random forces at force scale {config.test_scale:g}, no updates):\n\n"
             f"{table}\n")
     (config.out / "results.md").write_text(text)
     _plot(config, evaluations)

@@ -34,7 +34,7 @@ def main() -> None:
         config = BringupConfig(object=args.object, seed=int(seed), tests=args.tests,
                                test_episodes=args.test_episodes,
                                test_force_scale=args.test_force_scale)
-        scale = config.test_scale()
+        scale = config.test_scale
         cells = []
         for name, file in WEIGHTS:
             results = evaluate_checkpoint(Path(folder) / file, config, name)
