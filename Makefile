@@ -58,8 +58,8 @@ experiment: $(STAMP)  ## the paper's tables: make experiment PROFILE=paper (or q
 study: $(STAMP)  ## the seeded study of issue 7 (calibrated tests, oracle ablations, p_help figure): make study [STUDY=calibrate|measure|run|report]
 	$(PY) -m mixadv_ros.experiment.study $(or $(STUDY),run) --out $(OUT)/study
 
-pretrain: $(STAMP)  ## the R^R prior of one object: make pretrain OBJECT=bar
-	$(PY) -m mixadv_ros.experiment.pretrain --object $(or $(OBJECT),bar) --out $(OUT)/prior_$(or $(OBJECT),bar).safetensors
+pretrain: $(STAMP)  ## the R^R prior of one object: make pretrain OBJECT=t_shape REWARD_MODEL=factored
+	$(PY) -m mixadv_ros.experiment.pretrain --object $(or $(OBJECT),bar) $(if $(REWARD_MODEL),--reward-model $(REWARD_MODEL)) --out $(OUT)/prior_$(or $(OBJECT),bar).safetensors
 
 map: $(STAMP)  ## one ground-truth map: make map OBJECT=bottle|path.xml [GRID_STEP=20 TRIALS=10]
 	$(PY) -m mixadv_ros.cell.robustness --object $(or $(OBJECT),bottle) --out $(OUT)/maps \

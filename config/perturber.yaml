@@ -1,6 +1,9 @@
 # The second agent (mixadv_ros.nodes.perturber); load with
 #   ros2 run mixadv_ros perturber --ros-args --params-file config/perturber.yaml
 # The key /**/perturber matches the node in any namespace (e.g. -r __ns:=/cell0).
+# These are the node's own defaults (the paper's random agent); `make run`'s second agent
+# is mode: person, help_cap: 0.9, help_mode: reseat, object: t_shape (README, "Run them
+# by hand").
 /**/perturber:
   ros__parameters:
     mode: random           # random | adversarial | collaborative | mixed | person | teleop

@@ -1,6 +1,8 @@
 # The simulated cell (mixadv_ros.nodes.sim_bridge); load with
 #   ros2 run mixadv_ros sim_bridge --ros-args --params-file config/sim_bridge.yaml
 # The key /**/sim_bridge matches the node in any namespace (e.g. -r __ns:=/cell0).
+# These are the node's own defaults; `make run`'s cell sets object: t_shape (README,
+# "Run them by hand").
 /**/sim_bridge:
   ros__parameters:
     object: bar            # built-in name (bottle, t_shape, bar, half_nut, round_nut) or MJCF path

@@ -49,13 +49,16 @@ def test_bringup_refuses_a_bad_help_setting():
         BringupConfig(help_cap=2.0)
 
 
-def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monkeypatch):
+def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monkeypatch,
+                                                                          tmp_path):
     """The tests' forces: the protocol's calibrated scale (config/experiment.yaml), so that
     they separate policies on every object (at its training scale the T-shape's prior
     scores about 0.97); a given scale wins; an unlisted object is tested at its own
-    force_scale; a bad scale is refused."""
+    force_scale; without a source tree the installed share's calibration is read (a
+    colcon install); a bad scale is refused."""
     import pytest
 
+    from mixadv_ros import paths
     from mixadv_ros.cell.objects import resolve_object
     from mixadv_ros.experiment import protocol
 
@@ -64,7 +67,19 @@ def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monke
         assert BringupConfig(object=obj).test_scale == calibrated[obj]
     assert BringupConfig(object="t_shape").test_scale != resolve_object("t_shape").force_scale
     assert BringupConfig(object="t_shape", test_force_scale=1.3).test_scale == 1.3
-    monkeypatch.setattr(protocol, "load_test_force_scales", lambda: (("bar", 1.7),))
+    # An install without the source tree: the share directory's config/experiment.yaml.
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "experiment.yaml").write_text("test_force_scale:\n  t_shape: 2.25\n")
+    monkeypatch.setattr(protocol, "CALIBRATION_FILE", tmp_path / "no_source_tree.yaml")
+    monkeypatch.setattr(paths, "share_dir", lambda: tmp_path)
+    assert protocol.installed_calibration_file() == tmp_path / "config" / "experiment.yaml"
+    assert BringupConfig(object="t_shape").test_scale == 2.25
+    # Neither: the object's own force_scale.
+    (tmp_path / "config" / "experiment.yaml").unlink()
+    assert protocol.installed_calibration_file() is None
+    assert BringupConfig(object="t_shape").test_scale == resolve_object("t_shape").force_scale
+    monkeypatch.setattr(protocol, "installed_calibration_file", lambda: tmp_path / "x.yaml")
+    monkeypatch.setattr(protocol, "load_test_force_scales", lambda path: (("bar", 1.7),))
     assert BringupConfig(object="t_shape").test_scale == resolve_object("t_shape").force_scale
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="test_force_scale"):

@@ -85,6 +85,24 @@ def test_ros2_run_learner_help_from_an_installed_package(install_space, tmp_path
     assert Path(where.stdout.strip()).is_relative_to(install_space), where.stdout
 
 
+def test_an_installed_package_reads_its_calibration_from_the_share(install_space, tmp_path):
+    """``make run``'s tests use the calibrated force scale of config/experiment.yaml; an
+    install has no source tree, so the installed share's copy is the one read."""
+    code = ("from mixadv_ros.experiment.protocol import installed_calibration_file as f; "
+            "from mixadv_ros.tools.bringup import BringupConfig as B; "
+            "print(f()); print(B(object='t_shape').test_scale)")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path,
+                          env=sourced_env(install_space), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    path, scale = done.stdout.split()
+    assert Path(path) == install_space / "share" / PACKAGE / "config" / "experiment.yaml"
+    import yaml
+
+    calibrated = yaml.safe_load((ROOT / "config" / "experiment.yaml").read_text())
+    assert float(scale) == calibrated["test_force_scale"]["t_shape"]
+
+
 def test_every_console_script_is_where_ros2_run_looks(install_space, monkeypatch):
     import ast
 

@@ -109,6 +109,21 @@ HELPING_AGENTS: frozenset[str] = frozenset({"collaborative", "mixed", "person"})
 CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.yaml"
 
 
+def installed_calibration_file() -> Path | None:
+    """The calibration a run reads: the source tree's ``config/experiment.yaml``
+    (:data:`CALIBRATION_FILE`, the one ``study`` writes) where there is a source tree,
+    else the installed package's (``share/mixadv_ros/config``, a colcon or pip install),
+    else ``None``."""
+    if CALIBRATION_FILE.is_file():
+        return CALIBRATION_FILE
+    from mixadv_ros.paths import config_path
+
+    try:
+        return config_path("experiment.yaml")
+    except FileNotFoundError:
+        return None
+
+
 def variant_name(config: LearnerConfig) -> str:
     """The protocol's name of a learner configuration (``LEARNER_VARIANTS`` key)."""
     for name, v in LEARNER_VARIANTS.items():

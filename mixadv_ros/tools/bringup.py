@@ -155,17 +155,21 @@ class BringupConfig:
     @functools.cached_property
     def test_scale(self) -> float:
         """The tests' force scale: ``test_force_scale``, or (0) the object's calibrated one
-        from ``config/experiment.yaml``, or its own force_scale where none is listed (read
-        once per config)."""
+        from ``config/experiment.yaml`` (the source tree's, else the installed share's), or
+        its own force_scale where none is listed (read once per config)."""
         if self.test_force_scale > 0:
             return self.test_force_scale
         from mixadv_ros.cell.objects import resolve_object
-        from mixadv_ros.experiment.protocol import CALIBRATION_FILE, load_test_force_scales
+        from mixadv_ros.experiment.protocol import (
+            installed_calibration_file,
+            load_test_force_scales,
+        )
 
-        calibrated = dict(load_test_force_scales()) if CALIBRATION_FILE.exists() else {}
+        path = installed_calibration_file()
+        calibrated = dict(load_test_force_scales(path)) if path is not None else {}
         if self.object not in calibrated:
             log.info("no calibrated test force scale for %s in %s: testing at its own "
-                     "force_scale", self.object, CALIBRATION_FILE)
+                     "force_scale", self.object, path or "config/experiment.yaml (none found)")
         return calibrated.get(self.object, resolve_object(self.object).force_scale)
 
     @property
