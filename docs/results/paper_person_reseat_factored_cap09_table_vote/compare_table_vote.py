@@ -1,0 +1,121 @@
+"""The table-view vote at help_cap 0.9 (factored R) against the printed vote, the baseline
+and the intent oracle of the same setting, priors and tests
+(`../paper_person_reseat_factored_cap09/rows/`, seeds 0–2, and `rows_seeds345/`): the
+README's reading rule T1–T3.
+
+    python docs/results/paper_person_reseat_factored_cap09_table_vote/compare_table_vote.py
+
+Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``).
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+CAP09 = HERE.parent / "paper_person_reseat_factored_cap09"
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
+from compare import OBJECTS, interval, over_seeds, rates, welch  # noqa: E402
+
+TABLE = "mixed_table_vote"
+LEARNERS = (TABLE, "mixed", "baseline", "mixed_intent")
+
+
+def load(*folders: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return (pd.concat(pd.read_csv(f / "results.csv") for f in folders),
+            pd.concat(pd.read_csv(f / "classification.csv.gz") for f in folders))
+
+
+def held_votes(forces: pd.DataFrame, learner: str) -> pd.DataFrame:
+    """The learner's voted forces that the object survived."""
+    return forces[(forces.learner == learner) & ~forces.snatched.astype(bool)
+                  & (forces.votes > 0)]
+
+
+def called_right(forces: pd.DataFrame) -> str:
+    right = (forces.label == forces.intent).mean() if len(forces) else float("nan")
+    return f"{right:.2f} ({len(forces)})"
+
+
+def table_ii(forces: pd.DataFrame, learner: str) -> str:
+    """Held forces against intent: attacks / helps called right (n)."""
+    held = held_votes(forces, learner)
+    return " / ".join(called_right(held[held.intent == i])
+                      for i in ("adversarial", "collaborative"))
+
+
+def fragile_helps(forces: pd.DataFrame, learner: str) -> str:
+    """T1: held, voted helps on grasps with a lever arm >= 4 cm, called collaborative."""
+    held = held_votes(forces, learner)
+    return called_right(held[(held.intent == "collaborative") & (held.lever_arm_cm >= 4)])
+
+
+def kept_share(forces: pd.DataFrame, learner: str) -> str:
+    """The share of the learner's held forces recorded (labelled adversarial)."""
+    held = forces[(forces.learner == learner) & ~forces.snatched.astype(bool)]
+    return f"{(held.label == 'adversarial').mean():.3f}"
+
+
+def anova_over_seeds(rows: pd.DataFrame, obj: str, a: str, b: str) -> str:
+    """Two-way ANOVA (learner × seed, tests as replicates): the learner's p."""
+    import statsmodels.api as sm
+    from statsmodels.formula.api import ols
+
+    frame = pd.concat([rates(rows, obj, a), rates(rows, obj, b)])
+    frame = frame.assign(seed=frame.seed.astype(str))
+    if frame.seed.nunique() < 2:
+        return "ANOVA: one seed"
+    fit = ols("robust_rate ~ C(learner) + C(seed)", data=frame).fit()
+    return f"ANOVA learner p = {sm.stats.anova_lm(fit, typ=2).loc['C(learner)', 'PR(>F)']:.2g}"
+
+
+def main() -> None:
+    new, new_forces = load(HERE / "rows")
+    old, old_forces = load(CAP09 / "rows", CAP09 / "rows_seeds345")
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    objects = [o for o in OBJECTS if o in set(new.object)]
+    seeds = sorted(set(new.seed))
+    print(f"Seeds {seeds}; 5 tests × 98 episodes each.\n")
+    for obj in objects:
+        mine = rates(new, obj, "prior")[keys].sort_values(keys).to_numpy()
+        twin = rates(old[old.seed.isin(seeds)], obj, "prior")[keys].sort_values(keys).to_numpy()
+        same = mine.shape == twin.shape and (mine == twin).all()
+        print(f"- determinism, {obj}: the prior's {len(mine)} test rows equal the cap 0.9 "
+              f"rows: {same}")
+    rows = pd.concat([new[new.learner == TABLE], old[old.seed.isin(seeds)]])
+    forces = pd.concat([new_forces, old_forces[old_forces.seed.isin(seeds)]])
+    print("\nRobust rate, mean over seeds [95 % CI over seeds]:\n")
+    print("| object | prior | " + " | ".join(LEARNERS) + " |")
+    print("|---|---|" + "---|" * len(LEARNERS))
+    for obj in objects:
+        cells = [interval(rates(rows, obj, le)) for le in ("prior", *LEARNERS)]
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+    print("\nT3: the table view against each learner (Welch over seeds × tests; the seeds' "
+          "means; two-way ANOVA, seeds as a factor):\n")
+    print("| object | " + " | ".join(f"{TABLE} − {le}" for le in LEARNERS[1:]) + " |")
+    print("|---|" + "---|" * (len(LEARNERS) - 1))
+    for obj in objects:
+        table = rates(rows, obj, TABLE)
+        cells = [f"{welch(table, rates(rows, obj, le))}, seeds "
+                 f"{over_seeds(table, rates(rows, obj, le))}, "
+                 f"{anova_over_seeds(rows, obj, TABLE, le)}" for le in LEARNERS[1:]]
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+    print("\nT1, T2: held, voted forces against intent, seeds pooled (n), and the share of "
+          "held forces kept:\n")
+    print("| object | vote | T2: attacks / helps | T1: fragile helps (≥ 4 cm) called "
+          "collaborative | robust helps (< 4 cm) | share kept |")
+    print("|---|---|---|---|---|---|")
+    for obj in objects:
+        of = forces[forces.object == obj]
+        for learner, name in ((TABLE, "table view"), ("mixed", "printed (lifted)")):
+            held = held_votes(of, learner)
+            robust = held[(held.intent == "collaborative") & (held.lever_arm_cm < 4)]
+            print(f"| {obj} | {name} | {table_ii(of, learner)} | {fragile_helps(of, learner)}"
+                  f" | {called_right(robust)} | {kept_share(of, learner)} |")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
