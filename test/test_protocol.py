@@ -251,7 +251,7 @@ def test_a_tiny_seeded_training_run_lifts_the_bar_more_often_than_random_grasps(
 def test_a_prior_with_forces_learns_the_hold_from_its_random_grasps(tmp_path, monkeypatch):
     """``prior_forces``: every lifted random grasp of the prior meets a random force and
     its outcome is recorded for a factored prior's P(hold | lift) (without it no example
-    reaches that output), and the command line sets it."""
+    reaches that output), the setting's name says so, and the command line sets it."""
     from mixadv_ros.experiment import protocol
 
     config = dataclasses.replace(TINY, seeds=(0,), pretrain_episodes=60, test_prior=False,
@@ -267,6 +267,9 @@ def test_a_prior_with_forces_learns_the_hold_from_its_random_grasps(tmp_path, mo
         assert len(hold_examples) == learner.stats.observed + hold_examples.sum()
         assert learner.iteration == 0
     assert run.lifted > 0
+    (plain,) = protocol.default_settings(config)
+    (forced,) = protocol.default_settings(dataclasses.replace(config, prior_forces=True))
+    assert forced.name == plain.name + "_priorforces"
     configs = []
     monkeypatch.setattr(protocol, "run_experiment", lambda c, *a, **k: configs.append(c))
     assert protocol.main(["--profile", "quick", "--prior-forces"]) == 0

@@ -844,6 +844,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
         name += f"_alpha{config.alpha:g}"
     if config.net.factored:
         name += "_factored"
+    if config.prior_forces:  # its "prior" rows are not the paper's R^R prior
+        name += "_priorforces"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
                     shared_agent=shared, help_cap=config.help_cap,
                     help_mode=config.help_mode, lifted_views=config.lifted_views),)
