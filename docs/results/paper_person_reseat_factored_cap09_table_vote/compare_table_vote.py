@@ -114,6 +114,20 @@ def main() -> None:
             robust = held[(held.intent == "collaborative") & (held.lever_arm_cm < 4)]
             print(f"| {obj} | {name} | {table_ii(of, learner)} | {fragile_helps(of, learner)}"
                   f" | {called_right(robust)} | {kept_share(of, learner)} |")
+    print("\nHeld forces' votes that asked only untaught angle bins (R exactly 0): before / "
+          "after the force / both:\n")
+    print("| object | table view | printed (lifted) |\n|---|---|---|")
+    for obj in objects:
+        of = forces[forces.object == obj]
+        print(f"| {obj} | {untaught_votes(of, TABLE)} | {untaught_votes(of, 'mixed')} |")
+
+
+def untaught_votes(forces: pd.DataFrame, learner: str) -> str:
+    """Votes whose mean predicted R is exactly 0 (every sample on an angle bin of P(hold |
+    lift) that no force has taught): before / after the force / both, held forces."""
+    held = held_votes(forces, learner)
+    before, after = held.predicted_before == 0, held.predicted_after == 0
+    return f"{before.mean():.3f} / {after.mean():.3f} / {(before & after).mean():.3f}"
 
 
 if __name__ == "__main__":
