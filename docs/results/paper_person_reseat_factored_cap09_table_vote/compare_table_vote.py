@@ -5,7 +5,9 @@ README's reading rule T1–T3.
 
     python docs/results/paper_person_reseat_factored_cap09_table_vote/compare_table_vote.py
 
-Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``).
+Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``), then
+``rows_rest/`` (the bar and the nuts, seeds 0–2) against the cap 0.9 run's ``rows_rest/``
+(the printed vote and the baseline only).
 """
 
 import sys
@@ -71,9 +73,9 @@ def anova_over_seeds(rows: pd.DataFrame, obj: str, a: str, b: str) -> str:
     return f"ANOVA learner p = {sm.stats.anova_lm(fit, typ=2).loc['C(learner)', 'PR(>F)']:.2g}"
 
 
-def main() -> None:
-    new, new_forces = load(HERE / "rows")
-    old, old_forces = load(CAP09 / "rows", CAP09 / "rows_seeds345")
+def main(mine: Path, theirs: tuple[Path, ...], learners: tuple[str, ...]) -> None:
+    new, new_forces = load(mine)
+    old, old_forces = load(*theirs)
     keys = ["object", "seed", "test", "pre_success", "post_success"]
     objects = [o for o in OBJECTS if o in set(new.object)]
     seeds = sorted(set(new.seed))
@@ -87,20 +89,20 @@ def main() -> None:
     rows = pd.concat([new[new.learner == TABLE], old[old.seed.isin(seeds)]])
     forces = pd.concat([new_forces, old_forces[old_forces.seed.isin(seeds)]])
     print("\nRobust rate, mean over seeds [95 % CI over seeds]:\n")
-    print("| object | prior | " + " | ".join(LEARNERS) + " |")
-    print("|---|---|" + "---|" * len(LEARNERS))
+    print("| object | prior | " + " | ".join(learners) + " |")
+    print("|---|---|" + "---|" * len(learners))
     for obj in objects:
-        cells = [interval(rates(rows, obj, le)) for le in ("prior", *LEARNERS)]
+        cells = [interval(rates(rows, obj, le)) for le in ("prior", *learners)]
         print(f"| {obj} | " + " | ".join(cells) + " |")
     print("\nT3: the table view against each learner (Welch over seeds × tests; the seeds' "
           "means; two-way ANOVA, seeds as a factor):\n")
-    print("| object | " + " | ".join(f"{TABLE} − {le}" for le in LEARNERS[1:]) + " |")
-    print("|---|" + "---|" * (len(LEARNERS) - 1))
+    print("| object | " + " | ".join(f"{TABLE} − {le}" for le in learners[1:]) + " |")
+    print("|---|" + "---|" * (len(learners) - 1))
     for obj in objects:
         table = rates(rows, obj, TABLE)
         cells = [f"{welch(table, rates(rows, obj, le))}, seeds "
                  f"{over_seeds(table, rates(rows, obj, le))}, "
-                 f"{anova_over_seeds(rows, obj, TABLE, le)}" for le in LEARNERS[1:]]
+                 f"{anova_over_seeds(rows, obj, TABLE, le)}" for le in learners[1:]]
         print(f"| {obj} | " + " | ".join(cells) + " |")
     print("\nT1, T2: held, voted forces against intent, seeds pooled (n), and the share of "
           "held forces kept:\n")
@@ -132,4 +134,7 @@ def untaught_votes(forces: pd.DataFrame, learner: str) -> str:
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
-    main()
+    main(HERE / "rows", (CAP09 / "rows", CAP09 / "rows_seeds345"), LEARNERS)
+    if (HERE / "rows_rest" / "results.csv").exists():
+        print("\n## The bar and the nuts\n")
+        main(HERE / "rows_rest", (CAP09 / "rows_rest",), LEARNERS[:3])
