@@ -7,7 +7,9 @@ README's reading rule T1–T3.
 
 Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``), then
 ``rows_rest/`` (the bar and the nuts, seeds 0–2) against the cap 0.9 run's ``rows_rest/``
-(the printed vote and the baseline only).
+(the printed vote and the baseline only), then ``rows_priorforces/`` (and
+``rows_priorforces_seeds345/``, the bottle's seeds 3–5) against the prior-forces run's
+``rows/`` and ``rows_seeds345/``.
 """
 
 import sys
@@ -18,6 +20,7 @@ import pandas as pd
 
 HERE = Path(__file__).resolve().parent
 CAP09 = HERE.parent / "paper_person_reseat_factored_cap09"
+FORCED = HERE.parent / "paper_person_reseat_factored_cap09_priorforces"
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 from compare import OBJECTS, interval, over_seeds, rates, welch  # noqa: E402
 
@@ -73,8 +76,9 @@ def anova_over_seeds(rows: pd.DataFrame, obj: str, a: str, b: str) -> str:
     return f"ANOVA learner p = {sm.stats.anova_lm(fit, typ=2).loc['C(learner)', 'PR(>F)']:.2g}"
 
 
-def main(mine: Path, theirs: tuple[Path, ...], learners: tuple[str, ...]) -> None:
-    new, new_forces = load(mine)
+def main(mine: Path | list[Path], theirs: tuple[Path, ...], learners: tuple[str, ...]
+         ) -> None:
+    new, new_forces = load(*(mine if isinstance(mine, list) else [mine]))
     old, old_forces = load(*theirs)
     keys = ["object", "seed", "test", "pre_success", "post_success"]
     objects = [o for o in OBJECTS if o in set(new.object)]
@@ -84,7 +88,7 @@ def main(mine: Path, theirs: tuple[Path, ...], learners: tuple[str, ...]) -> Non
         mine = rates(new, obj, "prior")[keys].sort_values(keys).to_numpy()
         twin = rates(old[old.seed.isin(seeds)], obj, "prior")[keys].sort_values(keys).to_numpy()
         same = mine.shape == twin.shape and (mine == twin).all()
-        print(f"- determinism, {obj}: the prior's {len(mine)} test rows equal the cap 0.9 "
+        print(f"- determinism, {obj}: the prior's {len(mine)} test rows equal the committed "
               f"rows: {same}")
     rows = pd.concat([new[new.learner == TABLE], old[old.seed.isin(seeds)]])
     forces = pd.concat([new_forces, old_forces[old_forces.seed.isin(seeds)]])
@@ -138,3 +142,8 @@ if __name__ == "__main__":
     if (HERE / "rows_rest" / "results.csv").exists():
         print("\n## The bar and the nuts\n")
         main(HERE / "rows_rest", (CAP09 / "rows_rest",), LEARNERS[:3])
+    forced = [f for f in (HERE / "rows_priorforces", HERE / "rows_priorforces_seeds345")
+              if (f / "results.csv").exists()]
+    if forced:
+        print("\n## With a forced prior (every hold angle taught)\n")
+        main(forced, (FORCED / "rows", FORCED / "rows_seeds345"), LEARNERS)
