@@ -1,6 +1,7 @@
 """The paper's protocol end to end at a tiny size, and learning that works."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -105,6 +106,70 @@ def test_the_same_seed_gives_the_same_numbers_in_one_or_two_worker_processes(tmp
     second = run_experiment(config, tmp_path / "b", workers=2, settings=settings, report=False)
     assert _numbers(first) == _numbers(second)
     assert _numbers(first)[1], "no force was recorded"
+
+
+def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
+        tmp_path, monkeypatch):
+    from mixadv_ros.experiment import protocol
+
+    config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, pretrain_episodes=60,
+                                 pretrain_updates=30, episodes_per_iteration=5)
+    settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
+    whole = run_experiment(config, tmp_path / "whole", workers=1, settings=settings,
+                           report=False)
+    # Cut off after the mixed learner: progress.json holds the prior and that learner.
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    data = json.loads((tmp_path / "whole" / "progress.json").read_text())
+    data["branches"] = [b for b in data["branches"] if b["learner"] == "mixed"]
+    (cut / "progress.json").write_text(json.dumps(data))
+    branches = []
+    branch_job = protocol.branch_job
+
+    def counted(stage, setting, variant, *args):
+        branches.append(variant)
+        return branch_job(stage, setting, variant, *args)
+
+    monkeypatch.setattr(protocol, "branch_job", counted)
+    resumed = run_experiment(config, cut, workers=1, settings=settings, report=False,
+                             resume=True)
+    assert branches == ["baseline"]
+    assert len(resumed.priors) == 1
+    assert _numbers(resumed) == _numbers(whole)
+    assert resumed.wall_seconds > data["wall_seconds"]
+    # A finished run resumed runs nothing and keeps every row.
+    again = run_experiment(config, cut, workers=1, settings=settings, report=False,
+                           resume=True)
+    assert branches == ["baseline"] and _numbers(again) == _numbers(whole)
+    assert (cut / "runs.json").is_file()
+
+
+def test_a_resume_refuses_another_config_or_a_broken_progress_file(tmp_path, capsys):
+    from mixadv_ros.experiment import protocol
+
+    config = dataclasses.replace(TINY, seeds=(0,))
+    settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
+    protocol.write_progress(protocol.ExperimentRun(config, settings, [], [], 5.0, 1), tmp_path)
+    path = tmp_path / "progress.json"
+    with pytest.raises(protocol.ResumeError, match=r"config differs in seeds \(was \[0\]"):
+        protocol.resume_progress(path, dataclasses.replace(config, seeds=(0, 1)), settings, 1)
+    with pytest.raises(protocol.ResumeError, match="settings differ"):
+        protocol.resume_progress(path, config, (dataclasses.replace(
+            settings[0], learners=("mixed",)),), 1)
+    assert protocol.resume_progress(path, config, settings, 2).wall_seconds == 5.0
+    with pytest.raises(protocol.ResumeError, match="does not exist"):
+        protocol.resume_progress(tmp_path / "nothing.json", config, settings, 1)
+    path.write_text('{"wall_seconds": 1')
+    with pytest.raises(protocol.ResumeError, match="not readable JSON"):
+        protocol.resume_progress(path, config, settings, 1)
+    path.write_text('{"wall_seconds": 1, "priors": [], "branches": []}')
+    with pytest.raises(protocol.ResumeError, match="older version"):
+        protocol.resume_progress(path, config, settings, 1)
+    # On the command line: a clear usage error, not a traceback.
+    with pytest.raises(SystemExit) as exit_:
+        protocol.main(["--profile", "quick", "--resume", "--out", str(tmp_path / "none")])
+    assert exit_.value.code == 2
+    assert "cannot resume" in capsys.readouterr().err
 
 
 def test_phase_clock_times_wrapped_calls_and_restores_the_object():

@@ -852,8 +852,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
-                   settings: Sequence[Setting] | None = None, report: bool = True
-                   ) -> ExperimentRun:
+                   settings: Sequence[Setting] | None = None, report: bool = True,
+                   resume: bool = False) -> ExperimentRun:
     """Run every (object, seed) prior, shared stage and learner branch, in ``workers``
     processes (default: every core), and write the report of each setting.
 
@@ -861,18 +861,38 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
     each setting's shared iterations by its learners. Jobs are started in order of
     (setting group, tier, seed, depth first), so that an interrupted run has whole
     seeds of the main comparison; ``progress.json`` holds every finished job.
+
+    With ``resume`` the run continues the one whose ``progress.json`` is in ``out_dir``
+    (it must have the same config and settings): its finished learners are kept and not
+    run again; an (object, seed) with a learner left to run has its prior and shared
+    iterations run again, which gives the same learner as before (the jobs seed
+    themselves from their keys), and keeps the prior's tests of the first run.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = tuple(settings or default_settings(config))
     objects = list(dict.fromkeys(o for s in settings for o in s.objects))
     seeds = config.run_seeds
     workers = max(1, workers or os.cpu_count() or 1)
+    if resume:
+        run = resume_progress(out_dir / "progress.json", config, settings, workers)
+    else:
+        if (out_dir / "progress.json").exists():
+            log.warning("%s holds an earlier run's progress.json; it is replaced (pass "
+                        "resume=True, --resume on the command line, to continue it)", out_dir)
+        run = ExperimentRun(config, settings, [], [], 0.0, workers)
+    done_branches = {(b.setting, b.object, b.seed, b.learner) for b in run.branches}
+    done_priors = {(p.object, p.seed) for p in run.priors}
+
+    def left(setting: Setting, obj: str, seed: int) -> list[tuple[str, int]]:
+        """The setting's learners on (obj, seed) that have not finished."""
+        return [(variant, tier) for variant, tier in setting.learners_for(obj)
+                if (setting.name, obj, seed, variant) not in done_branches]
+
     configure_cpu(1)
     executor = (_InlineExecutor() if workers == 1 else
                 ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
                                     initializer=_init_worker))
-    start = time.perf_counter()
-    run = ExperimentRun(config, settings, [], [], 0.0, workers)
+    start = time.perf_counter() - run.wall_seconds
     ready: list = []
     count = iter(range(1 << 30))
 
@@ -883,6 +903,9 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                  for s in settings for v in s.all_learners)
     for seed_index, seed in enumerate(seeds):
         for obj in objects:
+            if (obj, seed) in done_priors and not any(
+                    left(s, obj, seed) for s in settings if obj in s.objects):
+                continue  # resumed: this (object, seed) has finished
             group = min(s.group for s in settings if obj in s.objects)
             push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
                  (obj, seed, config, out_dir, freeze), ("prior",))
@@ -897,10 +920,12 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                 tag = in_flight.pop(future)
                 if tag[0] == "prior":
                     prior, stage = future.result()
-                    run.priors.append(prior)
+                    if (prior.object, prior.seed) not in done_priors:
+                        run.priors.append(prior)
                     seed_index = seeds.index(stage.seed)
                     for k, setting in enumerate(settings):
-                        if stage.object in setting.objects:
+                        if stage.object in setting.objects and left(setting, stage.object,
+                                                                    stage.seed):
                             push((setting.group, 0, seed_index, -1, k,
                                   _object_index(stage.object)), shared_job,
                                  (stage, setting, config), ("shared", k))
@@ -909,7 +934,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                     k = tag[1]
                     setting = settings[k]
                     seed_index = seeds.index(stage.seed)
-                    for variant, tier in setting.learners_for(stage.object):
+                    for variant, tier in left(setting, stage.object, stage.seed):
                         push((setting.group, tier, seed_index, -2, k,
                               _object_index(stage.object)), branch_job,
                              (stage, setting, variant, config, out_dir, seconds), ("branch",))
@@ -939,6 +964,8 @@ def write_progress(run: ExperimentRun, out_dir: Path) -> Path:
     from which ``read_progress`` rebuilds the run."""
     path = out_dir / "progress.json"
     data = {"wall_seconds": run.wall_seconds, "workers": run.workers,
+            "config": _as_json(run.config),
+            "settings": [_as_json(s) for s in run.settings],
             "priors": [dataclasses.asdict(p) for p in run.priors],
             "branches": [dataclasses.asdict(b) for b in run.branches]}
     tmp = path.with_suffix(".json.tmp")
@@ -962,6 +989,50 @@ def read_progress(path: Path, config: ExperimentConfig, settings: Sequence[Setti
                 for b in data["branches"]]
     return ExperimentRun(config, tuple(settings), priors, branches, data["wall_seconds"],
                          data["workers"])
+
+
+def _as_json(value) -> object:
+    """A dataclass as the plain JSON it is written as (tuples become lists)."""
+    return json.loads(json.dumps(dataclasses.asdict(value), default=str))
+
+
+class ResumeError(ValueError):
+    """A run cannot be resumed from its ``progress.json``."""
+
+
+def resume_progress(path: Path, config: ExperimentConfig, settings: Sequence[Setting],
+                    workers: int) -> ExperimentRun:
+    """The run that ``progress.json`` holds, to be continued with ``config`` and
+    ``settings``; a ResumeError names what is missing, unreadable or different."""
+    path = Path(path)
+    if not path.is_file():
+        raise ResumeError(f"cannot resume: {path} does not exist (nothing to continue)")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ResumeError(f"cannot resume: {path} is not readable JSON ({error})") from error
+    if "config" not in data or "settings" not in data:
+        raise ResumeError(f"cannot resume: {path} does not record its run's config and "
+                         "settings (written by an older version); start the run again")
+    mine = _as_json(config)
+    changed = sorted(k for k in set(mine) | set(data["config"])
+                     if mine.get(k) != data["config"].get(k))
+    if changed:
+        raise ResumeError(f"cannot resume {path}: the config differs in "
+                         + ", ".join(f"{k} (was {data['config'].get(k)!r}, now "
+                                     f"{mine.get(k)!r})" for k in changed))
+    if [_as_json(s) for s in settings] != data["settings"]:
+        raise ResumeError(f"cannot resume {path}: the settings differ (was "
+                         f"{[s['name'] for s in data['settings']]}, now "
+                         f"{[s.name for s in settings]}, or their agents or learners)")
+    try:
+        run = read_progress(path, config, settings)
+    except (KeyError, TypeError) as error:
+        raise ResumeError(f"cannot resume: {path} has a malformed entry ({error!r})") from error
+    log.info("resuming %s: %d priors and %d learners finished in %.0f s", path,
+             len(run.priors), len(run.branches), run.wall_seconds)
+    run.workers = workers
+    return run
 
 
 def write_run(run: ExperimentRun, out_dir: Path) -> Path:
@@ -1115,6 +1186,9 @@ def main(argv: list[str] | None = None) -> int:
                              "(the paper's one output) or factored (P(lift) x P(hold | "
                              "lift), the vote on P(hold | lift)); setting name ..._factored")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the interrupted run in --out (its progress.json) "
+                             "with the same options: finished learners are not run again")
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
@@ -1159,7 +1233,10 @@ def main(argv: list[str] | None = None) -> int:
         config = dataclasses.replace(config, **changes)
     except ValueError as error:
         parser.error(str(error))
-    run_experiment(config, args.out, args.workers)
+    try:
+        run_experiment(config, args.out, args.workers, resume=args.resume)
+    except ResumeError as error:
+        parser.error(str(error))
     log.info("report -> %s", args.out / "report.md")
     return 0
 
