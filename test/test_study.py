@@ -107,3 +107,23 @@ def test_calibration_is_read_back_from_a_runs_log(tmp_path):
     assert set(frame["object"]) == {"bar"}  # bottle's grid is incomplete
     assert list(frame["test_force_scale"]) == pytest.approx([1.6, 2.4, 3.2, 4.0, 4.8, 5.6])
     assert frame["robust_rate"].iloc[0] == pytest.approx(40 / 42)
+
+
+def test_a_study_run_resumes_its_progress_or_says_why_it_cannot(tmp_path, monkeypatch, capsys):
+    from mixadv_ros.experiment import study
+
+    with pytest.raises(SystemExit) as exit_:
+        study.main(["run", "--resume", "--out", str(tmp_path / "none")])
+    assert exit_.value.code == 2
+    assert "cannot resume" in capsys.readouterr().err
+    seen = []
+
+    def fake_run(config, out, workers, settings, report, resume):
+        seen.append(resume)
+        return ExperimentRun(config, settings, [], [], 0.0, workers)
+
+    monkeypatch.setattr(study, "run_experiment", fake_run)
+    monkeypatch.setattr(study, "write_study", lambda *a, **k: None)
+    for argv, resume in ((["run", "--resume"], True), (["run"], False)):
+        study.main([*argv, "--out", str(tmp_path / "fake")])
+        assert seen[-1] is resume

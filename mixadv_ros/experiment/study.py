@@ -43,6 +43,7 @@ from mixadv_ros.experiment.protocol import (
     CALIBRATION_FILE,
     ExperimentConfig,
     ExperimentRun,
+    ResumeError,
     Setting,
     evaluate,
     load_test_force_scales,
@@ -298,6 +299,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--progress", type=Path, nargs="*", default=None,
                         help="report: progress.json files of runs to merge (a job found "
                              "in several is kept once; default: OUT/progress.json)")
+    parser.add_argument("--resume", action="store_true",
+                        help="run: continue the cut-off run in --out (its progress.json) with "
+                             "the same options; finished learners are not run again")
     for name in ("iterations", "unclassified_iterations", "tests", "test_episodes",
                  "pretrain_episodes", "pretrain_updates", "label_trials"):
         parser.add_argument(f"--{name.replace('_', '-')}", type=int, default=None)
@@ -334,7 +338,11 @@ def main(argv: list[str] | None = None) -> int:
     settings = study_settings(args.objects, args.ablation_objects, args.p_help_objects,
                               args.p_help)
     if args.command == "run":
-        run = run_experiment(config, args.out, args.workers, settings, report=False)
+        try:
+            run = run_experiment(config, args.out, args.workers, settings, report=False,
+                                 resume=args.resume)
+        except ResumeError as error:
+            parser.error(str(error))
     else:
         paths = args.progress or [args.out / "progress.json"]
         runs = [read_progress(path, config, settings) for path in paths]
