@@ -9,7 +9,8 @@ Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``), t
 ``rows_rest/`` (the bar and the nuts, seeds 0–2) against the cap 0.9 run's ``rows_rest/``
 (the printed vote and the baseline only), then ``rows_priorforces/`` (and
 ``rows_priorforces_seeds345/``, the bottle's seeds 3–5) against the prior-forces run's
-``rows/`` and ``rows_seeds345/``.
+``rows/`` and ``rows_seeds345/``, then ``rows_random_round_nut/`` (a coin at the table
+view's share on the round nut) against the table view and the baseline.
 """
 
 import sys
@@ -136,6 +137,35 @@ def untaught_votes(forces: pd.DataFrame, learner: str) -> str:
     return f"{before.mean():.3f} / {after.mean():.3f} / {(before & after).mean():.3f}"
 
 
+def coin(folder: Path) -> None:
+    """The coin rule: the round nut's win is the vote's choice of forces if the coin
+    (``mixed_random`` at the table view's share) is below the table view (Welch over
+    seeds × tests, p < 0.05), else the share's."""
+    coin_rows, coin_forces = load(folder)
+    table_rows, table_forces = load(HERE / "rows_rest")
+    base_rows, _ = load(CAP09 / "rows_rest")
+    obj, seeds = "round_nut", sorted(set(coin_rows.seed))
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    mine = rates(coin_rows, obj, "prior")[keys].sort_values(keys).to_numpy()
+    twin = rates(table_rows[table_rows.seed.isin(seeds)], obj, "prior")[keys]
+    twin = twin.sort_values(keys).to_numpy()
+    print(f"Seeds {seeds}; determinism: the prior's {len(mine)} test rows equal the table "
+          f"view run's: {mine.shape == twin.shape and (mine == twin).all()}\n")
+    rows = pd.concat([coin_rows[coin_rows.learner == "mixed_random"],
+                      table_rows[table_rows.seed.isin(seeds)],
+                      base_rows[base_rows.seed.isin(seeds)
+                                & (base_rows.learner == "baseline")]])
+    print("| object | coin (mixed_random) | table view | baseline | coin − table view | "
+          "coin − baseline | share kept: coin / table view |")
+    print("|---|---|---|---|---|---|---|")
+    c = rates(rows, obj, "mixed_random")
+    t, b = rates(rows, obj, TABLE), rates(rows, obj, "baseline")
+    print(f"| {obj} | {interval(c)} | {interval(t)} | {interval(b)} | {welch(c, t)}, seeds "
+          f"{over_seeds(c, t)} | {welch(c, b)}, seeds {over_seeds(c, b)} | "
+          f"{kept_share(coin_forces[coin_forces.object == obj], 'mixed_random')} / "
+          f"{kept_share(table_forces[table_forces.object == obj], TABLE)} |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main(HERE / "rows", (CAP09 / "rows", CAP09 / "rows_seeds345"), LEARNERS)
@@ -147,3 +177,6 @@ if __name__ == "__main__":
     if forced:
         print("\n## With a forced prior (every hold angle taught)\n")
         main(forced, (FORCED / "rows", FORCED / "rows_seeds345"), LEARNERS)
+    if (HERE / "rows_random_round_nut" / "results.csv").exists():
+        print("\n## A coin at the table view's share on the round nut\n")
+        coin(HERE / "rows_random_round_nut")
