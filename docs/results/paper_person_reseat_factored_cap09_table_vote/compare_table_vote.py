@@ -10,7 +10,8 @@ Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``), t
 (the printed vote and the baseline only), then ``rows_priorforces/`` (and
 ``rows_priorforces_seeds345/``, the bottle's seeds 3–5) against the prior-forces run's
 ``rows/`` and ``rows_seeds345/``, then ``rows_random_round_nut/`` (a coin at the table
-view's share on the round nut) against the table view and the baseline.
+view's share on the round nut) against the table view and the baseline, and
+``rows_round_nut_seeds345/`` (the round nut's replication, rule R1–R2).
 """
 
 import sys
@@ -166,6 +167,39 @@ def coin(folder: Path) -> None:
           f"{kept_share(table_forces[table_forces.object == obj], TABLE)} |")
 
 
+def replication(folder: Path) -> None:
+    """R1–R2: the round nut's table view, printed vote and baseline on seeds 3–5, and the
+    six seeds pooled with seeds 0–2 (``rows_rest/`` and the cap 0.9 run's)."""
+    obj = "round_nut"
+    late, late_forces = load(folder)
+    early = pd.concat([load(HERE / "rows_rest")[0], load(CAP09 / "rows_rest")[0]])
+    early_forces = pd.concat([load(HERE / "rows_rest")[1], load(CAP09 / "rows_rest")[1]])
+    early = early[(early.object == obj) & early.seed.isin([0, 1, 2])]
+    early_forces = early_forces[early_forces.object == obj]
+    # The prior's rows are in both early folders, identical (the determinism checks).
+    both = pd.concat([early.drop_duplicates(), late])
+    for name, rows in (("seeds 3–5", late), ("seeds 0–5", both)):
+        print(f"\n{name}, robust rate, mean over seeds [95 % CI over seeds]:\n")
+        print("| learner | robust rate | − baseline (Welch over seeds × tests; seeds' means;"
+              " ANOVA) |\n|---|---|---|")
+        base = rates(rows, obj, "baseline")
+        for learner in ("prior", TABLE, "mixed", "baseline"):
+            r = rates(rows, obj, learner)
+            if not len(r):
+                continue
+            diff = ("—" if learner in ("baseline", "prior") else
+                    f"{welch(r, base)}, seeds {over_seeds(r, base)}, "
+                    f"{anova_over_seeds(rows, obj, learner, 'baseline')}")
+            print(f"| {learner} | {interval(r)} | {diff} |")
+    print("\nTable II (held, voted forces against intent: attacks / helps) and the share of "
+          "held forces kept:\n")
+    print("| seeds | vote | attacks / helps | share kept |\n|---|---|---|---|")
+    for name, forces in (("3–5", late_forces), ("0–2", early_forces)):
+        for learner, label in ((TABLE, "table view"), ("mixed", "printed (lifted)")):
+            print(f"| {name} | {label} | {table_ii(forces, learner)} | "
+                  f"{kept_share(forces, learner)} |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main(HERE / "rows", (CAP09 / "rows", CAP09 / "rows_seeds345"), LEARNERS)
@@ -180,3 +214,6 @@ if __name__ == "__main__":
     if (HERE / "rows_random_round_nut" / "results.csv").exists():
         print("\n## A coin at the table view's share on the round nut\n")
         coin(HERE / "rows_random_round_nut")
+    if (HERE / "rows_round_nut_seeds345" / "results.csv").exists():
+        print("\n## The round nut on seeds 3–5 (R1–R2)")
+        replication(HERE / "rows_round_nut_seeds345")
