@@ -3,9 +3,10 @@ intent oracle at 0.9 and the prior as a line; and the tables of the README's rul
 
     python docs/results/paper_person_reseat_factored_cap0/help_cap_figure.py
 
-Reads ``rows/`` beside this file (help_cap 0), ``../paper_person_reseat_factored/rows/``
-(0.5) and ``../paper_person_reseat_factored_cap09/rows/`` (0.9), seeds 0–2, and writes
-``fig_help_cap.png`` beside this file.
+Reads ``rows/`` and ``rows_rest/`` beside this file (help_cap 0),
+``../paper_person_reseat_factored/rows/`` and ``rows_rest/`` (0.5) and
+``../paper_person_reseat_factored_cap09/rows/`` and ``rows_rest/`` (0.9), seeds 0–2, and
+writes ``fig_help_cap.png`` beside this file (a panel per object found at help_cap 0).
 """
 
 import sys
@@ -18,12 +19,12 @@ from matplotlib.figure import Figure
 from mixadv_ros.experiment.stats import mean_interval
 
 HERE = Path(__file__).resolve().parent
-RUNS = {0.0: HERE / "rows", 0.5: HERE.parent / "paper_person_reseat_factored" / "rows",
-        0.9: HERE.parent / "paper_person_reseat_factored_cap09" / "rows"}
+RUNS = {0.0: HERE, 0.5: HERE.parent / "paper_person_reseat_factored",
+        0.9: HERE.parent / "paper_person_reseat_factored_cap09"}
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 from compare import interval, over_seeds, rates, welch  # noqa: E402
 
-OBJECTS = ("t_shape", "bottle")
+OBJECTS = ("bottle", "t_shape", "bar", "half_nut", "round_nut")
 SEEDS = (0, 1, 2)
 STYLE = {"mixed": ("tab:blue", "o", "mixed (vote)"),
          "baseline": ("tab:orange", "s", "baseline"),
@@ -32,12 +33,17 @@ STYLE = {"mixed": ("tab:blue", "o", "mixed (vote)"),
 
 def load() -> tuple[dict[float, pd.DataFrame], dict[float, pd.DataFrame]]:
     rows, forces = {}, {}
-    for cap, folder in RUNS.items():
-        r = pd.read_csv(folder / "results.csv")
-        f = pd.read_csv(folder / "classification.csv.gz")
-        rows[cap] = r[r.seed.isin(SEEDS) & r.object.isin(OBJECTS)]
-        forces[cap] = f[f.seed.isin(SEEDS) & f.object.isin(OBJECTS)]
-    return rows, forces
+    for cap, run in RUNS.items():
+        folders = [run / name for name in ("rows", "rows_rest")
+                   if (run / name / "results.csv").exists()]
+        r = pd.concat(pd.read_csv(f / "results.csv") for f in folders)
+        f = pd.concat(pd.read_csv(f / "classification.csv.gz") for f in folders)
+        rows[cap] = r[r.seed.isin(SEEDS)]
+        forces[cap] = f[f.seed.isin(SEEDS)]
+    present = set(rows[0.0].object)
+    objects = tuple(o for o in OBJECTS if o in present)
+    return ({cap: r[r.object.isin(objects)] for cap, r in rows.items()},
+            {cap: f[f.object.isin(objects)] for cap, f in forces.items()})
 
 
 def held_attacks_called_right(forces: pd.DataFrame, obj: str) -> str:
@@ -50,8 +56,9 @@ def held_attacks_called_right(forces: pd.DataFrame, obj: str) -> str:
 def main() -> None:
     np.seterr(all="ignore")
     rows, forces = load()
+    objects = [o for o in OBJECTS if o in set(rows[0.0].object)]
     keys = ["object", "seed", "test", "pre_success", "post_success"]
-    for obj in OBJECTS:
+    for obj in objects:
         mine = rates(rows[0.0], obj, "prior")[keys].sort_values(keys).to_numpy()
         twin = rates(rows[0.5], obj, "prior")[keys].sort_values(keys).to_numpy()
         same = mine.shape == twin.shape and (mine == twin).all()
@@ -62,7 +69,7 @@ def main() -> None:
     print("| object | help_cap | prior | mixed | baseline | intent oracle | mixed − baseline |"
           " held attacks called adversarial |")
     print("|---|---|---|---|---|---|---|---|")
-    for obj in OBJECTS:
+    for obj in objects:
         for cap, r in rows.items():
             oracle = rates(r, obj, "mixed_intent")
             m, b = rates(r, obj, "mixed"), rates(r, obj, "baseline")
@@ -70,14 +77,14 @@ def main() -> None:
                   f"{interval(b)} | {interval(oracle) if len(oracle) else '—'} | "
                   f"{welch(m, b)}, seeds {over_seeds(m, b)} | "
                   f"{held_attacks_called_right(forces[cap], obj)} |")
-    figure(rows, HERE / "fig_help_cap.png")
+    figure(rows, objects, HERE / "fig_help_cap.png")
     print(f"\nwrote {HERE / 'fig_help_cap.png'}")
 
 
-def figure(rows: dict[float, pd.DataFrame], path: Path) -> None:
-    fig = Figure(figsize=(9, 3.6), layout="constrained")
-    axes = fig.subplots(1, len(OBJECTS), sharey=True)
-    for ax, obj in zip(axes, OBJECTS, strict=True):
+def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path) -> None:
+    fig = Figure(figsize=(3.7 * len(objects), 3.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(objects), sharey=True))
+    for ax, obj in zip(axes, objects, strict=True):
         prior = rates(rows[0.0], obj, "prior").groupby("seed").robust_rate.mean().mean()
         ax.axhline(prior, color="grey", ls="--", lw=1, label="R^R prior")
         for k, (learner, (color, marker, name)) in enumerate(STYLE.items()):
