@@ -11,7 +11,8 @@ Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``), t
 ``rows_priorforces_seeds345/``, the bottle's seeds 3–5) against the prior-forces run's
 ``rows/`` and ``rows_seeds345/``, then ``rows_random_round_nut/`` (a coin at the table
 view's share on the round nut) against the table view and the baseline, and
-``rows_round_nut_seeds345/`` (the round nut's replication, rule R1–R2).
+``rows_round_nut_seeds345/`` (the round nut's replication, rule R1–R2), and
+``rows_intent_round_nut/`` (the intent oracle there, seeds 0–5, rule O1–O2).
 """
 
 import sys
@@ -200,6 +201,37 @@ def replication(folder: Path) -> None:
                   f"{kept_share(forces, learner)} |")
 
 
+def round_nut_rows() -> pd.DataFrame:
+    """The round nut's committed rows at help_cap 0.9, seeds 0–5: the table view, the
+    printed vote, the baseline and the prior (each prior row once)."""
+    early = pd.concat([load(HERE / "rows_rest")[0], load(CAP09 / "rows_rest")[0]])
+    early = early[(early.object == "round_nut") & early.seed.isin([0, 1, 2])]
+    return pd.concat([early.drop_duplicates(), load(HERE / "rows_round_nut_seeds345")[0]])
+
+
+def oracle(folder: Path) -> None:
+    """O1–O2: the intent oracle on the round nut against the baseline and the table view."""
+    obj = "round_nut"
+    mine, mine_forces = load(folder)
+    committed = round_nut_rows()
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    a = rates(mine, obj, "prior")[keys].sort_values(keys).to_numpy()
+    b = rates(committed, obj, "prior")[keys].sort_values(keys).to_numpy()
+    print(f"Determinism: the prior's {len(a)} test rows equal the committed ones: "
+          f"{a.shape == b.shape and (a == b).all()}\n")
+    rows = pd.concat([committed, mine[mine.learner == "mixed_intent"]])
+    intent = rates(rows, obj, "mixed_intent")
+    print("| learner | robust rate, seeds 0–5 | intent oracle − it (Welch over seeds × tests; "
+          "seeds' means; ANOVA) |\n|---|---|---|")
+    for learner in ("mixed_intent", TABLE, "mixed", "baseline", "prior"):
+        r = rates(rows, obj, learner)
+        diff = ("—" if learner == "mixed_intent" else
+                f"{welch(intent, r)}, seeds {over_seeds(intent, r)}, "
+                f"{anova_over_seeds(rows, obj, 'mixed_intent', learner)}")
+        print(f"| {learner} | {interval(r)} | {diff} |")
+    print(f"\nShare of held forces the oracle kept: {kept_share(mine_forces, 'mixed_intent')}")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main(HERE / "rows", (CAP09 / "rows", CAP09 / "rows_seeds345"), LEARNERS)
@@ -217,3 +249,6 @@ if __name__ == "__main__":
     if (HERE / "rows_round_nut_seeds345" / "results.csv").exists():
         print("\n## The round nut on seeds 3–5 (R1–R2)")
         replication(HERE / "rows_round_nut_seeds345")
+    if (HERE / "rows_intent_round_nut" / "results.csv").exists():
+        print("\n## The intent oracle on the round nut, seeds 0–5 (O1–O2)\n")
+        oracle(HERE / "rows_intent_round_nut")
