@@ -79,19 +79,23 @@ def anova_over_seeds(rows: pd.DataFrame, obj: str, a: str, b: str) -> str:
     return f"ANOVA learner p = {sm.stats.anova_lm(fit, typ=2).loc['C(learner)', 'PR(>F)']:.2g}"
 
 
+def same_prior_rows(a: pd.DataFrame, b: pd.DataFrame, obj: str) -> tuple[int, bool]:
+    """Determinism: the prior's test rows of ``obj`` in ``a`` (how many) equal ``b``'s."""
+    keys = ["object", "seed", "test", "pre_success", "post_success"]
+    mine, twin = (rates(r, obj, "prior")[keys].sort_values(keys).to_numpy() for r in (a, b))
+    return len(mine), bool(mine.shape == twin.shape and (mine == twin).all())
+
+
 def main(mine: Path | list[Path], theirs: tuple[Path, ...], learners: tuple[str, ...]
          ) -> None:
     new, new_forces = load(*(mine if isinstance(mine, list) else [mine]))
     old, old_forces = load(*theirs)
-    keys = ["object", "seed", "test", "pre_success", "post_success"]
     objects = [o for o in OBJECTS if o in set(new.object)]
     seeds = sorted(set(new.seed))
     print(f"Seeds {seeds}; 5 tests × 98 episodes each.\n")
     for obj in objects:
-        mine = rates(new, obj, "prior")[keys].sort_values(keys).to_numpy()
-        twin = rates(old[old.seed.isin(seeds)], obj, "prior")[keys].sort_values(keys).to_numpy()
-        same = mine.shape == twin.shape and (mine == twin).all()
-        print(f"- determinism, {obj}: the prior's {len(mine)} test rows equal the committed "
+        n, same = same_prior_rows(new, old[old.seed.isin(seeds)], obj)
+        print(f"- determinism, {obj}: the prior's {n} test rows equal the committed "
               f"rows: {same}")
     rows = pd.concat([new[new.learner == TABLE], old[old.seed.isin(seeds)]])
     forces = pd.concat([new_forces, old_forces[old_forces.seed.isin(seeds)]])
@@ -147,12 +151,9 @@ def coin(folder: Path) -> None:
     table_rows, table_forces = load(HERE / "rows_rest")
     base_rows, _ = load(CAP09 / "rows_rest")
     obj, seeds = "round_nut", sorted(set(coin_rows.seed))
-    keys = ["object", "seed", "test", "pre_success", "post_success"]
-    mine = rates(coin_rows, obj, "prior")[keys].sort_values(keys).to_numpy()
-    twin = rates(table_rows[table_rows.seed.isin(seeds)], obj, "prior")[keys]
-    twin = twin.sort_values(keys).to_numpy()
-    print(f"Seeds {seeds}; determinism: the prior's {len(mine)} test rows equal the table "
-          f"view run's: {mine.shape == twin.shape and (mine == twin).all()}\n")
+    n, same = same_prior_rows(coin_rows, table_rows[table_rows.seed.isin(seeds)], obj)
+    print(f"Seeds {seeds}; determinism: the prior's {n} test rows equal the table "
+          f"view run's: {same}\n")
     rows = pd.concat([coin_rows[coin_rows.learner == "mixed_random"],
                       table_rows[table_rows.seed.isin(seeds)],
                       base_rows[base_rows.seed.isin(seeds)
@@ -173,12 +174,9 @@ def replication(folder: Path) -> None:
     six seeds pooled with seeds 0–2 (``rows_rest/`` and the cap 0.9 run's)."""
     obj = "round_nut"
     late, late_forces = load(folder)
-    early = pd.concat([load(HERE / "rows_rest")[0], load(CAP09 / "rows_rest")[0]])
-    early_forces = pd.concat([load(HERE / "rows_rest")[1], load(CAP09 / "rows_rest")[1]])
-    early = early[(early.object == obj) & early.seed.isin([0, 1, 2])]
+    early_forces = load(HERE / "rows_rest", CAP09 / "rows_rest")[1]
     early_forces = early_forces[early_forces.object == obj]
-    # The prior's rows are in both early folders, identical (the determinism checks).
-    both = pd.concat([early.drop_duplicates(), late])
+    both = round_nut_rows(late)
     for name, rows in (("seeds 3–5", late), ("seeds 0–5", both)):
         print(f"\n{name}, robust rate, mean over seeds [95 % CI over seeds]:\n")
         print("| learner | robust rate | − baseline (Welch over seeds × tests; seeds' means;"
@@ -201,12 +199,16 @@ def replication(folder: Path) -> None:
                   f"{kept_share(forces, learner)} |")
 
 
-def round_nut_rows() -> pd.DataFrame:
-    """The round nut's committed rows at help_cap 0.9, seeds 0–5: the table view, the
-    printed vote, the baseline and the prior (each prior row once)."""
-    early = pd.concat([load(HERE / "rows_rest")[0], load(CAP09 / "rows_rest")[0]])
+def round_nut_rows(late: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The round nut's committed rows at help_cap 0.9, seeds 0–5 (``late``: seeds 3–5,
+    default ``rows_round_nut_seeds345/``): the table view, the printed vote, the
+    baseline and the prior."""
+    early = load(HERE / "rows_rest", CAP09 / "rows_rest")[0]
     early = early[(early.object == "round_nut") & early.seed.isin([0, 1, 2])]
-    return pd.concat([early.drop_duplicates(), load(HERE / "rows_round_nut_seeds345")[0]])
+    if late is None:
+        late = load(HERE / "rows_round_nut_seeds345")[0]
+    # The prior's rows are in both early folders, identical (the determinism checks).
+    return pd.concat([early.drop_duplicates(), late])
 
 
 def oracle(folder: Path) -> None:
@@ -214,11 +216,8 @@ def oracle(folder: Path) -> None:
     obj = "round_nut"
     mine, mine_forces = load(folder)
     committed = round_nut_rows()
-    keys = ["object", "seed", "test", "pre_success", "post_success"]
-    a = rates(mine, obj, "prior")[keys].sort_values(keys).to_numpy()
-    b = rates(committed, obj, "prior")[keys].sort_values(keys).to_numpy()
-    print(f"Determinism: the prior's {len(a)} test rows equal the committed ones: "
-          f"{a.shape == b.shape and (a == b).all()}\n")
+    n, same = same_prior_rows(mine, committed, obj)
+    print(f"Determinism: the prior's {n} test rows equal the committed ones: {same}\n")
     rows = pd.concat([committed, mine[mine.learner == "mixed_intent"]])
     intent = rates(rows, obj, "mixed_intent")
     print("| learner | robust rate, seeds 0–5 | intent oracle − it (Welch over seeds × tests; "
