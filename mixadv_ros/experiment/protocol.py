@@ -977,7 +977,12 @@ def write_progress(run: ExperimentRun, out_dir: Path) -> Path:
 def read_progress(path: Path, config: ExperimentConfig, settings: Sequence[Setting]
                   ) -> ExperimentRun:
     """The run as far as ``progress.json`` holds it."""
-    data = json.loads(Path(path).read_text())
+    return _run_from_progress(json.loads(Path(path).read_text()), config, settings)
+
+
+def _run_from_progress(data: dict, config: ExperimentConfig, settings: Sequence[Setting]
+                       ) -> ExperimentRun:
+    """The run that the parsed ``progress.json`` ``data`` holds."""
 
     def tests(rows: list[dict]) -> list[TestResult]:
         return [TestResult(**row) for row in rows]
@@ -1026,7 +1031,7 @@ def resume_progress(path: Path, config: ExperimentConfig, settings: Sequence[Set
                          f"{[s['name'] for s in data['settings']]}, now "
                          f"{[s.name for s in settings]}, or their agents or learners)")
     try:
-        run = read_progress(path, config, settings)
+        run = _run_from_progress(data, config, settings)
     except (KeyError, TypeError) as error:
         raise ResumeError(f"cannot resume: {path} has a malformed entry ({error!r})") from error
     log.info("resuming %s: %d priors and %d learners finished in %.0f s", path,
