@@ -6,7 +6,8 @@ the README's reading rule, H1–H3, and the determinism check of the shared prio
 Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this file, where
 present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replication on seeds
 3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2; last, where the vote misses the
-helps (seeds 0–5 pooled).
+helps (seeds 0–5 pooled); last, the intent oracle on the bar and the half nut
+(``rows_intent_rest/``, rule B1–B2) and the oracle's bound over the five objects.
 """
 
 import sys
@@ -14,9 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 HERE = Path(__file__).resolve().parent
 CAP05 = HERE.parent / "paper_person_reseat_factored"
+TABLE_VIEW = HERE.parent / "paper_person_reseat_factored_cap09_table_vote"
 sys.path.insert(0, str(CAP05))
 from compare import OBJECTS, interval, over_seeds, rates, table_ii, welch  # noqa: E402
 
@@ -110,8 +113,55 @@ def vote_misses() -> None:
                   f"{part[~right].predicted_before.mean():.2f} |")
 
 
+def oracle_bound() -> None:
+    """B1–B2: the intent oracle against the baseline on each object at help_cap 0.9, on
+    every seed it ran: the T-shape and the bottle (seeds 0–5, ``rows/`` and
+    ``rows_seeds345/``), the round nut (seeds 0–5, the table-view folder's
+    ``rows_intent_round_nut/`` against its committed baseline), the bar and the half nut
+    (seeds 0–2, ``rows_intent_rest/`` against ``rows_rest/``)."""
+    folder = HERE / "rows_intent_rest"
+    if not (folder / "results.csv").exists():
+        return
+    sys.path.insert(0, str(TABLE_VIEW))
+    from compare_table_vote import anova_over_seeds, round_nut_rows, same_prior_rows
+
+    mine, _ = load([folder])
+    rest, _ = load([HERE / "rows_rest"])
+    print("\n### The intent oracle on the bar and the half nut (B1), and the bound over "
+          "five objects (B2)\n")
+    for obj in ("bar", "half_nut"):
+        n, same = same_prior_rows(mine, rest, obj)
+        print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}")
+    pairs = {
+        "t_shape": load([HERE / "rows", HERE / "rows_seeds345"])[0],
+        "bottle": load([HERE / "rows", HERE / "rows_seeds345"])[0],
+        "round_nut": pd.concat([round_nut_rows(),
+                                load([TABLE_VIEW / "rows_intent_round_nut"])[0]
+                                .query("learner == 'mixed_intent'")]),
+        "bar": pd.concat([rest, mine]),
+        "half_nut": pd.concat([rest, mine]),
+    }
+    print("\n| object | seeds | prior | baseline | intent oracle | intent oracle − baseline "
+          "(Welch over seeds × tests; seeds' means; ANOVA) |")
+    print("|---|---|---|---|---|---|")
+    wins = 0
+    for obj in OBJECTS:
+        rows = pairs[obj]
+        intent, base = rates(rows, obj, "mixed_intent"), rates(rows, obj, "baseline")
+        seeds = sorted(set(intent.seed))
+        test = stats.ttest_ind(intent.robust_rate, base.robust_rate, equal_var=False)
+        wins += bool(test.pvalue < 0.05 and intent.robust_rate.mean() > base.robust_rate.mean())
+        print(f"| {obj} | {seeds[0]}–{seeds[-1]} | {interval(rates(rows, obj, 'prior'))} | "
+              f"{interval(base)} | {interval(intent)} | {welch(intent, base)}; seeds "
+              f"{over_seeds(intent, base)}; "
+              f"{anova_over_seeds(rows, obj, 'mixed_intent', 'baseline')} |")
+    print(f"\nB2: the intent oracle beats the baseline (p < 0.05) on {wins} of "
+          f"{len(OBJECTS)} objects.")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
     replication()
     vote_misses()
+    oracle_bound()
