@@ -7,7 +7,8 @@ Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this fil
 present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replication on seeds
 3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2; last, where the vote misses the
 helps (seeds 0–5 pooled); last, the intent oracle on the bar and the half nut
-(``rows_intent_rest/``, rule B1–B2) and the oracle's bound over the five objects.
+(``rows_intent_rest/``, rule B1–B2) and the oracle's bound over the five objects; then
+the true-change oracle on the T-shape and the bottle (``rows_truth/``, rule C1–C2).
 """
 
 import sys
@@ -159,9 +160,49 @@ def oracle_bound() -> None:
           f"{len(OBJECTS)} objects.")
 
 
+def truth_oracle() -> None:
+    """C1–C2: the true-change oracle (``rows_truth/``, seeds 0–2) against the baseline and
+    the intent oracle of ``rows/``; the share of held forces each recorded, and how the
+    true-change labels of the held forces agree with intent."""
+    folder = HERE / "rows_truth"
+    if not (folder / "results.csv").exists():
+        return
+    sys.path.insert(0, str(TABLE_VIEW))
+    from compare_table_vote import anova_over_seeds, kept_share, same_prior_rows
+
+    mine, forces = load([folder])
+    committed, committed_forces = load([HERE / "rows"])
+    rows = pd.concat([committed, mine[mine.learner == "mixed_truth"]])
+    print("\n### The true-change oracle (C1–C2), seeds 0–2\n")
+    for obj in ("t_shape", "bottle"):
+        n, same = same_prior_rows(mine, committed, obj)
+        print(f"- {obj}: the prior's {n} test rows equal rows/'s: {same}")
+    print("\n| object | true-change oracle | intent oracle | baseline | C1: truth − baseline "
+          "| C2: truth − intent | held forces recorded: truth / intent | truth's labels "
+          "on held forces, attacks / helps called by intent (n) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for obj in ("t_shape", "bottle"):
+        truth, intent = rates(rows, obj, "mixed_truth"), rates(rows, obj, "mixed_intent")
+        base = rates(rows, obj, "baseline")
+        cells = [interval(truth), interval(intent), interval(base)]
+        for other, name in ((base, "baseline"), (intent, "mixed_intent")):
+            cells.append(f"{welch(truth, other)}; seeds {over_seeds(truth, other)}; "
+                         f"{anova_over_seeds(rows, obj, 'mixed_truth', name)}")
+        mf, cf = forces[forces.object == obj], committed_forces[committed_forces.object == obj]
+        cells.append(f"{kept_share(mf, 'mixed_truth')} / {kept_share(cf, 'mixed_intent')}")
+        held = mf[(mf.learner == "mixed_truth") & ~mf.snatched.astype(bool)]
+        parts = []
+        for cls in ("adversarial", "collaborative"):
+            part = held[held.intent == cls]
+            parts.append(f"{(part.label == cls).mean():.2f} ({len(part)})")
+        cells.append(" / ".join(parts))
+        print(f"| {obj} | " + " | ".join(cells) + " |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
     replication()
     vote_misses()
     oracle_bound()
+    truth_oracle()
