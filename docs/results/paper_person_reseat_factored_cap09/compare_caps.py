@@ -8,7 +8,8 @@ present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replicatio
 3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2; last, where the vote misses the
 helps (seeds 0–5 pooled); last, the intent oracle on the bar and the half nut
 (``rows_intent_rest/``, rule B1–B2) and the oracle's bound over the five objects; then
-the true-change oracle on the T-shape and the bottle (``rows_truth/``, rule C1–C2).
+the true-change oracle on the T-shape and the bottle (``rows_truth/``, rule C1–C2), and a
+learner that records no held force (``rows_keep0/``, rule D1–D2).
 """
 
 import sys
@@ -22,7 +23,14 @@ HERE = Path(__file__).resolve().parent
 CAP05 = HERE.parent / "paper_person_reseat_factored"
 TABLE_VIEW = HERE.parent / "paper_person_reseat_factored_cap09_table_vote"
 sys.path.insert(0, str(CAP05))
+sys.path.insert(0, str(TABLE_VIEW))
 from compare import OBJECTS, interval, over_seeds, rates, table_ii, welch  # noqa: E402
+from compare_table_vote import (  # noqa: E402
+    anova_over_seeds,
+    kept_share,
+    round_nut_rows,
+    same_prior_rows,
+)
 
 
 def load(folders: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -123,9 +131,6 @@ def oracle_bound() -> None:
     folder = HERE / "rows_intent_rest"
     if not (folder / "results.csv").exists():
         return
-    sys.path.insert(0, str(TABLE_VIEW))
-    from compare_table_vote import anova_over_seeds, round_nut_rows, same_prior_rows
-
     mine, _ = load([folder])
     rest, _ = load([HERE / "rows_rest"])
     print("\n### The intent oracle on the bar and the half nut (B1), and the bound over "
@@ -167,9 +172,6 @@ def truth_oracle() -> None:
     folder = HERE / "rows_truth"
     if not (folder / "results.csv").exists():
         return
-    sys.path.insert(0, str(TABLE_VIEW))
-    from compare_table_vote import anova_over_seeds, kept_share, same_prior_rows
-
     mine, forces = load([folder])
     committed, committed_forces = load([HERE / "rows"])
     rows = pd.concat([committed, mine[mine.learner == "mixed_truth"]])
@@ -199,6 +201,33 @@ def truth_oracle() -> None:
         print(f"| {obj} | " + " | ".join(cells) + " |")
 
 
+def keep_none() -> None:
+    """D1–D2: the learner that records no held force (``mixed_random`` at share 0,
+    ``rows_keep0/``, the T-shape, seeds 0–2) against the baseline and both oracles."""
+    folder = HERE / "rows_keep0"
+    if not (folder / "results.csv").exists():
+        return
+    obj = "t_shape"
+    mine, forces = load([folder])
+    # The prior's rows are in both folders, identical (the determinism check of C1).
+    committed = pd.concat([load([HERE / "rows"])[0],
+                           load([HERE / "rows_truth"])[0]]).drop_duplicates()
+    n, same = same_prior_rows(mine, committed, obj)
+    print("\n### A learner that records no held force (D1–D2), T-shape, seeds 0–2\n")
+    print(f"- the prior's {n} test rows equal rows/'s: {same}; held forces it recorded: "
+          f"{kept_share(forces, 'mixed_random')}")
+    rows = pd.concat([committed, mine[mine.learner == "mixed_random"]])
+    none = rates(rows, obj, "mixed_random")
+    print("\n| learner | robust rate | records none − it (Welch over seeds × tests; seeds' "
+          "means; ANOVA) |\n|---|---|---|")
+    for learner in ("mixed_random", "baseline", "mixed_intent", "mixed_truth", "mixed"):
+        r = rates(rows, obj, learner)
+        diff = ("—" if learner == "mixed_random" else
+                f"{welch(none, r)}; seeds {over_seeds(none, r)}; "
+                f"{anova_over_seeds(rows, obj, 'mixed_random', learner)}")
+        print(f"| {learner} | {interval(r)} | {diff} |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
@@ -206,3 +235,4 @@ if __name__ == "__main__":
     vote_misses()
     oracle_bound()
     truth_oracle()
+    keep_none()
