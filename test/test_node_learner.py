@@ -10,11 +10,12 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from ros_harness import launch, spin_until, stop
 from ros_harness import test_node as driver_node
-from std_msgs.msg import UInt8MultiArray
+from std_msgs.msg import Header, UInt8MultiArray
 from synthetic_episodes import EpisodeDriver, make_episodes, reference_learner, same_weights
 
 import mixadv_ros.learning.run as run_module
 from mixadv_ros.graph import contract
+from mixadv_ros.graph.transitions import cell_topic
 from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint, weights_from_bytes
 from mixadv_ros.learning.run import LearnerStore, LearningRun, weights_iteration
 from mixadv_ros.nodes.learner import LearnerNodeConfig
@@ -103,6 +104,9 @@ def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigki
                         diagnostics.update({kv.key: kv.value for kv in status.values})
 
             node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+            acks: list[str] = []  # episode/learned: sent once the episode is on disk
+            node.create_subscription(Header, cell_topic("/cell0", contract.EPISODE_LEARNED),
+                                     lambda m: acks.append(m.frame_id), contract.LEARNED_QOS)
 
             def iteration_published(iteration: int, timeout: float = 20.0) -> bytes:
                 assert spin_until(executor, lambda: any(
@@ -119,8 +123,12 @@ def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigki
             expected = reference_learner(config, transitions[:M])
             assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
 
+            acks.clear()
             for episode in episodes[M:M + 2]:
                 driver.publish(episode)
+            # Kill once both are acknowledged: what the node has acknowledged must survive.
+            # (Its diagnostics count an episode as observed before its pending write ends.)
+            assert spin_until(executor, lambda: acks.count("learned") == 2, 20.0), acks
             assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 10.0)
             readers = {t: {tuple(i.endpoint_gid) for i in node.get_subscriptions_info_by_topic(
                 p.topic_name)} for t, p in driver.publishers.items()}
