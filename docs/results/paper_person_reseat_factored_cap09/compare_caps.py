@@ -6,7 +6,7 @@ the README's reading rule, H1–H3, and the determinism check of the shared prio
 Reads ``rows/`` (T-shape, bottle) and ``rows_rest/`` (bar, nuts) beside this file, where
 present, and the cap 0.5 run's ``rows/`` and ``rows_rest/``; then the replication on seeds
 3–5 (``rows_seeds345/``), alone and pooled with seeds 0–2; last, where the vote misses the
-helps (seeds 0–5 pooled); last, the intent oracle on the bar and the half nut
+helps (seeds 0–5 pooled); then the intent oracle on the bar and the half nut
 (``rows_intent_rest/``, rule B1–B2) and the oracle's bound over the five objects; then
 the true-change oracle on the T-shape and the bottle (``rows_truth/``, rule C1–C2), and a
 learner that records no held force (``rows_keep0/``, rule D1–D2).
@@ -31,6 +31,7 @@ from compare_table_vote import (  # noqa: E402
     round_nut_rows,
     same_prior_rows,
 )
+from compare_table_vote import table_ii as learner_table_ii  # noqa: E402
 
 
 def load(folders: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -122,6 +123,14 @@ def vote_misses() -> None:
                   f"{part[~right].predicted_before.mean():.2f} |")
 
 
+def against(rows: pd.DataFrame, obj: str, a: str, b: str) -> str:
+    """Learner ``a`` − learner ``b`` on ``obj``: Welch over seeds × tests; over the seeds'
+    means; the two-way ANOVA."""
+    mine, theirs = rates(rows, obj, a), rates(rows, obj, b)
+    return (f"{welch(mine, theirs)}; seeds {over_seeds(mine, theirs)}; "
+            f"{anova_over_seeds(rows, obj, a, b)}")
+
+
 def oracle_bound() -> None:
     """B1–B2: the intent oracle against the baseline on each object at help_cap 0.9, on
     every seed it ran: the T-shape and the bottle (seeds 0–5, ``rows/`` and
@@ -138,14 +147,14 @@ def oracle_bound() -> None:
     for obj in ("bar", "half_nut"):
         n, same = same_prior_rows(mine, rest, obj)
         print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}")
+    six_seeds = load([HERE / "rows", HERE / "rows_seeds345"])[0]
+    three_seeds = pd.concat([rest, mine])
     pairs = {
-        "t_shape": load([HERE / "rows", HERE / "rows_seeds345"])[0],
-        "bottle": load([HERE / "rows", HERE / "rows_seeds345"])[0],
+        "t_shape": six_seeds, "bottle": six_seeds, "bar": three_seeds,
+        "half_nut": three_seeds,
         "round_nut": pd.concat([round_nut_rows(),
                                 load([TABLE_VIEW / "rows_intent_round_nut"])[0]
                                 .query("learner == 'mixed_intent'")]),
-        "bar": pd.concat([rest, mine]),
-        "half_nut": pd.concat([rest, mine]),
     }
     print("\n| object | seeds | prior | baseline | intent oracle | intent oracle − baseline "
           "(Welch over seeds × tests; seeds' means; ANOVA) |")
@@ -158,9 +167,8 @@ def oracle_bound() -> None:
         test = stats.ttest_ind(intent.robust_rate, base.robust_rate, equal_var=False)
         wins += bool(test.pvalue < 0.05 and intent.robust_rate.mean() > base.robust_rate.mean())
         print(f"| {obj} | {seeds[0]}–{seeds[-1]} | {interval(rates(rows, obj, 'prior'))} | "
-              f"{interval(base)} | {interval(intent)} | {welch(intent, base)}; seeds "
-              f"{over_seeds(intent, base)}; "
-              f"{anova_over_seeds(rows, obj, 'mixed_intent', 'baseline')} |")
+              f"{interval(base)} | {interval(intent)} | "
+              f"{against(rows, obj, 'mixed_intent', 'baseline')} |")
     print(f"\nB2: the intent oracle beats the baseline (p < 0.05) on {wins} of "
           f"{len(OBJECTS)} objects.")
 
@@ -187,17 +195,11 @@ def truth_oracle() -> None:
         truth, intent = rates(rows, obj, "mixed_truth"), rates(rows, obj, "mixed_intent")
         base = rates(rows, obj, "baseline")
         cells = [interval(truth), interval(intent), interval(base)]
-        for other, name in ((base, "baseline"), (intent, "mixed_intent")):
-            cells.append(f"{welch(truth, other)}; seeds {over_seeds(truth, other)}; "
-                         f"{anova_over_seeds(rows, obj, 'mixed_truth', name)}")
+        cells += [against(rows, obj, "mixed_truth", other)
+                  for other in ("baseline", "mixed_intent")]
         mf, cf = forces[forces.object == obj], committed_forces[committed_forces.object == obj]
         cells.append(f"{kept_share(mf, 'mixed_truth')} / {kept_share(cf, 'mixed_intent')}")
-        held = mf[(mf.learner == "mixed_truth") & ~mf.snatched.astype(bool)]
-        parts = []
-        for cls in ("adversarial", "collaborative"):
-            part = held[held.intent == cls]
-            parts.append(f"{(part.label == cls).mean():.2f} ({len(part)})")
-        cells.append(" / ".join(parts))
+        cells.append(learner_table_ii(mf, "mixed_truth"))
         print(f"| {obj} | " + " | ".join(cells) + " |")
 
 
@@ -217,15 +219,11 @@ def keep_none() -> None:
     print(f"- the prior's {n} test rows equal rows/'s: {same}; held forces it recorded: "
           f"{kept_share(forces, 'mixed_random')}")
     rows = pd.concat([committed, mine[mine.learner == "mixed_random"]])
-    none = rates(rows, obj, "mixed_random")
     print("\n| learner | robust rate | records none − it (Welch over seeds × tests; seeds' "
           "means; ANOVA) |\n|---|---|---|")
     for learner in ("mixed_random", "baseline", "mixed_intent", "mixed_truth", "mixed"):
-        r = rates(rows, obj, learner)
-        diff = ("—" if learner == "mixed_random" else
-                f"{welch(none, r)}; seeds {over_seeds(none, r)}; "
-                f"{anova_over_seeds(rows, obj, 'mixed_random', learner)}")
-        print(f"| {learner} | {interval(r)} | {diff} |")
+        diff = "—" if learner == "mixed_random" else against(rows, obj, "mixed_random", learner)
+        print(f"| {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
 
 
 if __name__ == "__main__":
