@@ -140,13 +140,17 @@ def oracle_bound() -> None:
     folder = HERE / "rows_intent_rest"
     if not (folder / "results.csv").exists():
         return
-    mine, _ = load([folder])
+    mine, mine_forces = load([folder])
     rest, _ = load([HERE / "rows_rest"])
     print("\n### The intent oracle on the bar and the half nut (B1), and the bound over "
           "five objects (B2)\n")
     for obj in ("bar", "half_nut"):
         n, same = same_prior_rows(mine, rest, obj)
-        print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}")
+        attacks = mine_forces[(mine_forces.object == obj) & ~mine_forces.snatched.astype(bool)
+                              & (mine_forces.intent == "adversarial")]
+        print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}; the oracle "
+              f"recorded {kept_share(mine_forces[mine_forces.object == obj], 'mixed_intent')} "
+              f"of the held forces ({len(attacks)} held attacks, 3 seeds)")
     six_seeds = load([HERE / "rows", HERE / "rows_seeds345"])[0]
     three_seeds = pd.concat([rest, mine])
     pairs = {
@@ -189,8 +193,9 @@ def truth_oracle() -> None:
         print(f"- {obj}: the prior's {n} test rows equal rows/'s: {same}")
     print("\n| object | true-change oracle | intent oracle | baseline | C1: truth − baseline "
           "| C2: truth − intent | held forces recorded: truth / intent | truth's labels "
-          "on held forces, attacks / helps called by intent (n) |")
-    print("|---|---|---|---|---|---|---|---|")
+          "on held forces, attacks / helps called by intent (n) | mean true change of the held "
+          "forces that moved the object, attacks / helps |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for obj in ("t_shape", "bottle"):
         truth, intent = rates(rows, obj, "mixed_truth"), rates(rows, obj, "mixed_intent")
         base = rates(rows, obj, "baseline")
@@ -200,7 +205,16 @@ def truth_oracle() -> None:
         mf, cf = forces[forces.object == obj], committed_forces[committed_forces.object == obj]
         cells.append(f"{kept_share(mf, 'mixed_truth')} / {kept_share(cf, 'mixed_intent')}")
         cells.append(learner_table_ii(mf, "mixed_truth"))
+        held = mf[(mf.learner == "mixed_truth") & ~mf.snatched.astype(bool)]
+        change = held.robustness_after - held.robustness_before  # NaN: the object did not move
+        moved = change[held.intent == "adversarial"].notna().mean()
+        cells.append(" / ".join(f"{change[held.intent == i].mean():+.3f}"
+                                for i in ("adversarial", "collaborative"))
+                     + f" (attacks that moved it: {moved:.2f})")
         print(f"| {obj} | " + " | ".join(cells) + " |")
+    truth = mine[mine.learner == "mixed_truth"]
+    print("\nThe true-change oracle per seed (robust rate, mean of 5 tests):\n")
+    print(truth.groupby(["object", "seed"]).robust_rate.mean().unstack().round(3).to_string())
 
 
 def keep_none() -> None:

@@ -4,7 +4,9 @@ rule P1–P3, beside the bar's 64 px run of the same setting and the 128 px run 
 
     python docs/results/paper_person_reseat_factored_cap09_patch128/compare_patch128.py
 
-Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``).
+Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``); prints the
+robust rates per seed, seed 1's per test, and the training grasps' lever arms and help
+shares over iterations 75–99.
 """
 
 import sys
@@ -52,6 +54,21 @@ def main() -> None:
         mine = rates(rows, OBJ, learner)
         print(f"| {name} | {welch(mine, base)} | {over_seeds(mine, base)} | "
               f"{anova_over_seeds(rows, OBJ, learner, 'baseline')} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(rows[rows.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
+          .unstack().round(3).to_string())
+    print("\nSeed 1 by test:\n")
+    one = rows[(rows.object == OBJ) & (rows.seed == 1)]
+    print(one.pivot_table(index="learner", columns="test", values="robust_rate").round(2)
+          .to_string())
+    late = forces[forces.iteration >= 75]  # the last 25 iterations of each learner
+    print("\nTraining forces of iterations 75–99: the grasps' median lever arm (cm), and the "
+          "share of the forces that were helps\n")
+    print(late.groupby(["learner", "seed"]).lever_arm_cm.median().unstack().round(2)
+          .to_string())
+    print()
+    print(late.assign(help=late.intent == "collaborative").groupby(["learner", "seed"])
+          .help.mean().unstack().round(2).to_string())
     print("\nP3, Table II of the vote on held forces against intent, attacks / helps (n):")
     print(f"- this run: {table_ii(forces, 'mixed')}; fragile grasps' helps (lever arm ≥ 4 cm) "
           f"called collaborative: {fragile_helps(forces, 'mixed')}")
