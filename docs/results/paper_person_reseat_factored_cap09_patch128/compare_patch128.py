@@ -6,7 +6,9 @@ rule P1–P3, beside the bar's 64 px run of the same setting and the 128 px run 
 
 Reads ``rows/`` beside this file (``results.csv``, ``classification.csv.gz``); prints the
 robust rates per seed, seed 1's per test, and the training grasps' lever arms and help
-shares over iterations 75–99.
+shares over iterations 75–99. Where ``rows_seeds345/`` is there too it reads the
+replication by the README's rule R1–R3 (seeds 3–5 alone, seeds 0–5 pooled, the coin
+``mixed_random`` on seeds 3–5 only).
 """
 
 import sys
@@ -75,6 +77,49 @@ def main() -> None:
     print(f"- 128 px, cap 0.5, direct R: {table_ii(direct_forces, 'mixed')}")
     print("\nShare of held forces recorded: "
           + ", ".join(f"{le} {kept_share(forces, le)}" for le in ("mixed", "mixed_intent")))
+    if (HERE / "rows_seeds345" / "results.csv").exists():
+        replication(rows, forces, *load(HERE / "rows_seeds345"))
+
+
+def replication(rows: pd.DataFrame, forces: pd.DataFrame, again: pd.DataFrame,
+                again_forces: pd.DataFrame) -> None:
+    """R1–R3 of the README: seeds 3–5 alone and seeds 0–5 pooled."""
+    pooled = pd.concat([rows, again])
+    print("\n## Replication, seeds 3–5 (R1–R3)\n")
+    print("| learner | seeds 0–2 | seeds 3–5 | seeds 0–5 |")
+    print("|---|---|---|---|")
+    for learner in LEARNERS + ("mixed_random",):
+        cells = [interval(rates(r, OBJ, learner)) if len(rates(r, OBJ, learner)) else "—"
+                 for r in (rows, again, pooled)]
+        print(f"| {learner} | " + " | ".join(cells) + " |")
+    print("\n| test | seeds 3–5: Welch over seeds × tests | seeds' means | two-way ANOVA | "
+          "seeds 0–5: Welch | seeds' means | two-way ANOVA |")
+    print("|---|---|---|---|---|---|---|")
+    for name, learner, other in (("R1: intent oracle − baseline", "mixed_intent", "baseline"),
+                                 ("R2: vote − baseline", "mixed", "baseline"),
+                                 ("prior − baseline", "prior", "baseline"),
+                                 ("R3: vote − coin", "mixed", "mixed_random")):
+        cells = []
+        for r in (again, pooled):
+            if other == "mixed_random" and r is pooled:
+                cells += ["—"] * 3  # the coin ran on seeds 3–5 only
+                continue
+            mine, theirs = rates(r, OBJ, learner), rates(r, OBJ, other)
+            cells += [welch(mine, theirs), over_seeds(mine, theirs),
+                      anova_over_seeds(r, OBJ, learner, other)]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print("\nPer seed, seeds 3–5 (robust rate, mean of 5 tests):\n")
+    per_seed = again[again.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
+    print(per_seed.unstack().round(3).to_string())
+    table = per_seed.unstack()
+    fell = [int(s) for s in table.columns if table.loc["baseline", s] < table.loc["prior", s]]
+    print(f"\nSeeds 3–5 whose baseline is below its prior (mean of 5 tests): {fell or 'none'}")
+    print("\nSeeds 3–5, Table II of the vote on held forces against intent, attacks / helps "
+          f"(n): {table_ii(again_forces, 'mixed')}; fragile grasps' helps called "
+          f"collaborative: {fragile_helps(again_forces, 'mixed')}")
+    print("Share of held forces recorded, seeds 3–5: "
+          + ", ".join(f"{le} {kept_share(again_forces, le)}"
+                      for le in ("mixed", "mixed_intent", "mixed_random")))
 
 
 if __name__ == "__main__":
