@@ -240,6 +240,63 @@ def keep_none() -> None:
         print(f"| {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
 
 
+def hold_examples(forces: pd.DataFrame) -> pd.DataFrame:
+    """What each learner's P(hold | lift) met after the fork (iterations ≥ 25): a factored
+    learner teaches it only with the forces it records — a held one as a success, a snatch
+    as a failure; an ignored force teaches P(lift) alone. Counts over the seeds given."""
+    f = forces.assign(held=~forces.snatched.astype(bool),
+                      fragile=forces.lever_arm_cm >= 4)
+    kept = f[f.label == "adversarial"]
+    table = pd.DataFrame({
+        "held forces recorded (successes)": kept[kept.held].groupby("learner").size(),
+        "of them helps": kept[kept.held & (kept.intent == "collaborative")]
+        .groupby("learner").size(),
+        "of them helps on fragile grasps": kept[kept.held & (kept.intent == "collaborative")
+                                                & kept.fragile].groupby("learner").size(),
+        "snatches (failures)": kept[~kept.held].groupby("learner").size(),
+    }).fillna(0).astype(int)
+    return table
+
+
+def coin_truth_share() -> None:
+    """E1–E2: a coin at the true-change oracle's recorded share (``mixed_random`` at
+    0.031, ``rows_coin031/``, the T-shape, seeds 0–2) against the true-change oracle, the
+    no-held-force learner and the baseline; and what every learner's P(hold | lift) met."""
+    obj = "t_shape"
+    folders = [HERE / k for k in ("rows", "rows_truth", "rows_keep0")]
+    committed, committed_forces = load(folders)
+    committed = committed.drop_duplicates()
+    seeds012 = committed_forces[(committed_forces.object == obj)
+                                & committed_forces.seed.isin([0, 1, 2])]
+    folder = HERE / "rows_coin031"
+    print("\n### What P(hold | lift) met after the fork, T-shape, seeds 0–2 (forces the "
+          "learner recorded)\n")
+    if (folder / "results.csv").exists():
+        mine, forces = load([folder])
+        seeds012 = pd.concat([seeds012, forces.assign(learner="mixed_random, share 0.031")])
+    seeds012 = seeds012.assign(learner=seeds012.learner.replace(
+        {"mixed_random": "mixed_random, share 0"}))
+    print(hold_examples(seeds012).to_string())
+    if not (folder / "results.csv").exists():
+        return
+    n, same = same_prior_rows(mine, committed, obj)
+    print("\n### A coin at the true-change oracle's share (E1–E2), T-shape, seeds 0–2\n")
+    print(f"- the prior's {n} test rows equal rows/'s: {same}; held forces it recorded: "
+          f"{kept_share(forces, 'mixed_random')}")
+    keep0 = load([HERE / "rows_keep0"])[0]
+    rows = pd.concat([committed[committed.learner != "mixed_random"],
+                      keep0[keep0.learner == "mixed_random"].assign(learner="keep_none"),
+                      mine[mine.learner == "mixed_random"].assign(learner="coin")])
+    print("\n| learner | robust rate | coin − it (Welch over seeds × tests; seeds' means; "
+          "ANOVA) |\n|---|---|---|")
+    for learner in ("coin", "mixed_truth", "keep_none", "baseline", "mixed_intent", "mixed"):
+        diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
+        print(f"| {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(rows[rows.object == obj].groupby(["learner", "seed"]).robust_rate.mean()
+          .unstack().round(3).to_string())
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
@@ -248,3 +305,4 @@ if __name__ == "__main__":
     oracle_bound()
     truth_oracle()
     keep_none()
+    coin_truth_share()
