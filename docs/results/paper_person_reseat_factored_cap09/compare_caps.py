@@ -297,6 +297,41 @@ def coin_truth_share() -> None:
           .unstack().round(3).to_string())
 
 
+def coin_rest() -> None:
+    """F1–F2: the same coin (share 0.031, ``rows_coin031_rest/``) on the bottle and the
+    round nut, seeds 0–2, against each object's committed baseline and intent oracle."""
+    folder = HERE / "rows_coin031_rest"
+    if not (folder / "results.csv").exists():
+        return
+    mine, forces = load([folder])
+    committed = pd.concat([load([HERE / "rows"])[0], load([HERE / "rows_rest"])[0],
+                           load([TABLE_VIEW / "rows_intent_round_nut"])[0]]).drop_duplicates()
+    committed = committed[committed.seed.isin([0, 1, 2])]
+    committed_forces = pd.concat([load([HERE / "rows"])[1], load([HERE / "rows_rest"])[1],
+                                  load([TABLE_VIEW / "rows_intent_round_nut"])[1]])
+    committed_forces = committed_forces[committed_forces.seed.isin([0, 1, 2])]
+    print("\n### The same coin on the bottle and the round nut (F1–F2), seeds 0–2\n")
+    rows = pd.concat([committed, mine[mine.learner == "mixed_random"].assign(learner="coin")])
+    for obj in ("bottle", "round_nut"):
+        n, same = same_prior_rows(mine, committed, obj)
+        print(f"- {obj}: the prior's {n} test rows equal the committed ones: {same}; held "
+              f"forces it recorded: {kept_share(forces[forces.object == obj], 'mixed_random')}")
+    print("\n| object | learner | robust rate | coin − it (Welch over seeds × tests; seeds' "
+          "means; ANOVA) |\n|---|---|---|---|")
+    for obj in ("bottle", "round_nut"):
+        for learner in ("coin", "baseline", "mixed_intent", "mixed", "prior"):
+            diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
+            print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(rows[rows.object.isin(["bottle", "round_nut"])]
+          .groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
+          .to_string())
+    both = pd.concat([committed_forces, forces.assign(learner="mixed_random, share 0.031")])
+    for obj in ("bottle", "round_nut"):
+        print(f"\nWhat P(hold | lift) met after the fork, {obj}, seeds 0–2:\n")
+        print(hold_examples(both[both.object == obj]).to_string())
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
@@ -306,3 +341,4 @@ if __name__ == "__main__":
     truth_oracle()
     keep_none()
     coin_truth_share()
+    coin_rest()
