@@ -98,10 +98,11 @@ def replication(rows: pd.DataFrame, forces: pd.DataFrame, again: pd.DataFrame,
     for name, learner, other in (("R1: intent oracle − baseline", "mixed_intent", "baseline"),
                                  ("R2: vote − baseline", "mixed", "baseline"),
                                  ("prior − baseline", "prior", "baseline"),
-                                 ("R3: vote − coin", "mixed", "mixed_random")):
+                                 ("R3: vote − coin", "mixed", "mixed_random"),
+                                 ("coin − baseline", "mixed_random", "baseline")):
         cells = []
         for r in (again, pooled):
-            if other == "mixed_random" and r is pooled:
+            if "mixed_random" in (learner, other) and r is pooled:
                 cells += ["—"] * 3  # the coin ran on seeds 3–5 only
                 continue
             mine, theirs = rates(r, OBJ, learner), rates(r, OBJ, other)
@@ -120,6 +121,11 @@ def replication(rows: pd.DataFrame, forces: pd.DataFrame, again: pd.DataFrame,
     print("Share of held forces recorded, seeds 3–5: "
           + ", ".join(f"{le} {kept_share(again_forces, le)}"
                       for le in ("mixed", "mixed_intent", "mixed_random")))
+    sys.path.insert(0, str(CAP09))
+    from compare_caps import hold_examples
+
+    print("\nWhat P(hold | lift) met after the fork, seeds 3–5 (forces the learner recorded):\n")
+    print(hold_examples(again_forces[again_forces.object == OBJ]).to_string())
 
 
 if __name__ == "__main__":
