@@ -332,6 +332,45 @@ def coin_rest() -> None:
         print(hold_examples(both[both.object == obj]).to_string())
 
 
+def coin_barnut() -> None:
+    """G1–G2: the same coin (``rows_coin031_barnut/``) on the bar and the half nut,
+    seeds 0–2, against the baseline (``rows_rest/``) and the intent oracle
+    (``rows_intent_rest/``); then the coin against the baseline on all five objects."""
+    folder = HERE / "rows_coin031_barnut"
+    if not (folder / "results.csv").exists():
+        return
+    mine, forces = load([folder])
+    committed = pd.concat([load([HERE / "rows_rest"])[0],
+                           load([HERE / "rows_intent_rest"])[0]]).drop_duplicates()
+    print("\n### The same coin on the bar and the half nut (G1–G2), seeds 0–2\n")
+    for obj in ("bar", "half_nut"):
+        n, same = same_prior_rows(mine, committed, obj)
+        print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}; held forces "
+              f"it recorded: {kept_share(forces[forces.object == obj], 'mixed_random')}")
+    rows = pd.concat([committed, mine[mine.learner == "mixed_random"].assign(learner="coin")])
+    print("\n| object | learner | robust rate | coin − it (Welch over seeds × tests; seeds' "
+          "means; ANOVA) |\n|---|---|---|---|")
+    for obj in ("bar", "half_nut"):
+        for learner in ("coin", "baseline", "mixed_intent", "mixed", "prior"):
+            diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
+            print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(rows.groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
+          .to_string())
+    print("\nThe coin (share 0.031) against the baseline on five objects, seeds 0–2:\n")
+    every = pd.concat([load([HERE / "rows"])[0], load([HERE / "rows_rest"])[0]])
+    every = every[every.seed.isin([0, 1, 2]) & (every.learner == "baseline")]
+    coins = pd.concat([load([HERE / k])[0] for k in
+                       ("rows_coin031", "rows_coin031_rest", "rows_coin031_barnut")])
+    coins = coins[coins.learner == "mixed_random"].assign(learner="coin")
+    both = pd.concat([every, coins])
+    print("| object | coin | baseline | coin − baseline |\n|---|---|---|---|")
+    for obj in ("t_shape", "bottle", "bar", "half_nut", "round_nut"):
+        print(f"| {obj} | {interval(rates(both, obj, 'coin'))} | "
+              f"{interval(rates(both, obj, 'baseline'))} | "
+              f"{against(both, obj, 'coin', 'baseline')} |")
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
@@ -342,3 +381,4 @@ if __name__ == "__main__":
     keep_none()
     coin_truth_share()
     coin_rest()
+    coin_barnut()
