@@ -355,7 +355,8 @@ def coin_barnut() -> None:
             diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
             print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
     print("\nPer seed (robust rate, mean of 5 tests):\n")
-    print(rows.groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
+    print(rows[rows.object.isin(["bar", "half_nut"])]
+          .groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
           .to_string())
     print("\nThe coin (share 0.031) against the baseline on five objects, seeds 0–2:\n")
     every = pd.concat([load([HERE / "rows"])[0], load([HERE / "rows_rest"])[0]])
