@@ -372,6 +372,35 @@ def coin_barnut() -> None:
               f"{against(both, obj, 'coin', 'baseline')} |")
 
 
+def coin_seeds345() -> None:
+    """H1–H2: the coin on the T-shape's seeds 3–5 (``rows_coin031_seeds345/``) against the
+    baseline and the intent oracle of ``rows_seeds345/``, and seeds 0–5 pooled."""
+    folder = HERE / "rows_coin031_seeds345"
+    if not (folder / "results.csv").exists():
+        return
+    obj = "t_shape"
+    mine = load([folder])[0]
+    again = load([HERE / "rows_seeds345"])[0]
+    n, same = same_prior_rows(mine, again, obj)
+    first = pd.concat([load([HERE / "rows"])[0],
+                       load([HERE / "rows_coin031"])[0].replace({"mixed_random": "coin"})])
+    later = pd.concat([again, mine.replace({"mixed_random": "coin"})])
+    pooled = pd.concat([first, later]).drop_duplicates()
+    print("\n### The coin on the T-shape, seeds 3–5 and 0–5 pooled (H1–H2)\n")
+    print(f"- the prior's {n} test rows equal rows_seeds345/'s: {same}")
+    print("\n| seeds | coin | baseline | intent oracle | coin − baseline | coin − intent "
+          "oracle |\n|---|---|---|---|---|---|")
+    for name, rows in (("3–5", later), ("0–5", pooled)):
+        print(f"| {name} | {interval(rates(rows, obj, 'coin'))} | "
+              f"{interval(rates(rows, obj, 'baseline'))} | "
+              f"{interval(rates(rows, obj, 'mixed_intent'))} | "
+              f"{against(rows, obj, 'coin', 'baseline')} | "
+              f"{against(rows, obj, 'coin', 'mixed_intent')} |")
+    print("\nPer seed, seeds 3–5 (robust rate, mean of 5 tests):\n")
+    print(later[later.object == obj].groupby(["learner", "seed"]).robust_rate.mean()
+          .unstack().round(3).to_string())
+
+
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
@@ -383,3 +412,4 @@ if __name__ == "__main__":
     coin_truth_share()
     coin_rest()
     coin_barnut()
+    coin_seeds345()
