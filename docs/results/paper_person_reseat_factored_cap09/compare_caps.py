@@ -297,6 +297,21 @@ def coin_truth_share() -> None:
           .unstack().round(3).to_string())
 
 
+def coin_table(rows: pd.DataFrame, objects: tuple[str, ...]) -> None:
+    """The coin (learner "coin" in ``rows``) against each committed learner, per object,
+    and every learner per seed."""
+    print("\n| object | learner | robust rate | coin − it (Welch over seeds × tests; seeds' "
+          "means; ANOVA) |\n|---|---|---|---|")
+    for obj in objects:
+        for learner in ("coin", "baseline", "mixed_intent", "mixed", "prior"):
+            diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
+            print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(rows[rows.object.isin(objects)]
+          .groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
+          .to_string())
+
+
 def coin_rest() -> None:
     """F1–F2: the same coin (share 0.031, ``rows_coin031_rest/``) on the bottle and the
     round nut, seeds 0–2, against each object's committed baseline and intent oracle."""
@@ -316,16 +331,7 @@ def coin_rest() -> None:
         n, same = same_prior_rows(mine, committed, obj)
         print(f"- {obj}: the prior's {n} test rows equal the committed ones: {same}; held "
               f"forces it recorded: {kept_share(forces[forces.object == obj], 'mixed_random')}")
-    print("\n| object | learner | robust rate | coin − it (Welch over seeds × tests; seeds' "
-          "means; ANOVA) |\n|---|---|---|---|")
-    for obj in ("bottle", "round_nut"):
-        for learner in ("coin", "baseline", "mixed_intent", "mixed", "prior"):
-            diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
-            print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
-    print("\nPer seed (robust rate, mean of 5 tests):\n")
-    print(rows[rows.object.isin(["bottle", "round_nut"])]
-          .groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
-          .to_string())
+    coin_table(rows, ("bottle", "round_nut"))
     both = pd.concat([committed_forces, forces.assign(learner="mixed_random, share 0.031")])
     for obj in ("bottle", "round_nut"):
         print(f"\nWhat P(hold | lift) met after the fork, {obj}, seeds 0–2:\n")
@@ -348,16 +354,7 @@ def coin_barnut() -> None:
         print(f"- {obj}: the prior's {n} test rows equal rows_rest/'s: {same}; held forces "
               f"it recorded: {kept_share(forces[forces.object == obj], 'mixed_random')}")
     rows = pd.concat([committed, mine[mine.learner == "mixed_random"].assign(learner="coin")])
-    print("\n| object | learner | robust rate | coin − it (Welch over seeds × tests; seeds' "
-          "means; ANOVA) |\n|---|---|---|---|")
-    for obj in ("bar", "half_nut"):
-        for learner in ("coin", "baseline", "mixed_intent", "mixed", "prior"):
-            diff = "—" if learner == "coin" else against(rows, obj, "coin", learner)
-            print(f"| {obj} | {learner} | {interval(rates(rows, obj, learner))} | {diff} |")
-    print("\nPer seed (robust rate, mean of 5 tests):\n")
-    print(rows[rows.object.isin(["bar", "half_nut"])]
-          .groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
-          .to_string())
+    coin_table(rows, ("bar", "half_nut"))
     print("\nThe coin (share 0.031) against the baseline on five objects, seeds 0–2:\n")
     every = pd.concat([load([HERE / "rows"])[0], load([HERE / "rows_rest"])[0]])
     every = every[every.seed.isin([0, 1, 2]) & (every.learner == "baseline")]
