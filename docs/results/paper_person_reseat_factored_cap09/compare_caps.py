@@ -12,6 +12,7 @@ the true-change oracle on the T-shape and the bottle (``rows_truth/``, rule C1�
 learner that records no held force (``rows_keep0/``, rule D1–D2).
 """
 
+import functools
 import sys
 from pathlib import Path
 
@@ -34,11 +35,16 @@ from compare_table_vote import (  # noqa: E402
 from compare_table_vote import table_ii as learner_table_ii  # noqa: E402
 
 
+@functools.cache
+def _read(folder: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One folder's rows, read once (the sections below share folders); ``load`` hands
+    out concatenated copies, so no section changes another's."""
+    return pd.read_csv(folder / "results.csv"), pd.read_csv(folder / "classification.csv.gz")
+
+
 def load(folders: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    folders = [f for f in folders if (f / "results.csv").exists()]
-    results = pd.concat(pd.read_csv(f / "results.csv") for f in folders)
-    forces = pd.concat(pd.read_csv(f / "classification.csv.gz") for f in folders)
-    return results, forces
+    parts = [_read(f) for f in folders if (f / "results.csv").exists()]
+    return pd.concat([p[0] for p in parts]), pd.concat([p[1] for p in parts])
 
 
 def main() -> None:
@@ -319,11 +325,10 @@ def coin_rest() -> None:
     if not (folder / "results.csv").exists():
         return
     mine, forces = load([folder])
-    committed = pd.concat([load([HERE / "rows"])[0], load([HERE / "rows_rest"])[0],
-                           load([TABLE_VIEW / "rows_intent_round_nut"])[0]]).drop_duplicates()
+    committed, committed_forces = load([HERE / "rows", HERE / "rows_rest",
+                                        TABLE_VIEW / "rows_intent_round_nut"])
+    committed = committed.drop_duplicates()
     committed = committed[committed.seed.isin([0, 1, 2])]
-    committed_forces = pd.concat([load([HERE / "rows"])[1], load([HERE / "rows_rest"])[1],
-                                  load([TABLE_VIEW / "rows_intent_round_nut"])[1]])
     committed_forces = committed_forces[committed_forces.seed.isin([0, 1, 2])]
     print("\n### The same coin on the bottle and the round nut (F1–F2), seeds 0–2\n")
     rows = pd.concat([committed, mine[mine.learner == "mixed_random"].assign(learner="coin")])
@@ -379,9 +384,10 @@ def coin_seeds345() -> None:
     mine = load([folder])[0]
     again = load([HERE / "rows_seeds345"])[0]
     n, same = same_prior_rows(mine, again, obj)
+    coin = load([HERE / "rows_coin031"])[0]
     first = pd.concat([load([HERE / "rows"])[0],
-                       load([HERE / "rows_coin031"])[0].replace({"mixed_random": "coin"})])
-    later = pd.concat([again, mine.replace({"mixed_random": "coin"})])
+                       coin.assign(learner=coin.learner.replace("mixed_random", "coin"))])
+    later = pd.concat([again, mine.assign(learner=mine.learner.replace("mixed_random", "coin"))])
     pooled = pd.concat([first, later]).drop_duplicates()
     print("\n### The coin on the T-shape, seeds 3–5 and 0–5 pooled (H1–H2)\n")
     print(f"- the prior's {n} test rows equal rows_seeds345/'s: {same}")

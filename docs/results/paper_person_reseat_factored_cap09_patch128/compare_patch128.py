@@ -22,7 +22,9 @@ CAP09 = HERE.parent / "paper_person_reseat_factored_cap09"
 PATCH128 = HERE.parent / "paper_person_reseat_patch128"
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
+sys.path.insert(0, str(CAP09))
 from compare import interval, over_seeds, rates, welch  # noqa: E402
+from compare_caps import hold_examples  # noqa: E402
 from compare_table_vote import (  # noqa: E402
     anova_over_seeds,
     fragile_helps,
@@ -121,9 +123,6 @@ def replication(rows: pd.DataFrame, forces: pd.DataFrame, again: pd.DataFrame,
     print("Share of held forces recorded, seeds 3–5: "
           + ", ".join(f"{le} {kept_share(again_forces, le)}"
                       for le in ("mixed", "mixed_intent", "mixed_random")))
-    sys.path.insert(0, str(CAP09))
-    from compare_caps import hold_examples
-
     print("\nWhat P(hold | lift) met after the fork, seeds 3–5 (forces the learner recorded):\n")
     print(hold_examples(again_forces[again_forces.object == OBJ]).to_string())
 
