@@ -19,7 +19,7 @@ from std_msgs.msg import Header
 from test_node_sim_bridge import grasp_on_object
 
 from mixadv_ros.graph import contract
-from mixadv_ros.graph.contract import episode_key, stamp_from_key
+from mixadv_ros.graph.contract import episode_key, format_stamp, stamp_from_key
 
 
 def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
@@ -27,9 +27,9 @@ def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
     ns = "/cell11"
     bridge = launch("sim_bridge", ns, {"seed": 1, "force_timeout": 8.0},
                     log_path=tmp_path / "bridge.log")
+    perturber_log = tmp_path / "perturber.log"
     perturber = launch("perturber", ns, {"mode": "teleop", "teleop_window": 6.0,
-                                         "teleop_gain": 20.0},
-                       log_path=tmp_path / "perturber.log")
+                                         "teleop_gain": 20.0}, log_path=perturber_log)
     msgs: dict[str, list] = defaultdict(list)
     try:
         with ros_test_node("teleop_e2e") as (node, executor):
@@ -73,13 +73,18 @@ def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
                                                        stamp_from_key(key)))
                 assert spin_until(executor, lambda k=key: stamped(contract.EPISODE_HELD, k)
                                   or any(stamped(t, k) for t in contract.TERMINAL_TOPICS), 30.0)
-                if stamped(contract.EPISODE_HELD, key):
+                # The perturber's window opens when it hears episode/held; on a loaded
+                # machine its match to the bridge can lag the test node's, so an episode
+                # whose window never opened is left to the bridge's force_timeout (the
+                # episode aborts) and the next one is tried.
+                window = f"episode {format_stamp(stamp_from_key(key))} held: push within"
+                if stamped(contract.EPISODE_HELD, key) and spin_until(
+                        executor, lambda w=window: w in perturber_log.read_text(), 10.0):
                     held_key = key
                     break
-            assert held_key is not None, "no grasp lifted the bar"
+            assert held_key is not None, "no lifted bar episode opened the teleop window"
             push = Twist()
             push.linear.x = push.linear.y = 0.3  # x 20 N per m/s: (6, 6) N, diagonal
-            spin_until(executor, lambda: False, 0.3)  # the perturber's window is open
             twist_pub.publish(push)
             assert spin_until(executor, lambda: stamped(contract.EPISODE_WRENCH, held_key), 30.0)
             (applied,) = stamped(contract.EPISODE_WRENCH, held_key)
