@@ -46,9 +46,13 @@ def interval(r: pd.DataFrame) -> str:
     return f"{mean:.3f} [{low:.3f}, {high:.3f}]"
 
 
+def welch_p(a: pd.DataFrame, b: pd.DataFrame) -> float:
+    """Welch's p over the rows (seeds x tests)."""
+    return float(stats.ttest_ind(a.robust_rate, b.robust_rate, equal_var=False).pvalue)
+
+
 def welch(a: pd.DataFrame, b: pd.DataFrame) -> str:
-    test = stats.ttest_ind(a.robust_rate, b.robust_rate, equal_var=False)
-    return f"{a.robust_rate.mean() - b.robust_rate.mean():+.3f} (p = {test.pvalue:.2g})"
+    return f"{a.robust_rate.mean() - b.robust_rate.mean():+.3f} (p = {welch_p(a, b):.2g})"
 
 
 def over_seeds(a: pd.DataFrame, b: pd.DataFrame) -> str:

@@ -15,24 +15,17 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
-from scipy import stats
 
 HERE = Path(__file__).resolve().parent
 CAP09 = HERE.parent / "paper_person_reseat_factored_cap09"
 PATCH128 = HERE.parent / "paper_person_reseat_factored_cap09_patch128"
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
-from compare import interval, over_seeds, rates, welch  # noqa: E402
+from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
 from compare_table_vote import anova_over_seeds, kept_share, load, table_ii  # noqa: E402
 
 OBJECTS = ("t_shape", "bottle", "bar", "round_nut", "half_nut")
 LEARNERS = ("prior", "baseline", "mixed")
-
-
-def p_value(mine: pd.DataFrame, theirs: pd.DataFrame) -> float:
-    """Welch's p over seeds x tests, as ``welch`` prints it."""
-    return float(stats.ttest_ind(mine.robust_rate, theirs.robust_rate, equal_var=False).pvalue)
 
 
 def main() -> None:
@@ -61,7 +54,7 @@ def main() -> None:
     above = []
     for obj in OBJECTS:
         mine, base, prior = (rates(rows, obj, le) for le in ("mixed", "baseline", "prior"))
-        if p_value(mine, base) < 0.05 and mine.robust_rate.mean() > base.robust_rate.mean():
+        if welch_p(mine, base) < 0.05 and mine.robust_rate.mean() > base.robust_rate.mean():
             above.append(obj)
         print(f"| {obj} | {welch(mine, base)} | {over_seeds(mine, base)} | "
               f"{anova_over_seeds(rows, obj, 'mixed', 'baseline')} | {welch(base, prior)} | "
