@@ -82,6 +82,8 @@ def test_a_diagonal_teleop_push_reaches_episode_wrench_unchanged(tmp_path):
                         executor, lambda w=window: w in perturber_log.read_text(), 10.0):
                     held_key = key
                     break
+                spin_until(executor, lambda k=key: any(  # the episode ends before the next try
+                    stamped(t, k) for t in contract.TERMINAL_TOPICS), 15.0)
             assert held_key is not None, "no lifted bar episode opened the teleop window"
             push = Twist()
             push.linear.x = push.linear.y = 0.3  # x 20 N per m/s: (6, 6) N, diagonal
