@@ -63,6 +63,14 @@ def main() -> None:
     print(f"\nQ1: the vote is above the baseline (p < 0.05) on {len(above)} of "
           f"{len(OBJECTS)} objects: {', '.join(above) or 'none'} (issue 7: ≥ 4 of 5)")
 
+    print("\nPooled 128 px − 64 px, the same setting and seeds 0-2 (other priors, the same "
+          "tests; Welch over seeds x tests)\n")
+    print("| object | " + " | ".join(LEARNERS) + " |")
+    print("|---|" + "---|" * len(LEARNERS))
+    for obj in OBJECTS:
+        print(f"| {obj} | " + " | ".join(welch(rates(rows, obj, le), rates(small, obj, le))
+                                         for le in LEARNERS) + " |")
+
     print("\nQ2, the bar: pooled against full 128 px (Welch over seeds x tests)\n")
     for learner in LEARNERS:
         print(f"- {learner}: pooled − full "
