@@ -11,6 +11,7 @@ rows from ``../paper_person_reseat_factored_cap09/`` (``rows/``: T-shape and bot
 ``../paper_person_reseat_factored_cap09_patch128/rows/``, all seeds 0-2.
 """
 
+import json
 import sys
 from pathlib import Path
 
@@ -89,6 +90,8 @@ def main() -> None:
     bar = full_forces[full_forces.object == "bar"]
     print(f"| bar, full 128 px | {table_ii(bar, 'mixed')} | {kept_share(bar, 'mixed')} | | |")
 
+    wall = json.loads((HERE / "rows" / "runs.json").read_text())["wall_seconds"]
+    print(f"\nThe run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     print(rows.groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
           .to_string())
