@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import logging
 import math
 
 import numpy as np
@@ -195,9 +196,11 @@ def test_a_capped_person_gets_a_setting_of_its_own():
         dataclasses.replace(TINY, help_cap=1.5)
 
 
-def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own(tmp_path):
+def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own(
+        tmp_path, caplog):
     """A run of two settings writes each into a sub-folder; one with a single learner (a
-    twin, a control) writes results.csv and classification.csv there, creating it."""
+    twin, a control) writes results.csv and classification.csv there, creating it, and
+    its log names those files, not a report it did not write."""
     from mixadv_ros.experiment.protocol import (
         BranchRun,
         ExperimentRun,
@@ -213,10 +216,14 @@ def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own
     run = ExperimentRun(TINY, (twin,), [PriorRun("bar", 0, [prior], 1, {})],
                         [BranchRun("person_twin", "bar", 0, "mixed", [test], [], {}, {})],
                         1.0, 1)
-    write_setting_report(run, twin, tmp_path / "out" / twin.name)
+    with caplog.at_level(logging.INFO, logger="mixadv_ros.experiment.protocol"):
+        write_setting_report(run, twin, tmp_path / "out" / twin.name)
     rows = (tmp_path / "out" / twin.name / "results.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[0].startswith("object,learner")
     assert (tmp_path / "out" / twin.name / "classification.csv").is_file()
+    assert not (tmp_path / "out" / twin.name / "report.md").exists()
+    assert "no mixed and baseline to compare" in caplog.text
+    assert "report ->" not in caplog.text
 
 
 def test_auto_precision_is_bfloat16_only_where_the_cpu_computes_it_natively(monkeypatch):

@@ -1109,6 +1109,7 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
                         seeds={"training": ",".join(map(str, config.run_seeds))}, extra=extra,
                         phases=phase_table(run, setting.name),
                         learners=setting.all_learners)
+    log.info("report -> %s", out_dir / "report.md")
 
 
 def phase_table(run: ExperimentRun, setting: str | None = None
@@ -1242,7 +1243,6 @@ def main(argv: list[str] | None = None) -> int:
         run_experiment(config, args.out, args.workers, resume=args.resume)
     except ResumeError as error:
         parser.error(str(error))
-    log.info("report -> %s", args.out / "report.md")
     return 0
 
 
