@@ -80,12 +80,13 @@ def main() -> None:
     for learner in LEARNERS:
         print(f"| {learner} | " + " | ".join(cell(r, learner) for r in (first, again, pooled))
               + " |")
-    print("\n| test | seeds 3–5: Welch over seeds × tests | seeds' means | two-way ANOVA | "
-          "seeds 0–5: Welch | seeds' means | two-way ANOVA |")
-    print("|---|---|---|---|---|---|---|")
-    for name, learner, other in TESTS:
-        print(f"| {name} | " + " | ".join(compared(again, learner, other)
-                                          + compared(pooled, learner, other)) + " |")
+    groups = (("seeds 0–2", first), ("seeds 3–5", again), ("seeds 0–5", pooled))
+    for name, r in groups:
+        print(f"\n{name}:\n")
+        print("| test | Welch over seeds × tests | seeds' means | two-way ANOVA |")
+        print("|---|---|---|---|")
+        for test, learner, other in TESTS:
+            print(f"| {test} | " + " | ".join(compared(r, learner, other)) + " |")
 
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     print(pooled.groupby(["learner", "seed"]).robust_rate.mean().unstack().round(3)
