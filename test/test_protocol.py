@@ -216,14 +216,14 @@ def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own
     run = ExperimentRun(TINY, (twin,), [PriorRun("bar", 0, [prior], 1, {})],
                         [BranchRun("person_twin", "bar", 0, "mixed", [test], [], {}, {})],
                         1.0, 1)
-    with caplog.at_level(logging.INFO, logger="mixadv_ros.experiment.protocol"):
+    with caplog.at_level(logging.INFO):
         write_setting_report(run, twin, tmp_path / "out" / twin.name)
     rows = (tmp_path / "out" / twin.name / "results.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[0].startswith("object,learner")
     assert (tmp_path / "out" / twin.name / "classification.csv").is_file()
     assert not (tmp_path / "out" / twin.name / "report.md").exists()
     assert "no mixed and baseline to compare" in caplog.text
-    assert "report ->" not in caplog.text
+    assert "evaluation report" not in caplog.text
 
 
 def test_auto_precision_is_bfloat16_only_where_the_cpu_computes_it_natively(monkeypatch):

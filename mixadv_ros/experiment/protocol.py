@@ -1108,8 +1108,7 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
     report.write_report(out_dir, run.results(setting.name), run.forces(setting.name),
                         seeds={"training": ",".join(map(str, config.run_seeds))}, extra=extra,
                         phases=phase_table(run, setting.name),
-                        learners=setting.all_learners)
-    log.info("report -> %s", out_dir / "report.md")
+                        learners=setting.all_learners)  # logs the report's path
 
 
 def phase_table(run: ExperimentRun, setting: str | None = None

@@ -1009,7 +1009,7 @@ def write_report(
         fig5=fig5,
         fig6=fig6,
     )
-    logger.info("wrote the evaluation report to %s", out)
+    logger.info("wrote the evaluation report %s", report_md)
     return files
 
 
