@@ -9,11 +9,16 @@ oracles and the coin do not) and met at least 30 held attacks and 30 held helps.
 file's seeds are pooled, as in the runs' own Table II.
 """
 
+import re
+import sys
 from pathlib import Path
 
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import held_votes  # noqa: E402
+
 NOT_A_VOTE = "intent|truth|random"  # learners that replace the vote
 COLUMNS = {"object", "learner", "snatched", "votes", "label", "intent"}
 MIN_PER_CLASS = 30
@@ -23,9 +28,9 @@ def scores(path: Path) -> list[tuple]:
     forces = pd.read_csv(path)
     if not COLUMNS <= set(forces.columns):
         return []
-    held = forces[forces.learner.str.startswith("mixed")
-                  & ~forces.learner.str.contains(NOT_A_VOTE)
-                  & ~forces.snatched.astype(bool) & (forces.votes > 0)]
+    voters = [le for le in forces.learner.unique()
+              if le.startswith("mixed") and not re.search(NOT_A_VOTE, le)]
+    held = pd.concat([held_votes(forces, le) for le in voters]) if voters else forces[:0]
     out = []
     for (obj, learner), g in held.groupby(["object", "learner"]):
         attacks, helps = g[g.intent == "adversarial"], g[g.intent == "collaborative"]
