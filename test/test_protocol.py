@@ -22,6 +22,7 @@ from mixadv_ros.experiment.protocol import (
     read_progress,
     run_experiment,
     run_object,
+    update_in_chunks,
     variant_name,
 )
 from mixadv_ros.learning.agents import RandomAgent
@@ -318,6 +319,35 @@ def test_a_tiny_seeded_training_run_lifts_the_bar_more_often_than_random_grasps(
     )
     cell.close()
     assert lifted_greedy / 30 > lifted_random / 150 + 0.25, (lifted_greedy, lifted_random)
+
+
+def test_the_priors_updates_in_chunks_are_one_update_call():
+    """The prior's progress bar runs its updates in chunks: the same weights, one
+    iteration and one mean loss, as a single ``update`` call of as many steps."""
+    from mixadv_ros.learning.algorithm import Transition
+    from mixadv_ros.learning.policy import GraspPose
+
+    def trained(chunked: bool) -> Learner:
+        torch.manual_seed(0)
+        learner = Learner(GraspNet(GraspNetConfig(patch_size=48)),
+                          LearnerConfig(kind="baseline", seed=0, batch_size=16))
+        rng = np.random.default_rng(0)
+        for k in range(24):
+            image = rng.integers(0, 255, (96, 96, 3), dtype=np.uint8)
+            learner.observe(Transition(k, image, GraspPose(48.0, 48.0, 0.3 * k), k % 3 == 0))
+        loss = (update_in_chunks(learner, 11, "test", chunk=4) if chunked
+                else learner.update(11))
+        assert math.isfinite(loss) and learner.stats.losses == [pytest.approx(loss)]
+        return learner
+
+    one, chunks = trained(False), trained(True)
+    assert chunks.iteration == one.iteration == 1
+    assert chunks.stats.losses == [pytest.approx(one.stats.losses[0], rel=1e-9)]
+    for a, b in zip(one.net.parameters(), chunks.net.parameters(), strict=True):
+        assert torch.equal(a, b)
+    empty = Learner(GraspNet(GraspNetConfig(patch_size=48)), LearnerConfig(kind="baseline"))
+    assert math.isnan(update_in_chunks(empty, 10, "test", chunk=4))
+    assert empty.iteration == 1 and empty.stats.losses == []
 
 
 def test_a_prior_with_forces_learns_the_hold_from_its_random_grasps(tmp_path, monkeypatch):

@@ -388,9 +388,35 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
         if result is not None:
             lifted += result.transition.pre_success
             learner.observe(result.transition)
-    learner.update(updates)
+    update_in_chunks(learner, updates, f"{obj} prior updates")
     learner.iteration = 0
     return lifted
+
+
+#: The prior's updates run in chunks of this many steps, so that its progress bar moves
+#: (600 updates at 128 px are half an hour on a CPU without AVX-512).
+PRIOR_UPDATE_CHUNK = 25
+
+
+def update_in_chunks(learner: Learner, updates: int, desc: str,
+                     chunk: int = PRIOR_UPDATE_CHUNK) -> float:
+    """``learner.update(updates)`` with a progress bar: the same steps in chunks of
+    ``chunk`` (the same batches, the same weights: a step depends only on the data, the
+    learner's generators and the optimiser), booked as one update call — one iteration,
+    one mean loss in ``learner.stats.losses``. Returns the mean loss."""
+    if updates <= 0:
+        return learner.update(updates)
+    start, booked = learner.iteration, len(learner.stats.losses)
+    for done in _progress(range(0, updates, chunk), desc, total=-(-updates // chunk)):
+        learner.update(min(chunk, updates - done))
+    learner.iteration = start + 1
+    chunks = learner.stats.losses[booked:]
+    if not chunks:  # nothing recorded: update() returned NaN without booking a loss
+        return float("nan")
+    sizes = [min(chunk, updates - done) for done in range(0, updates, chunk)]
+    mean = float(np.average(chunks, weights=sizes))
+    learner.stats.losses[booked:] = [mean]
+    return mean
 
 
 def evaluate(net: GraspNet, cell: RobotCell, obj: str, config: ExperimentConfig, scale: float,
