@@ -1,0 +1,89 @@
+"""The pooled 128 px view on the T-shape and the round nut, seeds 3-5, against the
+help_cap 0.9 person (factored R): the README's reading rule S1-S3, beside the committed
+seeds 0-2 run of the same setting.
+
+    python docs/results/paper_person_reseat_factored_cap09_pool128_seeds345/compare_pool128_seeds345.py
+
+Reads ``rows/`` beside this file (seeds 3-5: prior, baseline, vote) and the seeds 0-2 rows
+of ``../paper_person_reseat_factored_cap09_pool128/rows/``.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+POOL128 = HERE.parent / "paper_person_reseat_factored_cap09_pool128"
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
+from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
+from compare_table_vote import anova_over_seeds, kept_share, load, table_ii  # noqa: E402
+
+OBJECTS = ("t_shape", "round_nut")
+LEARNERS = ("prior", "baseline", "mixed")
+TESTS = (("S1: vote − baseline", "mixed", "baseline"),
+         ("baseline − prior", "baseline", "prior"),
+         ("vote − prior", "mixed", "prior"))
+
+
+def main() -> None:
+    first, first_forces = load(POOL128 / "rows")
+    again, again_forces = load(HERE / "rows")
+    first, again = (r[r.object.isin(OBJECTS)] for r in (first, again))
+    first_forces, again_forces = (f[f.object.isin(OBJECTS)] for f in (first_forces, again_forces))
+    six = pd.concat([first, again])
+    six_forces = pd.concat([first_forces, again_forces])
+    groups = (("seeds 0–2", first), ("seeds 3–5", again), ("seeds 0–5", six))
+
+    print("Robust rate, mean over seeds [95 % CI over seeds], 5 tests x 98 greedy episodes "
+          "per seed\n")
+    print("| object | learner | seeds 0–2 | seeds 3–5 | seeds 0–5 |")
+    print("|---|---|---|---|---|")
+    for obj in OBJECTS:
+        for learner in LEARNERS:
+            print(f"| {obj} | {learner} | "
+                  + " | ".join(interval(rates(r, obj, learner)) for _, r in groups) + " |")
+
+    counted = []
+    for obj in OBJECTS:
+        print(f"\n{obj}:\n")
+        print("| test | seeds | Welch over seeds × tests | seeds' means | two-way ANOVA |")
+        print("|---|---|---|---|---|")
+        for test, learner, other in TESTS:
+            for name, r in groups:
+                mine, theirs = rates(r, obj, learner), rates(r, obj, other)
+                print(f"| {test} | {name} | {welch(mine, theirs)} | "
+                      f"{over_seeds(mine, theirs)} | "
+                      f"{anova_over_seeds(r, obj, learner, other)} |")
+        late = (rates(again, obj, "mixed").robust_rate.mean()
+                > rates(again, obj, "baseline").robust_rate.mean())
+        mine, base = rates(six, obj, "mixed"), rates(six, obj, "baseline")
+        if late and welch_p(mine, base) < 0.05 and (
+                mine.robust_rate.mean() > base.robust_rate.mean()):
+            counted.append(obj)
+    print(f"\nS1: the vote's gain counts (six seeds p < 0.05, above on seeds 3–5) on "
+          f"{len(counted)} of {len(OBJECTS)}: {', '.join(counted) or 'none'}")
+
+    print("\nS2, per seed (robust rate, mean of 5 tests):\n")
+    print(six.groupby(["object", "learner", "seed"]).robust_rate.mean().unstack().round(3)
+          .to_string())
+
+    print("\nS3: Table II of the vote on held forces against intent, attacks / helps called "
+          "right (n), and the share of held forces it recorded:\n")
+    print("| object | seeds | Table II | recorded |")
+    print("|---|---|---|---|")
+    for obj in OBJECTS:
+        for name, f in (("0–2", first_forces), ("3–5", again_forces), ("0–5", six_forces)):
+            here = f[f.object == obj]
+            print(f"| {obj} | {name} | {table_ii(here, 'mixed')} | {kept_share(here, 'mixed')} |")
+
+    wall = json.loads((HERE / "rows" / "runs.json").read_text())["wall_seconds"]
+    print(f"\nThe run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
