@@ -5,7 +5,8 @@ seeds 0-2 run of the same setting.
     python docs/results/paper_person_reseat_factored_cap09_pool128_seeds345/compare_pool128_seeds345.py
 
 Reads ``rows/`` beside this file (seeds 3-5: prior, baseline, vote) and the seeds 0-2 rows
-of ``../paper_person_reseat_factored_cap09_pool128/rows/``.
+of ``../paper_person_reseat_factored_cap09_pool128/rows/``; then, where it is there,
+``rows_coin/`` (a coin at the vote's share on the T-shape, seeds 3-5: rule C1-C2).
 """
 
 import json
@@ -20,7 +21,13 @@ POOL128 = HERE.parent / "paper_person_reseat_factored_cap09_pool128"
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
 from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
-from compare_table_vote import anova_over_seeds, kept_share, load, table_ii  # noqa: E402
+from compare_table_vote import (  # noqa: E402
+    anova_over_seeds,
+    kept_share,
+    load,
+    same_prior_rows,
+    table_ii,
+)
 
 OBJECTS = ("t_shape", "round_nut")
 LEARNERS = ("prior", "baseline", "mixed")
@@ -82,6 +89,31 @@ def main() -> None:
 
     wall = json.loads((HERE / "rows" / "runs.json").read_text())["wall_seconds"]
     print(f"\nThe run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+    if (HERE / "rows_coin" / "results.csv").exists():
+        coin(again)
+
+
+def coin(again: pd.DataFrame) -> None:
+    """C1-C2: the coin at the vote's share (0.390) on the T-shape, seeds 3-5."""
+    rows, forces = load(HERE / "rows_coin")
+    n, same = same_prior_rows(rows, again, "t_shape")
+    print(f"\nCheck: the coin run's prior, seeds 3–5, test for test this run's: "
+          f"{'the same' if same else 'DIFFERENT'} ({n} tests)")
+    both = pd.concat([again, rows[rows.learner == "mixed_random"]])
+    print(f"\nThe coin, T-shape seeds 3–5: {interval(rates(both, 't_shape', 'mixed_random'))}, "
+          f"recorded {kept_share(forces, 'mixed_random')} of the held forces\n")
+    print("| test | Welch over seeds × tests | seeds' means | two-way ANOVA |")
+    print("|---|---|---|---|")
+    for test, learner, other in (("C1: vote − coin", "mixed", "mixed_random"),
+                                 ("C2: coin − baseline", "mixed_random", "baseline")):
+        mine, theirs = rates(both, "t_shape", learner), rates(both, "t_shape", other)
+        print(f"| {test} | {welch(mine, theirs)} | {over_seeds(mine, theirs)} | "
+              f"{anova_over_seeds(both, 't_shape', learner, other)} |")
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(both[both.object == "t_shape"].groupby(["learner", "seed"]).robust_rate.mean()
+          .unstack().round(3).to_string())
+    wall = json.loads((HERE / "rows_coin" / "runs.json").read_text())["wall_seconds"]
+    print(f"\nThe coin run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
 
 
 if __name__ == "__main__":
