@@ -407,13 +407,13 @@ def update_in_chunks(learner: Learner, updates: int, desc: str,
     if updates <= 0:
         return learner.update(updates)
     start, booked = learner.iteration, len(learner.stats.losses)
-    for done in _progress(range(0, updates, chunk), desc, total=-(-updates // chunk)):
-        learner.update(min(chunk, updates - done))
+    sizes = [min(chunk, updates - done) for done in range(0, updates, chunk)]
+    for steps in _progress(sizes, desc):
+        learner.update(steps)
     learner.iteration = start + 1
     chunks = learner.stats.losses[booked:]
     if not chunks:  # nothing recorded: update() returned NaN without booking a loss
         return float("nan")
-    sizes = [min(chunk, updates - done) for done in range(0, updates, chunk)]
     mean = float(np.average(chunks, weights=sizes))
     learner.stats.losses[booked:] = [mean]
     return mean
