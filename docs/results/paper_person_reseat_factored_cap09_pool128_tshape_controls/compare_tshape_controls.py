@@ -1,0 +1,107 @@
+"""The pooled 128 px T-shape's gain against two controls, six seeds: the README's reading
+rule K1-K4 (a coin at the vote's share; the intent oracle).
+
+    python docs/results/paper_person_reseat_factored_cap09_pool128_tshape_controls/\
+compare_tshape_controls.py
+
+Reads the prior, baseline and vote rows of seeds 0-2
+(``../paper_person_reseat_factored_cap09_pool128/rows/``) and 3-5
+(``../paper_person_reseat_factored_cap09_pool128_seeds345/rows/``), the coin of seeds 3-5
+(``.../seeds345/rows_coin/``), and this folder's ``rows_012/`` (the coin at 0.446 and the
+intent oracle, seeds 0-2) and ``rows_345/`` (the intent oracle, seeds 3-5).
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+POOL128 = HERE.parent / "paper_person_reseat_factored_cap09_pool128"
+SEEDS345 = HERE.parent / "paper_person_reseat_factored_cap09_pool128_seeds345"
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
+from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
+from compare_table_vote import anova_over_seeds, kept_share, load, same_prior_rows  # noqa: E402
+
+OBJ = "t_shape"
+LEARNERS = ("prior", "baseline", "mixed", "mixed_random", "mixed_intent")
+NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)",
+         "mixed_random": "coin at the vote's share", "mixed_intent": "intent oracle"}
+MIN_SEEDS_ABOVE = 4
+
+
+def seeds_above(rows: pd.DataFrame, a: str, b: str) -> tuple[int, int]:
+    """On how many seeds ``a``'s mean robust rate is above ``b``'s, and of how many."""
+    means = rates_of(rows, (a, b)).groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
+    return int((means[a] > means[b]).sum()), len(means)
+
+
+def rates_of(rows: pd.DataFrame, learners: tuple[str, ...]) -> pd.DataFrame:
+    return rows[(rows.object == OBJ) & rows.learner.isin(learners)]
+
+
+def verdict(rows: pd.DataFrame, a: str, b: str) -> str:
+    """K1/K2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the
+    mean on at least 4 of the 6 seeds; below by the same rule the other way; else level."""
+    mine, theirs = rates(rows, OBJ, a), rates(rows, OBJ, b)
+    significant = welch_p(mine, theirs) < 0.05
+    higher = mine.robust_rate.mean() > theirs.robust_rate.mean()
+    up, n = seeds_above(rows, a, b)
+    down, _ = seeds_above(rows, b, a)
+    if significant and higher and up >= MIN_SEEDS_ABOVE:
+        return f"above (on {up} of {n} seeds)"
+    if significant and not higher and down >= MIN_SEEDS_ABOVE:
+        return f"below (under on {down} of {n} seeds)"
+    return f"level (above on {up} of {n} seeds)"
+
+
+def main() -> None:
+    main_rows, main_forces = load(POOL128 / "rows", SEEDS345 / "rows")
+    coin345, coin345_forces = load(SEEDS345 / "rows_coin")
+    new012, new012_forces = load(HERE / "rows_012")
+    new345, new345_forces = load(HERE / "rows_345")
+    for name, rows in (("seeds 0–2 run", new012), ("seeds 3–5 run", new345),
+                       ("seeds 3–5 coin", coin345)):
+        n, same = same_prior_rows(rows, main_rows[main_rows.seed.isin(set(rows.seed))], OBJ)
+        print(f"Check: the {name}'s prior, test for test the committed runs': "
+              f"{'the same' if same else 'DIFFERENT'} ({n} tests)")
+    controls = pd.concat([r[r.learner != "prior"] for r in (new012, new345, coin345)])
+    six = pd.concat([main_rows[main_rows.object == OBJ], controls])
+    forces = pd.concat([main_forces, coin345_forces, new012_forces, new345_forces])
+    forces = forces[forces.object == OBJ]
+
+    print("\nT-shape, robust rate, mean over seeds [95 % CI over seeds], 5 tests x 98 greedy "
+          "episodes per seed; the share of held forces each learner recorded\n")
+    print("| learner | seeds 0–2 | seeds 3–5 | seeds 0–5 | recorded |")
+    print("|---|---|---|---|---|")
+    for learner in LEARNERS:
+        cells = [interval(rates(six[six.seed.isin(s)], OBJ, learner))
+                 for s in ((0, 1, 2), (3, 4, 5), tuple(range(6)))]
+        share = kept_share(forces, learner) if learner != "prior" else "–"
+        print(f"| {NAMES[learner]} | " + " | ".join(cells) + f" | {share} |")
+
+    print("\n| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
+    print("|---|---|---|---|---|---|")
+    for rule, a, b in (("K1", "mixed", "mixed_random"), ("K2", "mixed_intent", "mixed"),
+                       ("K3", "mixed_intent", "baseline"), ("K3", "mixed_random", "baseline"),
+                       ("–", "mixed", "baseline")):
+        mine, theirs = rates(six, OBJ, a), rates(six, OBJ, b)
+        print(f"| {rule} | {NAMES[a]} − {NAMES[b]} | {welch(mine, theirs)} | "
+              f"{over_seeds(mine, theirs)} | {anova_over_seeds(six, OBJ, a, b)} | "
+              f"{verdict(six, a, b)} |")
+
+    print("\nK4, per seed (robust rate, mean of 5 tests):\n")
+    print(six[six.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean().unstack()
+          .reindex(list(LEARNERS)).round(3).to_string())
+
+    for name, folder in (("seeds 0–2", "rows_012"), ("seeds 3–5", "rows_345")):
+        wall = json.loads((HERE / folder / "runs.json").read_text())["wall_seconds"]
+        print(f"\nThe {name} run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
