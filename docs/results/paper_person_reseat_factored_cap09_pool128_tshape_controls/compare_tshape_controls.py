@@ -33,24 +33,21 @@ NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed 
 MIN_SEEDS_ABOVE = 4
 
 
-def seeds_above(rows: pd.DataFrame, a: str, b: str) -> tuple[int, int]:
-    """On how many seeds ``a``'s mean robust rate is above ``b``'s, and of how many."""
-    means = rates_of(rows, (a, b)).groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
+def seeds_above(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> tuple[int, int]:
+    """On how many seeds ``a``'s mean robust rate on ``obj`` is above ``b``'s, of how many."""
+    both = rows[(rows.object == obj) & rows.learner.isin((a, b))]
+    means = both.groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
     return int((means[a] > means[b]).sum()), len(means)
 
 
-def rates_of(rows: pd.DataFrame, learners: tuple[str, ...]) -> pd.DataFrame:
-    return rows[(rows.object == OBJ) & rows.learner.isin(learners)]
-
-
-def verdict(rows: pd.DataFrame, a: str, b: str) -> str:
+def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> str:
     """K1/K2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the
     mean on at least 4 of the 6 seeds; below by the same rule the other way; else level."""
-    mine, theirs = rates(rows, OBJ, a), rates(rows, OBJ, b)
+    mine, theirs = rates(rows, obj, a), rates(rows, obj, b)
     significant = welch_p(mine, theirs) < 0.05
     higher = mine.robust_rate.mean() > theirs.robust_rate.mean()
-    up, n = seeds_above(rows, a, b)
-    down, _ = seeds_above(rows, b, a)
+    up, n = seeds_above(rows, a, b, obj)
+    down, _ = seeds_above(rows, b, a, obj)
     if significant and higher and up >= MIN_SEEDS_ABOVE:
         return f"above (on {up} of {n} seeds)"
     if significant and not higher and down >= MIN_SEEDS_ABOVE:
