@@ -55,6 +55,27 @@ def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> str:
     return f"level (above on {up} of {n} seeds)"
 
 
+def tables(six: pd.DataFrame, forces: pd.DataFrame, obj: str, learners: tuple[str, ...],
+           names: dict[str, str], rules: tuple[tuple[str, str, str], ...]) -> None:
+    """The rate table (seeds 0-2, 3-5, 0-5, the held forces recorded) and the rules' table
+    (each ``(rule, a, b)``: ``a`` against ``b`` over the six seeds, with its verdict)."""
+    print("| learner | seeds 0–2 | seeds 3–5 | seeds 0–5 | recorded |")
+    print("|---|---|---|---|---|")
+    for learner in learners:
+        cells = [interval(rates(six[six.seed.isin(s)], obj, learner))
+                 for s in ((0, 1, 2), (3, 4, 5), tuple(range(6)))]
+        share = kept_share(forces, learner) if learner != "prior" else "–"
+        print(f"| {names[learner]} | " + " | ".join(cells) + f" | {share} |")
+
+    print("\n| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
+    print("|---|---|---|---|---|---|")
+    for rule, a, b in rules:
+        mine, theirs = rates(six, obj, a), rates(six, obj, b)
+        print(f"| {rule} | {names[a]} − {names[b]} | {welch(mine, theirs)} | "
+              f"{over_seeds(mine, theirs)} | {anova_over_seeds(six, obj, a, b)} | "
+              f"{verdict(six, a, b, obj)} |")
+
+
 def main() -> None:
     main_rows, main_forces = load(POOL128 / "rows", SEEDS345 / "rows")
     coin345, coin345_forces = load(SEEDS345 / "rows_coin")
@@ -72,23 +93,10 @@ def main() -> None:
 
     print("\nT-shape, robust rate, mean over seeds [95 % CI over seeds], 5 tests x 98 greedy "
           "episodes per seed; the share of held forces each learner recorded\n")
-    print("| learner | seeds 0–2 | seeds 3–5 | seeds 0–5 | recorded |")
-    print("|---|---|---|---|---|")
-    for learner in LEARNERS:
-        cells = [interval(rates(six[six.seed.isin(s)], OBJ, learner))
-                 for s in ((0, 1, 2), (3, 4, 5), tuple(range(6)))]
-        share = kept_share(forces, learner) if learner != "prior" else "–"
-        print(f"| {NAMES[learner]} | " + " | ".join(cells) + f" | {share} |")
-
-    print("\n| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
-    print("|---|---|---|---|---|---|")
-    for rule, a, b in (("K1", "mixed", "mixed_random"), ("K2", "mixed_intent", "mixed"),
-                       ("K3", "mixed_intent", "baseline"), ("K3", "mixed_random", "baseline"),
-                       ("–", "mixed", "baseline")):
-        mine, theirs = rates(six, OBJ, a), rates(six, OBJ, b)
-        print(f"| {rule} | {NAMES[a]} − {NAMES[b]} | {welch(mine, theirs)} | "
-              f"{over_seeds(mine, theirs)} | {anova_over_seeds(six, OBJ, a, b)} | "
-              f"{verdict(six, a, b)} |")
+    tables(six, forces, OBJ, LEARNERS, NAMES,
+           (("K1", "mixed", "mixed_random"), ("K2", "mixed_intent", "mixed"),
+            ("K3", "mixed_intent", "baseline"), ("K3", "mixed_random", "baseline"),
+            ("–", "mixed", "baseline")))
 
     print("\nK4, per seed (robust rate, mean of 5 tests):\n")
     print(six[six.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean().unstack()
