@@ -21,7 +21,8 @@ HERE = Path(__file__).resolve().parent
 POOL128 = HERE.parent / "paper_person_reseat_factored_cap09_pool128"
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
-from compare import interval, over_seeds, rates, welch  # noqa: E402
+# The pooled view's later scripts import this module for these statistics (welch_p too).
+from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402, F401
 from compare_table_vote import (  # noqa: E402
     anova_over_seeds,
     kept_share,

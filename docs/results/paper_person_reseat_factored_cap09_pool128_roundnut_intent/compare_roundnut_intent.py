@@ -19,13 +19,7 @@ import pandas as pd
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import (  # noqa: E402
-    POOL128,
-    SEEDS345,
-    load,
-    same_prior_rows,
-    tables,
-)
+from compare_tshape_controls import SEEDS345, pooled, tables  # noqa: E402
 
 OBJ = "round_nut"
 LEARNERS = ("prior", "baseline", "mixed", "mixed_intent")
@@ -34,9 +28,9 @@ NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed 
 
 
 def main() -> None:
-    main_rows, main_forces = load(POOL128 / "rows", SEEDS345 / "rows")
-    oracle, oracle_forces = load(HERE / "rows")
-    n, same = same_prior_rows(oracle, main_rows, OBJ)
+    main_rows, main_forces = pooled.load(pooled.POOL128 / "rows", SEEDS345 / "rows")
+    oracle, oracle_forces = pooled.load(HERE / "rows")
+    n, same = pooled.same_prior_rows(oracle, main_rows, OBJ)
     print(f"Check: the run's prior, test for test the committed runs': "
           f"{'the same' if same else 'DIFFERENT'} ({n} tests)")
     six = pd.concat([main_rows[main_rows.object == OBJ], oracle[oracle.learner != "prior"]])

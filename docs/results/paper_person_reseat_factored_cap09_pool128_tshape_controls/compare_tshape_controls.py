@@ -19,12 +19,9 @@ import numpy as np
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
-POOL128 = HERE.parent / "paper_person_reseat_factored_cap09_pool128"
 SEEDS345 = HERE.parent / "paper_person_reseat_factored_cap09_pool128_seeds345"
-sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored"))
-sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_table_vote"))
-from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
-from compare_table_vote import anova_over_seeds, kept_share, load, same_prior_rows  # noqa: E402
+sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_pool128_bottle"))
+import compare_pool128_bottle as pooled  # noqa: E402  (the pooled view's statistics)
 
 OBJ = "t_shape"
 LEARNERS = ("prior", "baseline", "mixed", "mixed_random", "mixed_intent")
@@ -43,8 +40,8 @@ def seeds_above(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> tuple[int
 def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> str:
     """K1/K2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the
     mean on at least 4 of the 6 seeds; below by the same rule the other way; else level."""
-    mine, theirs = rates(rows, obj, a), rates(rows, obj, b)
-    significant = welch_p(mine, theirs) < 0.05
+    mine, theirs = pooled.rates(rows, obj, a), pooled.rates(rows, obj, b)
+    significant = pooled.welch_p(mine, theirs) < 0.05
     higher = mine.robust_rate.mean() > theirs.robust_rate.mean()
     up, n = seeds_above(rows, a, b, obj)
     down, _ = seeds_above(rows, b, a, obj)
@@ -62,28 +59,29 @@ def tables(six: pd.DataFrame, forces: pd.DataFrame, obj: str, learners: tuple[st
     print("| learner | seeds 0–2 | seeds 3–5 | seeds 0–5 | recorded |")
     print("|---|---|---|---|---|")
     for learner in learners:
-        cells = [interval(rates(six[six.seed.isin(s)], obj, learner))
+        cells = [pooled.interval(pooled.rates(six[six.seed.isin(s)], obj, learner))
                  for s in ((0, 1, 2), (3, 4, 5), tuple(range(6)))]
-        share = kept_share(forces, learner) if learner != "prior" else "–"
+        share = pooled.kept_share(forces, learner) if learner != "prior" else "–"
         print(f"| {names[learner]} | " + " | ".join(cells) + f" | {share} |")
 
     print("\n| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
     print("|---|---|---|---|---|---|")
     for rule, a, b in rules:
-        mine, theirs = rates(six, obj, a), rates(six, obj, b)
-        print(f"| {rule} | {names[a]} − {names[b]} | {welch(mine, theirs)} | "
-              f"{over_seeds(mine, theirs)} | {anova_over_seeds(six, obj, a, b)} | "
+        mine, theirs = pooled.rates(six, obj, a), pooled.rates(six, obj, b)
+        print(f"| {rule} | {names[a]} − {names[b]} | {pooled.welch(mine, theirs)} | "
+              f"{pooled.over_seeds(mine, theirs)} | {pooled.anova_over_seeds(six, obj, a, b)} | "
               f"{verdict(six, a, b, obj)} |")
 
 
 def main() -> None:
-    main_rows, main_forces = load(POOL128 / "rows", SEEDS345 / "rows")
-    coin345, coin345_forces = load(SEEDS345 / "rows_coin")
-    new012, new012_forces = load(HERE / "rows_012")
-    new345, new345_forces = load(HERE / "rows_345")
+    main_rows, main_forces = pooled.load(pooled.POOL128 / "rows", SEEDS345 / "rows")
+    coin345, coin345_forces = pooled.load(SEEDS345 / "rows_coin")
+    new012, new012_forces = pooled.load(HERE / "rows_012")
+    new345, new345_forces = pooled.load(HERE / "rows_345")
     for name, rows in (("seeds 0–2 run", new012), ("seeds 3–5 run", new345),
                        ("seeds 3–5 coin", coin345)):
-        n, same = same_prior_rows(rows, main_rows[main_rows.seed.isin(set(rows.seed))], OBJ)
+        twin = main_rows[main_rows.seed.isin(set(rows.seed))]
+        n, same = pooled.same_prior_rows(rows, twin, OBJ)
         print(f"Check: the {name}'s prior, test for test the committed runs': "
               f"{'the same' if same else 'DIFFERENT'} ({n} tests)")
     controls = pd.concat([r[r.learner != "prior"] for r in (new012, new345, coin345)])
