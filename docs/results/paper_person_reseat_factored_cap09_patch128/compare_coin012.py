@@ -54,8 +54,31 @@ def main() -> None:
     early = pd.concat([first_forces, coin_forces])
     print("\nWhat P(hold | lift) met after the fork, seeds 0–2 (forces the learner recorded):\n")
     print(hold_examples(early[early.object == OBJ]).to_string())
+    after_the_runs(forces)
     wall = json.loads((HERE / "rows_coin012" / "runs.json").read_text())["wall_seconds"]
     print(f"\nThe coin run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+
+
+def after_the_runs(forces: pd.DataFrame) -> None:
+    """Read after the runs, not in the rule: which held helps the vote and the coin record
+    by the grasp's lever arm, and how often each learner's late training grasps (iterations
+    75-99) sit at a lever arm of 5 cm or more, per seed."""
+    fork = forces[forces.iteration >= 25]
+    helps = fork[~fork.snatched.astype(bool) & (fork.intent == "collaborative")]
+    helps = helps.assign(lever_arm=pd.cut(helps.lever_arm_cm, [0, 2, 4, 6, 10]),
+                         recorded=helps.label == "adversarial")
+    print("\nRead after the runs: the share of held helps recorded, by lever arm (cm), six "
+          "seeds (n)\n")
+    for learner in ("mixed", "mixed_random"):
+        by_arm = helps[helps.learner == learner].groupby("lever_arm", observed=True).recorded
+        share, n = by_arm.mean(), by_arm.size()
+        print(f"- {NAMES[learner]}: "
+              + ", ".join(f"{arm} {share[arm]:.2f} ({n[arm]})" for arm in share.index))
+    late = fork[fork.iteration >= 75]
+    print("\nRead after the runs: the share of training grasps with a lever arm ≥ 5 cm, "
+          "iterations 75-99\n")
+    print(late.assign(far=late.lever_arm_cm >= 5).groupby(["learner", "seed"]).far.mean()
+          .unstack().reindex(list(LEARNERS[1:])).round(3).to_string())
 
 
 if __name__ == "__main__":
