@@ -2,7 +2,8 @@
 namespace, the test plays the sim bridge (episode/held, ground truth) and the operator.
 
 The tests share one perturber process and run in file order: the first one checks that
-the agent stream is consumed exactly as ``run_episode`` consumes it.
+the agent stream is consumed exactly as ``run_episode`` consumes it (its first draw
+answered the fixture's handshake).
 """
 
 from __future__ import annotations
@@ -46,9 +47,10 @@ class Driver:
     def __init__(self, node, executor) -> None:
         self.node, self.executor = node, executor
         self.wrenches: list[WrenchStamped] = []
+        self.first_answer: np.ndarray | None = None  # the handshake's (see ``handshake``)
         qos = contract.EPISODE_QOS
-        node.create_subscription(WrenchStamped, f"{NS}/{contract.WRENCH_COMMAND}",
-                                 self.wrenches.append, qos)
+        self.wrench_sub = node.create_subscription(
+            WrenchStamped, f"{NS}/{contract.WRENCH_COMMAND}", self.wrenches.append, qos)
         self.held_pub = node.create_publisher(PoseStamped, f"{NS}/{contract.EPISODE_HELD}", qos)
         self.lever_pub = node.create_publisher(Vector3Stamped, f"{NS}/{GROUND_TRUTH_LEVER_ARM}",
                                                qos)
@@ -92,6 +94,21 @@ class Driver:
         self.spin_until(lambda: False, wait)
         assert len(self.answers(key)) == before
 
+    def handshake(self, tries: int = 15, wait: float = 1.0) -> np.ndarray:
+        """Publish one episode's held until its answer comes back, and return the answer.
+
+        A reliable volatile reader drops what reaches it before it has matched the writer,
+        and each side matches on its own schedule, so the publishers' subscription counts
+        do not prove that the perturber hears a held (nor that this node hears the
+        answer). A repeated held is answered once, so the handshake draws exactly one
+        force from the agent stream."""
+        key = self.new_episode()
+        for _ in range(tries):
+            self.held(key)
+            if self.spin_until(lambda: self.answers(key), wait):
+                return self.answer(key)
+        raise AssertionError(f"the perturber answered no held episode in {tries * wait:.0f} s")
+
     def set(self, name: str, value):
         future = self.params.set_parameters([Parameter(name, value=value)])
         assert self.spin_until(future.done, 5.0)
@@ -114,8 +131,9 @@ def driver(perturber):
         d = Driver(node, executor)
         pubs = (d.held_pub, d.lever_pub, d.twist_pub, d.twist_stamped_pub, d.teleop_wrench_pub)
         assert d.spin_until(lambda: all(p.get_subscription_count() for p in pubs)
-                            and node.count_publishers(f"{NS}/{contract.WRENCH_COMMAND}"), 15.0)
+                            and d.wrench_sub.get_publisher_count(), 15.0)
         assert d.params.wait_for_services(timeout_sec=5.0)
+        d.first_answer = d.handshake()
         yield d
     assert perturber[0].poll() is None, "perturber exited during the tests"
 
@@ -127,7 +145,10 @@ def direction_of(force: np.ndarray) -> Direction:
 
 def test_random_mode_answers_each_held_episode_from_the_agent_stream(driver):
     rng = EpisodeStreams.from_seed(SEED).agent
-    expected = [make_agent("random", FORCES).act(rng, None, SCALE) for _ in range(4)]
+    expected = [make_agent("random", FORCES).act(rng, None, SCALE) for _ in range(5)]
+    first, expected = expected[0], expected[1:]  # the fixture's handshake drew the first
+    assert direction_of(driver.first_answer) is first.direction
+    assert np.linalg.norm(driver.first_answer) == pytest.approx(first.magnitude, rel=1e-12)
     keys = [driver.new_episode() for _ in expected]
     for key in keys:
         driver.held(key)
