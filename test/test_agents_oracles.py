@@ -22,11 +22,11 @@ def falling(image, u, v, theta):
     return np.full(len(np.atleast_1d(u)), 0.1 if image[0, 0, 0] == 200 else 0.5)
 
 
-def _force(intent, true_label, snatched=False, episode=0) -> Transition:
+def _force(intent, true_label, snatched=False, episode=0, lever_arm_cm=None) -> Transition:
     after = IMAGE.copy()
     after[0, 0] = 200
     return Transition(episode, IMAGE, GRASP, True, IMAGE, GRASP, True, after,
-                      None if snatched else GRASP, snatched, true_label, intent)
+                      None if snatched else GRASP, snatched, true_label, intent, lever_arm_cm)
 
 
 def _learner(rule: str, kind: str = "mixed", share: float | None = None) -> Learner:
@@ -34,7 +34,8 @@ def _learner(rule: str, kind: str = "mixed", share: float | None = None) -> Lear
     if rule == "random_keep" and share is None:
         share = 0.5
     config = LearnerConfig(kind=kind, unclassified_iterations=0, force_rule=rule, seed=0,
-                           random_keep_share=share)
+                           random_keep_share=share,
+                           far_help_lever_cm=6.0 if rule == "far_help_oracle" else None)
     return Learner(GraspNet(NET), config, falling)
 
 
@@ -60,11 +61,38 @@ def test_true_change_oracle_follows_the_true_label_not_the_vote():
     assert [d.recorded for d in decisions] == [False, True, False]
 
 
+def test_far_help_oracle_ignores_only_the_helps_on_long_lever_arms():
+    learner = _learner("far_help_oracle")  # far_help_lever_cm 6.0
+    cases = [(Intent.COLLABORATIVE, 7.5), (Intent.COLLABORATIVE, 6.0),
+             (Intent.COLLABORATIVE, 5.9), (Intent.ADVERSARIAL, 8.0), (Intent.UNKNOWN, 9.0)]
+    decisions = [learner.observe(_force(i, None, episode=k, lever_arm_cm=arm))
+                 for k, (i, arm) in enumerate(cases)]
+    assert [d.recorded for d in decisions] == [False, False, True, True, True]
+    assert all(d.rule == "far_help_oracle" for d in decisions)
+
+
+def test_far_help_oracle_refuses_a_missing_lever_arm_and_a_bad_threshold():
+    learner = _learner("far_help_oracle")
+    for arm in (None, float("nan")):
+        with pytest.raises(ValueError, match="far_help_oracle.*lever_arm_cm"):
+            learner.observe(_force(Intent.COLLABORATIVE, None, lever_arm_cm=arm))
+    with pytest.raises(ValueError, match="far_help_oracle.*lever_arm_cm"):
+        learner.observe(_force(None, None, lever_arm_cm=7.0))
+    for bad in (-1.0, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="far_help_lever_cm"):
+            LearnerConfig(force_rule="far_help_oracle", far_help_lever_cm=bad)
+    with pytest.raises(ValueError, match="goes with force_rule 'far_help_oracle'"):
+        LearnerConfig(force_rule="far_help_oracle")
+    with pytest.raises(ValueError, match="goes with force_rule 'far_help_oracle'"):
+        LearnerConfig(force_rule="vote", far_help_lever_cm=6.0)
+
+
 @pytest.mark.parametrize("rule", ["vote", "intent_oracle", "true_change_oracle",
-                                  "random_keep"])
+                                  "random_keep", "far_help_oracle"])
 def test_snatched_forces_are_adversarial_under_every_rule(rule):
     learner = _learner(rule)
-    decision = learner.observe(_force(Intent.COLLABORATIVE, ForceLabel.COLLABORATIVE, True))
+    decision = learner.observe(_force(Intent.COLLABORATIVE, ForceLabel.COLLABORATIVE, True,
+                                      lever_arm_cm=8.0))
     assert decision.label is ForceLabel.ADVERSARIAL and decision.recorded
     assert decision.rule == "snatched"
 

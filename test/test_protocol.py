@@ -51,9 +51,10 @@ def _numbers(run):
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
     kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random",
-             "mixed_prior_vote", "shared", "mixed_table_vote")
+             "mixed_prior_vote", "shared", "mixed_table_vote", "mixed_far_help")
     config = dataclasses.replace(TINY, seeds=(1,), test_force_scales=(("bar", 2.5),),
-                                 learners=kinds, random_keep_shares=(("bar", 0.4),))
+                                 learners=kinds, random_keep_shares=(("bar", 0.4),),
+                                 far_help_lever_cm=3.0)
     run = run_object("bar", config, tmp_path)
     assert {(b.learner, b.seed) for b in run.branches} == {(k, 1) for k in kinds}
     assert {(p.seed, t.test) for p in run.priors for t in p.tests} == {(1, 1), (1, 2)}
@@ -86,6 +87,11 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
         (printed.iteration, printed.intent, printed.lever_arm_cm)
     assert table.predicted_before != printed.predicted_before
     assert all(f.label == "adversarial" for f in forces if f.snatched)
+    # The far-help ablation leaves out exactly the held helps at a lever arm >= 3 cm.
+    far = [f for f in forces if f.learner == "mixed_far_help" and not f.snatched
+           and f.iteration >= TINY.unclassified_iterations]
+    assert far and all((f.label == "collaborative")
+                       == (f.intent == "collaborative" and f.lever_arm_cm >= 3.0) for f in far)
     # Phases were timed: the prior, the shared stage (once per setting), each branch.
     seconds = run.phase_seconds()
     for key in ("prior_episodes", "prior_updates", "prior_tests", "shared", "train", "tests",
@@ -288,6 +294,12 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
                          random_keep_shares=(("bar", 0.3),))
     with pytest.raises(ValueError, match="random_keep_share"):
         ExperimentConfig(random_keep_shares=(("bar", 2.0),))
+    assert variant_name(LearnerConfig(force_rule="far_help_oracle", far_help_lever_cm=6.0)
+                        ) == "mixed_far_help"
+    with pytest.raises(ValueError, match="mixed_far_help.*far_help_lever_cm"):
+        ExperimentConfig(learners=("mixed_far_help",))
+    with pytest.raises(ValueError, match="far_help_lever_cm"):
+        ExperimentConfig(far_help_lever_cm=-2.0)
     path = tmp_path / "experiment.yaml"
     path.write_text("test_force_scale:\n  bar: 2.5\n  bottle: 3\n")
     assert load_test_force_scales(path) == (("bar", 2.5), ("bottle", 3.0))

@@ -197,7 +197,8 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         return EpisodeResult(Transition(episode, image, pose, False), grasp, None, None, None)
     lever_arm_cm = 100.0 * float(np.hypot(*cell.lever_arm()))
     if not apply_force:
-        t = Transition(episode, image, pose, True, outcome.image, outcome.held_configuration)
+        t = Transition(episode, image, pose, True, outcome.image, outcome.held_configuration,
+                       lever_arm_cm=lever_arm_cm)
         return EpisodeResult(t, grasp, None, None, None, lever_arm_cm=lever_arm_cm)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
@@ -228,7 +229,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     t = Transition(
         episode, image, pose, True, outcome.image, outcome.held_configuration, True,
         perturbed.image, perturbed.held_configuration, not perturbed.withstood, label,
-        force.intent,
+        force.intent, lever_arm_cm,
     )
     return EpisodeResult(t, grasp, force, before, after, held_on_table,
                          held_on_table_after, shift, turn, lever_arm_cm)

@@ -99,6 +99,10 @@ LEARNER_VARIANTS: dict[str, Variant] = {
     # as printed, but asking the CNN on the table view s at the grasps that
     # hold the object as s+ and s++ show it held (LearnerConfig.vote_view "table").
     "mixed_table_vote": Variant("mixed", vote_view="table"),
+    # An ablation of the bar at 128 px (docs/results/paper_person_reseat_factored_cap09_patch128/,
+    # read after the runs): records every held force except the helps on grasps whose
+    # lever arm is at least ExperimentConfig.far_help_lever_cm.
+    "mixed_far_help": Variant("mixed", "far_help_oracle"),
 }
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
@@ -188,6 +192,9 @@ class ExperimentConfig:
     # The "mixed_random" learner's share of kept forces per object ((name, share) pairs;
     # every object must have one when that learner runs).
     random_keep_shares: tuple[tuple[str, float], ...] = ()
+    # The "mixed_far_help" learner's lever arm (cm): the helps it leaves out are those on
+    # grasps at least this far from the centre of mass (required when that learner runs).
+    far_help_lever_cm: float | None = None
     # Train (shared and learner iterations) at the test forces' scale instead of the
     # object's own force_scale; the prior is the same either way (it meets no force).
     train_at_test_scale: bool = False
@@ -253,6 +260,12 @@ class ExperimentConfig:
         missing = [o for o in self.objects if o not in shares]
         if "mixed_random" in self.learners and missing:
             raise ValueError(f"learner 'mixed_random' needs a random_keep_share for {missing}")
+        if self.far_help_lever_cm is not None:
+            LearnerConfig(force_rule="far_help_oracle",
+                          far_help_lever_cm=self.far_help_lever_cm)  # finite, >= 0
+        if "mixed_far_help" in self.learners and self.far_help_lever_cm is None:
+            raise ValueError("learner 'mixed_far_help' needs far_help_lever_cm "
+                             "(--far-help-lever-cm)")
 
     @property
     def run_seeds(self) -> tuple[int, ...]:
@@ -762,7 +775,9 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
         branch.config, force_rule=v.force_rule, vote_weights=v.vote_weights,
         vote_view=v.vote_view, lifted_magnification=lifted_magnification(cell.config),
         random_keep_share=(dict(config.random_keep_shares)[obj]
-                           if v.force_rule == "random_keep" else None))
+                           if v.force_rule == "random_keep" else None),
+        far_help_lever_cm=(config.far_help_lever_cm
+                           if v.force_rule == "far_help_oracle" else None))
     policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
                        help_mode=setting.help_mode)
@@ -1197,6 +1212,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--random-keep-shares", nargs="*", default=None, metavar="OBJ=SHARE",
                         help="learner mixed_random: the share of survived forces it keeps "
                              "at random, per object (e.g. bottle=0.354)")
+    parser.add_argument("--far-help-lever-cm", type=float, default=None, metavar="CM",
+                        help="learner mixed_far_help: it leaves out the helps on grasps "
+                             "with a lever arm of at least CM (and records every other "
+                             "held force)")
     parser.add_argument("--train-at-test-scale", action="store_true",
                         help="the second agent's training forces at the test forces' scale "
                              "(default: the object's own force_scale)")
@@ -1252,6 +1271,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.reward_model is not None:
         changes["net"] = dataclasses.replace(changes.get("net", config.net),
                                              reward_model=args.reward_model)
+    if args.far_help_lever_cm is not None:
+        changes["far_help_lever_cm"] = args.far_help_lever_cm
     if args.random_keep_shares:
         try:
             changes["random_keep_shares"] = tuple(

@@ -34,6 +34,7 @@ from mixadv_ros.experiment.stats import (
     LEARNERS,
     MEASURES,
     MIXED,
+    MIXED_FAR_HELP,
     MIXED_INTENT,
     MIXED_PRIOR_VOTE,
     MIXED_RANDOM,
@@ -62,7 +63,7 @@ logger = logging.getLogger(__name__)
 LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
                                    MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
                                    MIXED_RANDOM: "tab:olive", MIXED_PRIOR_VOTE: "tab:orange",
-                                   MIXED_TABLE_VOTE: "tab:brown",
+                                   MIXED_TABLE_VOTE: "tab:brown", MIXED_FAR_HELP: "tab:pink",
                                    SHARED: "tab:purple", PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}

@@ -40,7 +40,7 @@ from mixadv_ros.learning.rewards import Reward, reward_to_target, robot_reward
 log = logging.getLogger(__name__)
 
 LEARNER_KINDS = ("mixed", "baseline")
-FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle", "random_keep")
+FORCE_RULES = ("vote", "intent_oracle", "true_change_oracle", "random_keep", "far_help_oracle")
 #: Whose predicted reward the vote compares (LearnerConfig.vote_weights).
 VOTE_WEIGHTS = ("current", "prior")
 #: Which of the net's outputs the vote compares (LearnerConfig.vote_head).
@@ -72,6 +72,9 @@ class Transition:
     # The second agent's own label (what the paper's experimenter wrote down); like
     # true_label, only the oracle rules of the ablation read it, never the vote.
     intent: Intent | None = None
+    # The grasp's lever arm (cm, the simulator's distance from the fingers to the object's
+    # centre of mass when lifted); only the "far_help_oracle" ablation reads it.
+    lever_arm_cm: float | None = None
 
     def __post_init__(self) -> None:
         if self.snatched and not self.pre_success:
@@ -136,9 +139,12 @@ class LearnerConfig:
     # (collaborative iff the true robustness did not go down, Transition.true_label),
     # "random_keep" (a control, not a classifier: adversarial with probability
     # random_keep_share, whatever the force did; tells the share of forces the vote keeps
-    # from which forces it keeps).
+    # from which forces it keeps), "far_help_oracle" (collaborative iff the agent meant to
+    # help a grasp whose lever arm is at least far_help_lever_cm: leaves out only the
+    # helps on the most fragile grasps, where a help moves the object furthest).
     force_rule: str = "vote"
     random_keep_share: float | None = None  # the "random_keep" rule's share, in [0, 1]
+    far_help_lever_cm: float | None = None  # the "far_help_oracle" rule's lever arm, cm
     # Whose predicted reward R the vote compares: "current", the net being trained
     # (Algorithm 1 as printed), or "prior", a frozen copy of the R^R prior, the robot's
     # own network before it met the second agent (Learner.vote_with). Measured with the
@@ -209,6 +215,14 @@ class LearnerConfig:
                              f"{self.force_rule!r}")
         if share is not None and not (isinstance(share, (int, float)) and 0 <= share <= 1):
             raise ValueError(f"random_keep_share must be in [0, 1], got {share!r}")
+        far = self.far_help_lever_cm
+        if (self.force_rule == "far_help_oracle") != (far is not None):
+            raise ValueError("LearnerConfig: far_help_lever_cm goes with force_rule "
+                             f"'far_help_oracle' (and only with it), got {far!r} with "
+                             f"{self.force_rule!r}")
+        if far is not None and not (isinstance(far, (int, float)) and np.isfinite(far)
+                                    and far >= 0):
+            raise ValueError(f"far_help_lever_cm must be a finite number >= 0, got {far!r}")
         if self.vote_rescale is not None and not (np.isfinite(self.vote_rescale)
                                                   and self.vote_rescale > 0):
             raise ValueError(f"vote_rescale must be None or > 0, got {self.vote_rescale}")
@@ -469,6 +483,13 @@ class Learner:
                 raise ValueError(f"episode {t.episode}: force_rule 'true_change_oracle' "
                                  "needs Transition.true_label (label_trials > 0)")
             return t.true_label, rule
+        if rule == "far_help_oracle":
+            if t.intent is None or t.lever_arm_cm is None or not np.isfinite(t.lever_arm_cm):
+                raise ValueError(f"episode {t.episode}: force_rule 'far_help_oracle' needs "
+                                 "Transition.intent and a finite Transition.lever_arm_cm")
+            far_help = (t.intent is Intent.COLLABORATIVE
+                        and t.lever_arm_cm >= self.config.far_help_lever_cm)
+            return (ForceLabel.COLLABORATIVE if far_help else ForceLabel.ADVERSARIAL), rule
         if rule == "random_keep":
             draw = np.random.default_rng([self.config.seed, RANDOM_KEEP_STREAM, t.episode])
             kept = draw.random() < self.config.random_keep_share
