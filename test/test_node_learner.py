@@ -194,6 +194,7 @@ def test_settings_are_described_once_and_bad_values_are_refused_by_name():
                       ({"vote_min_gain": float("nan")}, "vote_min_gain"),
                       ({"vote_min_gain": 0.1, "vote_tolerance": 0.1}, "vote_tolerance"),
                       ({"force_rule": "intent_oracle"}, "force_rule"),
+                      ({"force_rule": "far_help_oracle"}, "lever arm"),
                       ({"vote_view": "table"}, "lifted_magnification"),
                       ({"vote_view": "side"}, "vote_view"),
                       ({"force_rule": "coin"}, "force_rule"),

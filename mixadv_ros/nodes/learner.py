@@ -241,8 +241,8 @@ class LearnerNodeConfig:
                              "cell's: 1.222)")
         if self.force_rule in FORCE_RULES and self.force_rule != "vote":
             raise ValueError(f"force_rule {self.force_rule!r} needs what no episode topic "
-                             "carries (the agent's intent or the true label); the learner "
-                             "node runs 'vote'")
+                             "carries (the agent's intent, the true label or the grasp's lever "
+                             "arm); the learner node runs 'vote'")
         self.learner_config()  # LearnerConfig's own checks (e.g. an unknown force_rule)
         if self.vote_head == "hold" and not self.initial_weights:
             raise ValueError("vote_head 'hold' needs a factored net: set initial_weights to "
