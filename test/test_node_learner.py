@@ -122,6 +122,9 @@ def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigki
             blob = iteration_published(1)
             expected = reference_learner(config, transitions[:M])
             assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
+            # The update's weights go out before the M-th episode's acknowledgement: wait
+            # for all M, or a late one would count below as an acknowledgement of the next.
+            assert spin_until(executor, lambda: acks.count("learned") == M, 20.0), acks
 
             acks.clear()
             for episode in episodes[M:M + 2]:
