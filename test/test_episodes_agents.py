@@ -106,8 +106,7 @@ def test_an_episode_records_the_lever_arm_of_the_lifted_grasp():
                              RandomAgent(ForceRange()), EpisodeStreams.from_seed(3), 0,
                              scale=SCALE, images=False)
         assert result.transition.pre_success
-        arms[offset] = result.lever_arm_cm
-        assert result.transition.lever_arm_cm == result.lever_arm_cm  # what the learner sees
+        arms[offset] = result.transition.lever_arm_cm  # what the learner sees
     # Measured at the lift, before the force: about the commanded offset, in cm.
     assert abs(arms[0.01] - 1.0) < 0.6 and abs(arms[0.05] - 5.0) < 0.6
     missed = run_episode(cell, "bar", _GraspAtOffset(cell, 0.2), RandomAgent(ForceRange()),

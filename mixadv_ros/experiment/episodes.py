@@ -38,9 +38,14 @@ class EpisodeResult:
     held_on_table_after: GraspPose | None = None
     displacement_px: float | None = None
     rotation_rad: float | None = None
-    # Ground truth: |lever arm| (centre of mass to grasp centre, world x-y) in cm when the
-    # object was lifted, before any force; None when the grasp did not lift it.
-    lever_arm_cm: float | None = None
+
+    @property
+    def lever_arm_cm(self) -> float | None:
+        """Ground truth: |lever arm| (centre of mass to grasp centre, world x-y) in cm when
+        the object was lifted, before any force; None when the grasp did not lift it. Kept
+        on the transition (``Transition.lever_arm_cm``), where the far-help ablation reads
+        it."""
+        return self.transition.lever_arm_cm
 
     @property
     def intent(self) -> Intent | None:
@@ -199,7 +204,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
     if not apply_force:
         t = Transition(episode, image, pose, True, outcome.image, outcome.held_configuration,
                        lever_arm_cm=lever_arm_cm)
-        return EpisodeResult(t, grasp, None, None, None, lever_arm_cm=lever_arm_cm)
+        return EpisodeResult(t, grasp, None, None, None)
     held_on_table = cell.held_grasp_on_table()
     force = agent.act(streams.agent, cell.lever_arm(), scale)
     # The parameter apply_force (bool) shadows the function here: call it by alias.
@@ -232,7 +237,7 @@ def _play(cell, obj, image, grasp, agent, streams, episode, scale, apply_force, 
         force.intent, lever_arm_cm,
     )
     return EpisodeResult(t, grasp, force, before, after, held_on_table,
-                         held_on_table_after, shift, turn, lever_arm_cm)
+                         held_on_table_after, shift, turn)
 
 
 def safe_episode(*args, **kwargs) -> EpisodeResult | None:
