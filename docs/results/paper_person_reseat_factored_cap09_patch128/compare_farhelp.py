@@ -83,7 +83,8 @@ def by_construction(forces: pd.DataFrame) -> None:
                        ("helps at < 6 cm", (held.intent == "collaborative") & ~far),
                        ("attacks", held.intent == "adversarial")):
         print(f"- {name}: {recorded[part].mean():.2f} ({int(part.sum())})")
-    print(f"- the share of held forces recorded: {pooled.kept_share(fork, 'mixed_far_help')}")
+    print(f"- the share of held forces recorded: {pooled.kept_share(fork, 'mixed_far_help')} "
+          f"({len(held)} held forces, {int((~recorded).sum())} left out)")
 
 
 if __name__ == "__main__":
