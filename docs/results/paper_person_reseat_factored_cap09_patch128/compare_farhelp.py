@@ -66,6 +66,12 @@ def main() -> None:
     else:
         print("\nNot all six seeds yet: by the rule written before the runs, no verdict.")
     by_construction(far_forces[far_forces.object == OBJ])
+    base = committed_forces[(committed_forces.object == OBJ)
+                            & (committed_forces.learner == "baseline")
+                            & ~committed_forces.snatched.astype(bool)]
+    print(f"\nThe pre-registration's count: the baseline's held forces at a lever arm of 6-10 "
+          f"cm, six seeds: {int(base.lever_arm_cm.between(6, 10, 'left').sum())} of "
+          f"{len(base)}")
     for folder, wall in walls.items():
         print(f"\n{folder}'s wall time: {wall:.0f} s ({wall / 60:.0f} min)")
 
