@@ -4,6 +4,7 @@ import dataclasses
 import json
 import logging
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -117,7 +118,7 @@ def test_the_same_seed_gives_the_same_numbers_in_one_or_two_worker_processes(tmp
 
 
 def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
-        tmp_path, monkeypatch):
+        tmp_path, monkeypatch, caplog):
     from mixadv_ros.experiment import protocol
 
     config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, pretrain_episodes=60,
@@ -150,6 +151,55 @@ def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
                            resume=True)
     assert branches == ["baseline"] and _numbers(again) == _numbers(whole)
     assert (cut / "runs.json").is_file()
+    # A finished run keeps no shared iterations on disk.
+    assert not list((tmp_path / "whole" / "stages").iterdir())
+
+    # Stopped by a failing branch: the shared iterations stay on disk, and the resumed
+    # run forks the branches left from them without the prior or the shared stage.
+    def failing(stage, setting, variant, *args):
+        if variant == "baseline":
+            raise RuntimeError("stopped")
+        return branch_job(stage, setting, variant, *args)
+
+    stop = tmp_path / "stop"
+    monkeypatch.setattr(protocol, "branch_job", failing)
+    with pytest.raises(RuntimeError, match="stopped"):
+        run_experiment(config, stop, workers=1, settings=settings, report=False)
+    kept = sorted(p.name for p in (stop / "stages").iterdir())
+    assert kept == [f"bar_seed0_person{suffix}" for suffix in
+                    (".data.safetensors", ".json", ".pending.safetensors", ".safetensors")]
+    finished = {b["learner"] for b in json.loads((stop / "progress.json").read_text())
+                ["branches"]}
+    assert "baseline" not in finished
+    broken = tmp_path / "broken"
+    shutil.copytree(stop, broken)
+    stages = []
+
+    def counting(job):
+        def counted_job(*args):
+            stages.append(job.__name__)
+            return job(*args)
+        return counted_job
+
+    branches.clear()
+    monkeypatch.setattr(protocol, "branch_job", counted)
+    monkeypatch.setattr(protocol, "prior_job", counting(protocol.prior_job))
+    monkeypatch.setattr(protocol, "shared_job", counting(protocol.shared_job))
+    resumed = run_experiment(config, stop, workers=1, settings=settings, report=False,
+                             resume=True)
+    assert stages == [] and sorted(branches) == sorted({"mixed", "baseline"} - finished)
+    assert _numbers(resumed) == _numbers(whole)
+    assert not list((stop / "stages").iterdir())
+    # A kept stage that is corrupt is named in the log and played again, to the same end.
+    data_file = broken / "stages" / "bar_seed0_person.data.safetensors"
+    data_file.write_bytes(data_file.read_bytes()[:100])
+    with caplog.at_level(logging.WARNING, logger="mixadv_ros.experiment.protocol"):
+        replayed = run_experiment(config, broken, workers=1, settings=settings, report=False,
+                                  resume=True)
+    assert stages == ["prior_job", "shared_job"]
+    assert any(str(data_file) in r.getMessage() and "played again" in r.getMessage()
+               for r in caplog.records)
+    assert _numbers(replayed) == _numbers(whole)
 
 
 def test_a_resume_refuses_another_config_or_a_broken_progress_file(tmp_path, capsys):

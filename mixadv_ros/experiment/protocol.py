@@ -45,6 +45,13 @@ from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import PAPER_OBJECTS, resolve_object
 from mixadv_ros.experiment import episodes as episodes_module
 from mixadv_ros.experiment.episodes import EpisodeResult, EpisodeStreams, safe_episode
+from mixadv_ros.experiment.stages import (
+    StageError,
+    StageState,
+    load_stage,
+    remove_stage,
+    save_stage,
+)
 from mixadv_ros.experiment.stats import ForceRecord, TestResult
 from mixadv_ros.learning.agents import (
     AGENT_KINDS,
@@ -595,18 +602,6 @@ class Setting:
 
 
 @dataclass
-class StageState:
-    """What a stage hands to its children: the learner, the streams, the episode counter
-    and the exploration rule's state (pickled between processes)."""
-
-    object: str
-    seed: int
-    learner: Learner
-    streams: EpisodeStreams
-    state: dict
-
-
-@dataclass
 class BranchRun:
     """One trained learner on one (object, seed, second agent): its tests and forces."""
 
@@ -702,6 +697,40 @@ def _setting_key(setting: Setting) -> int:
     return int(np.random.SeedSequence(list(setting.name.encode())).generate_state(1)[0])
 
 
+def _prior_learner_config(config: ExperimentConfig, seed: int) -> LearnerConfig:
+    """The learner that the prior of ``seed`` trains, and that the shared iterations go on
+    with (``shared_job`` sets its ``lifted_views``)."""
+    return LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha,
+                         vote_head="hold" if config.net.factored else "reward",
+                         unclassified_iterations=config.unclassified_iterations,
+                         updates_per_iteration=config.updates_per_iteration,
+                         update_precision=config.update_precision)
+
+
+def _stage_path(out_dir: Path, setting: Setting, obj: str, seed: int) -> Path:
+    """Where the shared iterations of (``setting``, ``obj``, ``seed``) are kept while a
+    branch of theirs is left to run (``experiment.stages``)."""
+    return out_dir / "stages" / f"{obj}_seed{seed}_{setting.name}.safetensors"
+
+
+def _load_stage(out_dir: Path, setting: Setting, obj: str, seed: int, config: ExperimentConfig,
+                freeze: bool) -> tuple[StageState, dict[str, float]] | None:
+    """The kept shared iterations of (``setting``, ``obj``, ``seed``), or None (logged)
+    where none are kept or they are refused."""
+    path = _stage_path(out_dir, setting, obj, seed)
+    if not path.with_suffix(".json").exists():
+        return None
+    learner_config = dataclasses.replace(_prior_learner_config(config, seed),
+                                         lifted_views=setting.lifted_views)
+    try:
+        return load_stage(path, obj, seed, learner_config, config.unclassified_iterations,
+                          vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors"
+                          if freeze else None)
+    except StageError as error:
+        log.warning("%s; its prior and shared iterations are played again", error)
+        return None
+
+
 def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
               freeze: bool = False) -> tuple[PriorRun, StageState]:
     """The R^R prior of (object, seed) and its tests; with ``freeze`` the learner keeps a
@@ -710,11 +739,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
     cell, _ = _cells()
     streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
     net = GraspNet(config.net)
-    learner = Learner(net, LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha,
-                                         vote_head="hold" if net.factored else "reward",
-                                         unclassified_iterations=config.unclassified_iterations,
-                                         updates_per_iteration=config.updates_per_iteration,
-                                         update_precision=config.update_precision))
+    learner = Learner(net, _prior_learner_config(config, seed))
     policy = _policy(net, config)
     clock = PhaseClock()
     with clock.phase("prior_episodes"), clock.timing(learner, "update", "prior_updates"):
@@ -905,9 +930,12 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
 
     With ``resume`` the run continues the one whose ``progress.json`` is in ``out_dir``
     (it must have the same config and settings): its finished learners are kept and not
-    run again; an (object, seed) with a learner left to run has its prior and shared
-    iterations run again, which gives the same learner as before (the jobs seed
-    themselves from their keys), and keeps the prior's tests of the first run.
+    run again. The shared iterations of an (object, seed, setting) are kept on disk
+    (``<out>/stages/``, see ``experiment.stages``) from when they finish until the last
+    of their branches has, so the learners left fork from them as they would have; where
+    none are kept (or they are refused, which is logged) the prior and the shared
+    iterations are run again, which gives the same learner as before (the jobs seed
+    themselves from their keys). Either way the prior's tests of the first run are kept.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = tuple(settings or default_settings(config))
@@ -942,15 +970,43 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
 
     freeze = any(LEARNER_VARIANTS[v].vote_weights == "prior"
                  for s in settings for v in s.all_learners)
+
+    def needing(obj: str, seed: int) -> list[int]:
+        """The settings (indices) with a learner left to run on (obj, seed)."""
+        return [k for k, s in enumerate(settings) if obj in s.objects and left(s, obj, seed)]
+
+    # Resumed: the shared iterations kept on disk fork their branches left without
+    # playing the prior and the shared iterations again.
+    kept: dict[tuple[int, str, int], tuple[StageState, dict[str, float]]] = {}
+    for obj, seed in sorted(done_priors) if resume else ():
+        for k in needing(obj, seed):
+            loaded = _load_stage(out_dir, settings[k], obj, seed, config, freeze)
+            if loaded is not None:
+                kept[(k, obj, seed)] = loaded
+                log.info("%s seed %d %s: the branches left fork from the kept shared "
+                         "iterations", obj, seed, settings[k].name)
+
+    def push_branches(k: int, stage: StageState, seconds: dict[str, float]) -> None:
+        setting = settings[k]
+        for variant, tier in left(setting, stage.object, stage.seed):
+            push((setting.group, tier, seeds.index(stage.seed), -2, k,
+                  _object_index(stage.object)), branch_job,
+                 (stage, setting, variant, config, out_dir, seconds), ("branch", k))
+
     for seed_index, seed in enumerate(seeds):
         for obj in objects:
-            if (obj, seed) in done_priors and not any(
-                    left(s, obj, seed) for s in settings if obj in s.objects):
+            if (obj, seed) in done_priors and not needing(obj, seed):
                 continue  # resumed: this (object, seed) has finished
+            if (obj, seed) in done_priors and all((k, obj, seed) in kept
+                                                  for k in needing(obj, seed)):
+                for k in needing(obj, seed):
+                    push_branches(k, *kept[(k, obj, seed)])
+                continue
             group = min(s.group for s in settings if obj in s.objects)
             push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
                  (obj, seed, config, out_dir, freeze), ("prior",))
     in_flight: dict[Future, tuple] = {}
+    spent: list[Path] = []  # kept shared iterations whose branches have all finished
     try:
         while ready or in_flight:
             while ready and len(in_flight) < workers:
@@ -964,29 +1020,36 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                     if (prior.object, prior.seed) not in done_priors:
                         run.priors.append(prior)
                     seed_index = seeds.index(stage.seed)
-                    for k, setting in enumerate(settings):
-                        if stage.object in setting.objects and left(setting, stage.object,
-                                                                    stage.seed):
-                            push((setting.group, 0, seed_index, -1, k,
-                                  _object_index(stage.object)), shared_job,
-                                 (stage, setting, config), ("shared", k))
+                    for k in needing(stage.object, stage.seed):
+                        if (k, stage.object, stage.seed) in kept:
+                            push_branches(k, *kept[(k, stage.object, stage.seed)])
+                            continue
+                        push((settings[k].group, 0, seed_index, -1, k,
+                              _object_index(stage.object)), shared_job,
+                             (stage, settings[k], config), ("shared", k))
                 elif tag[0] == "shared":
                     seconds, stage = future.result()
                     k = tag[1]
-                    setting = settings[k]
-                    seed_index = seeds.index(stage.seed)
-                    for variant, tier in left(setting, stage.object, stage.seed):
-                        push((setting.group, tier, seed_index, -2, k,
-                              _object_index(stage.object)), branch_job,
-                             (stage, setting, variant, config, out_dir, seconds), ("branch",))
+                    save_stage(_stage_path(out_dir, settings[k], stage.object, stage.seed),
+                               stage, seconds)
+                    push_branches(k, stage, seconds)
                 else:
                     branch = future.result()
                     run.branches.append(branch)
+                    setting = settings[tag[1]]
+                    finished = {b.learner for b in run.branches
+                                if (b.setting, b.object, b.seed)
+                                == (setting.name, branch.object, branch.seed)}
+                    if all(v in finished for v, _ in setting.learners_for(branch.object)):
+                        spent.append(_stage_path(out_dir, setting, branch.object, branch.seed))
                     log.info("done: %s %s seed %d %s (%d branches, %.0f s)", branch.setting,
                              branch.object, branch.seed, branch.learner, len(run.branches),
                              time.perf_counter() - start)
                 run.wall_seconds = time.perf_counter() - start
                 write_progress(run, out_dir)
+                for path in spent:  # after the progress file that holds their branches
+                    remove_stage(path)
+                spent.clear()
     finally:
         for future in in_flight:
             future.cancel()
