@@ -200,6 +200,16 @@ def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
     assert any(str(data_file) in r.getMessage() and "played again" in r.getMessage()
                for r in caplog.records)
     assert _numbers(replayed) == _numbers(whole)
+    # A run started afresh in a folder removes the stages an earlier run kept there.
+    for suffix in (".json", ".safetensors", ".data.safetensors"):
+        (stop / "stages" / f"bar_seed0_person{suffix}").write_text("earlier")
+    save_stage = protocol.save_stage
+    monkeypatch.setattr(protocol, "save_stage", lambda *args: None)
+    monkeypatch.setattr(protocol, "branch_job", failing)
+    with pytest.raises(RuntimeError, match="stopped"):
+        run_experiment(config, stop, workers=1, settings=settings, report=False)
+    assert not list((stop / "stages").iterdir())
+    monkeypatch.setattr(protocol, "save_stage", save_stage)
 
 
 def test_a_resume_refuses_another_config_or_a_broken_progress_file(tmp_path, capsys):

@@ -948,6 +948,9 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
         if (out_dir / "progress.json").exists():
             log.warning("%s holds an earlier run's progress.json; it is replaced (pass "
                         "resume=True, --resume on the command line, to continue it)", out_dir)
+        for stale in sorted((out_dir / "stages").glob("*.json")):
+            log.warning("%s: an earlier run's shared iterations; removed", stale)
+            remove_stage(stale.with_suffix(".safetensors"))
         run = ExperimentRun(config, settings, [], [], 0.0, workers)
     done_branches = {(b.setting, b.object, b.seed, b.learner) for b in run.branches}
     done_priors = {(p.object, p.seed) for p in run.priors}
