@@ -63,6 +63,12 @@ def main() -> None:
         tables(six, forces, OBJ, LEARNERS, NAMES,
                (("F1", "mixed_far_help", "baseline"), ("F2", "mixed_far_help", "mixed"),
                 ("–", "mixed_far_help", "mixed_random"), ("–", "mixed", "baseline")))
+        per_seed = six.groupby(["learner", "seed"]).robust_rate.mean().unstack()
+        lead = per_seed.loc["mixed_far_help"] - per_seed.loc["baseline"]
+        rest = lead.drop(1)
+        print(f"\nFar-help oracle - baseline per seed: {lead.round(3).to_dict()}; without seed "
+              f"1 (its baseline below its prior): mean {rest.mean():+.3f}, above on "
+              f"{int((rest > 0).sum())} of {len(rest)}")
     else:
         print("\nNot all six seeds yet: by the rule written before the runs, no verdict.")
     by_construction(far_forces[far_forces.object == OBJ])
