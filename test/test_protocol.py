@@ -212,6 +212,26 @@ def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
     monkeypatch.setattr(protocol, "save_stage", save_stage)
 
 
+def test_a_stage_that_cannot_be_kept_is_logged_and_the_run_goes_on(tmp_path, monkeypatch,
+                                                                   caplog):
+    from mixadv_ros.experiment import protocol
+
+    def full_disk(path, *args):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"part")  # a part written before the disk filled up
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(protocol, "save_stage", full_disk)
+    config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, test_prior=False)
+    settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
+    with caplog.at_level(logging.WARNING, logger="mixadv_ros.experiment.protocol"):
+        run = run_experiment(config, tmp_path, workers=1, settings=settings, report=False)
+    assert sorted(b.learner for b in run.branches) == ["baseline", "mixed"]
+    assert any("bar_seed0_person.safetensors: cannot keep the shared iterations" in
+               r.getMessage() and "No space left" in r.getMessage() for r in caplog.records)
+    assert not list((tmp_path / "stages").iterdir())
+
+
 def test_a_resume_refuses_another_config_or_a_broken_progress_file(tmp_path, capsys):
     from mixadv_ros.experiment import protocol
 

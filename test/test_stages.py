@@ -20,13 +20,14 @@ from mixadv_ros.learning.checkpoints import save_checkpoint
 from mixadv_ros.learning.grasp_net import GraspNet, GraspNetConfig
 from mixadv_ros.seeding import EpisodeStreams
 
+NET = GraspNetConfig(patch_size=32)
 CONFIG = LearnerConfig(kind="baseline", seed=3, unclassified_iterations=2,
                        updates_per_iteration=2, batch_size=4)
 
 
 def _stage() -> StageState:
     torch.manual_seed(0)
-    learner = Learner(GraspNet(GraspNetConfig(patch_size=32)), CONFIG)
+    learner = Learner(GraspNet(NET), CONFIG)
     rng = np.random.default_rng(0)
     for i in range(12):
         learner.data.add(rng.integers(0, 255, (32, 32, 3), dtype=np.uint8), i % 18, i % 2)
@@ -44,7 +45,8 @@ def test_a_kept_stage_comes_back_as_it_was_and_goes_on_the_same(tmp_path):
     save_checkpoint(prior, stage.learner.net, iteration=0, learner_kind="prior", seed=3)
     save_stage(path, stage, {"shared": 12.5})
     assert all(p.is_file() for p in stage_paths(path))
-    back, seconds = load_stage(path, "bar", 3, CONFIG, stage.learner.iteration, vote_net=prior)
+    back, seconds = load_stage(path, "bar", 3, CONFIG, stage.learner.iteration, NET,
+                                vote_net=prior)
     assert seconds == {"shared": 12.5} and back.state == {"episode": 57, "failed": True}
     for role in EpisodeStreams.ROLES:
         assert getattr(back.streams, role).random() == getattr(stage.streams, role).random()
@@ -66,27 +68,29 @@ def test_a_stage_that_is_not_the_one_asked_for_or_is_broken_is_refused(tmp_path)
     save_stage(path, stage, {})
     iteration = stage.learner.iteration
     with pytest.raises(StageError, match="not of 'bar' seed 4"):
-        load_stage(path, "bar", 4, CONFIG, iteration)
+        load_stage(path, "bar", 4, CONFIG, iteration, NET)
     with pytest.raises(StageError, match="at iteration 2, not of 'bar' seed 3 at iteration 5"):
-        load_stage(path, "bar", 3, CONFIG, 5)
+        load_stage(path, "bar", 3, CONFIG, 5, NET)
     with pytest.raises(StageError, match="another learner config"):
-        load_stage(path, "bar", 3, dataclasses.replace(CONFIG, lifted_views=True), iteration)
+        load_stage(path, "bar", 3, dataclasses.replace(CONFIG, lifted_views=True), iteration, NET)
+    with pytest.raises(StageError, match="a net of .*patch_size=48"):
+        load_stage(path, "bar", 3, CONFIG, iteration, GraspNetConfig(patch_size=48))
     sidecar = path.with_suffix(".json")
     record = json.loads(sidecar.read_text())
     record["streams"]["agent"]["bit_generator"] = "MT19937"
     sidecar.write_text(json.dumps(record))
     with pytest.raises(StageError, match="malformed entry.*not a PCG64 state"):
-        load_stage(path, "bar", 3, CONFIG, iteration)
+        load_stage(path, "bar", 3, CONFIG, iteration, NET)
     sidecar.write_text(json.dumps({"format": "something else"}))
     with pytest.raises(StageError, match="not a protocol stage"):
-        load_stage(path, "bar", 3, CONFIG, iteration)
+        load_stage(path, "bar", 3, CONFIG, iteration, NET)
     sidecar.write_text("{")
     with pytest.raises(StageError, match="not readable JSON"):
-        load_stage(path, "bar", 3, CONFIG, iteration)
+        load_stage(path, "bar", 3, CONFIG, iteration, NET)
     save_stage(path, stage, {})
     path.write_bytes(b"not safetensors")
     with pytest.raises(StageError, match=str(path)):
-        load_stage(path, "bar", 3, CONFIG, iteration)
+        load_stage(path, "bar", 3, CONFIG, iteration, NET)
     sidecar.unlink()
     with pytest.raises(StageError, match="not written whole"):
-        load_stage(path, "bar", 3, CONFIG, iteration)
+        load_stage(path, "bar", 3, CONFIG, iteration, NET)

@@ -724,11 +724,30 @@ def _load_stage(out_dir: Path, setting: Setting, obj: str, seed: int, config: Ex
                                          lifted_views=setting.lifted_views)
     try:
         return load_stage(path, obj, seed, learner_config, config.unclassified_iterations,
-                          vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors"
+                          config.net, vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors"
                           if freeze else None)
     except StageError as error:
         log.warning("%s; its prior and shared iterations are played again", error)
         return None
+
+
+def _keep_stage(path: Path, stage: StageState, seconds: dict[str, float]) -> None:
+    """Keep the shared iterations for a resume; a failure to write them (a full disk) is
+    logged and the run goes on without (a resume would play them again)."""
+    try:
+        save_stage(path, stage, seconds)
+    except OSError as error:
+        log.warning("%s: cannot keep the shared iterations (%s); the run goes on, and a "
+                    "resume would play them again", path, error)
+        _drop_stage(path)
+
+
+def _drop_stage(path: Path) -> None:
+    """Remove kept shared iterations; a failure is logged (the files only take room)."""
+    try:
+        remove_stage(path)
+    except OSError as error:
+        log.warning("%s: cannot remove the kept shared iterations (%s)", path, error)
 
 
 def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
@@ -950,7 +969,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                         "resume=True, --resume on the command line, to continue it)", out_dir)
         for stale in sorted((out_dir / "stages").glob("*.json")):
             log.warning("%s: an earlier run's shared iterations; removed", stale)
-            remove_stage(stale.with_suffix(".safetensors"))
+            _drop_stage(stale.with_suffix(".safetensors"))
         run = ExperimentRun(config, settings, [], [], 0.0, workers)
     done_branches = {(b.setting, b.object, b.seed, b.learner) for b in run.branches}
     done_priors = {(p.object, p.seed) for p in run.priors}
@@ -1033,8 +1052,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                 elif tag[0] == "shared":
                     seconds, stage = future.result()
                     k = tag[1]
-                    save_stage(_stage_path(out_dir, settings[k], stage.object, stage.seed),
-                               stage, seconds)
+                    _keep_stage(_stage_path(out_dir, settings[k], stage.object, stage.seed),
+                                stage, seconds)
                     push_branches(k, stage, seconds)
                 else:
                     branch = future.result()
@@ -1051,7 +1070,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                 run.wall_seconds = time.perf_counter() - start
                 write_progress(run, out_dir)
                 for path in spent:  # after the progress file that holds their branches
-                    remove_stage(path)
+                    _drop_stage(path)
                 spent.clear()
     finally:
         for future in in_flight:

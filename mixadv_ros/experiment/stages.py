@@ -33,6 +33,7 @@ import numpy as np
 
 from mixadv_ros.learning.algorithm import Learner, LearnerConfig
 from mixadv_ros.learning.checkpoints import CheckpointError, load_checkpoint, write_atomic
+from mixadv_ros.learning.grasp_net import GraspNetConfig
 from mixadv_ros.learning.run import LearnerStore, RunConfig
 from mixadv_ros.seeding import EpisodeStreams
 
@@ -77,10 +78,12 @@ def save_stage(path: Path, stage: StageState, seconds: dict[str, float]) -> None
 
 
 def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration: int,
-               vote_net: Path | None = None) -> tuple[StageState, dict[str, float]]:
+               net: GraspNetConfig, vote_net: Path | None = None
+               ) -> tuple[StageState, dict[str, float]]:
     """The stage of (``obj``, ``seed``) at ``iteration`` that ``save_stage`` wrote to
     ``path``, with its learner built on ``config`` (which must be the one it was written
-    with) and, given ``vote_net`` (a checkpoint: the prior), voting with that net.
+    with) around a net of ``net``'s architecture and, given ``vote_net`` (a checkpoint:
+    the prior), voting with that net.
 
     Raises
     ------
@@ -110,8 +113,10 @@ def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration
         learner, observed, _ = LearnerStore(path).load(RunConfig(learner=config))
         if vote_net is not None:
             learner.vote_with(load_checkpoint(vote_net).build_net())
-    except CheckpointError as error:
+    except (CheckpointError, ValueError, RuntimeError) as error:
         raise StageError(f"{path}: {error}") from error
+    if learner.net.config != net:
+        raise StageError(f"{path}: a net of {learner.net.config}, the run's is {net}")
     if learner.iteration != iteration or observed:
         raise StageError(f"{path}: a learner at iteration {learner.iteration} with "
                          f"{observed} transitions since its update, not one just updated "
