@@ -141,7 +141,9 @@ def test_learner_node_publishes_weights_every_m_episodes_and_resumes_after_sigki
             diagnostics.clear()
 
             learner = launch("learner", params=params, log_path=log2)
-            blob = iteration_published(1)  # at once, from the checkpoint
+            # At once, from the checkpoint, once the new process is up: its start (torch's
+            # import included) took over 20 s in a CI run beside a 2-worker protocol run.
+            blob = iteration_published(1, timeout=60.0)
             assert same_weights(weights_from_bytes(blob), expected.net.state_dict())
             # The restarted node's first diagnostics can take longer on a loaded machine.
             assert spin_until(executor, lambda: diagnostics.get("observed") == str(M + 2), 30.0)
