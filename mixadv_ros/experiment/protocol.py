@@ -30,6 +30,7 @@ import math
 import multiprocessing as mp
 import os
 import pickle
+import sys
 import time
 from collections import defaultdict
 from collections.abc import Iterator, Sequence
@@ -886,7 +887,26 @@ def write_reward_maps(net: GraspNet, obj: str, config: ExperimentConfig, out_dir
 
 
 # ------------------------------------------------------------------------- scheduling
+def _die_with_parent() -> None:
+    """Ask Linux to kill this worker when the process that started it dies (a protocol
+    run killed or stopped by a signal would otherwise leave its workers computing jobs
+    that nobody collects, on the cores a resume needs)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    pr_set_pdeathsig = 1
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0) != 0:
+        log.warning("cannot tie this worker to its parent (prctl errno %d)", ctypes.get_errno())
+    parent = mp.parent_process()
+    if parent is not None and os.getppid() != parent.pid:  # it died before the request
+        os._exit(1)
+
+
 def _init_worker() -> None:
+    _die_with_parent()
     os.environ.setdefault("MUJOCO_GL", "egl")
     configure_cpu(1)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
