@@ -699,13 +699,20 @@ def _setting_key(setting: Setting) -> int:
 
 
 def _prior_learner_config(config: ExperimentConfig, seed: int) -> LearnerConfig:
-    """The learner that the prior of ``seed`` trains, and that the shared iterations go on
-    with (``shared_job`` sets its ``lifted_views``)."""
+    """The learner that the prior of ``seed`` trains (the shared iterations go on with it,
+    as ``_shared_learner_config``)."""
     return LearnerConfig(kind="baseline", seed=seed, alpha=config.alpha,
                          vote_head="hold" if config.net.factored else "reward",
                          unclassified_iterations=config.unclassified_iterations,
                          updates_per_iteration=config.updates_per_iteration,
                          update_precision=config.update_precision)
+
+
+def _shared_learner_config(config: ExperimentConfig, seed: int, setting: Setting
+                           ) -> LearnerConfig:
+    """The prior's learner as the setting's shared iterations train it (and keep it)."""
+    return dataclasses.replace(_prior_learner_config(config, seed),
+                               lifted_views=setting.lifted_views)
 
 
 def _stage_path(out_dir: Path, setting: Setting, obj: str, seed: int) -> Path:
@@ -721,8 +728,7 @@ def _load_stage(out_dir: Path, setting: Setting, obj: str, seed: int, config: Ex
     path = _stage_path(out_dir, setting, obj, seed)
     if not path.with_suffix(".json").exists():
         return None
-    learner_config = dataclasses.replace(_prior_learner_config(config, seed),
-                                         lifted_views=setting.lifted_views)
+    learner_config = _shared_learner_config(config, seed, setting)
     try:
         return load_stage(path, obj, seed, learner_config, config.unclassified_iterations,
                           config.net, vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors"
@@ -793,7 +799,7 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     _seed_torch([seed, _object_index(obj), _setting_key(setting)])
     cell, judge = _cells()
     learner = stage.learner
-    learner.config = dataclasses.replace(learner.config, lifted_views=setting.lifted_views)
+    learner.config = _shared_learner_config(config, seed, setting)
     policy = _policy(learner.net, config)
     agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help,
                        help_cap=setting.help_cap, help_mode=setting.help_mode)
