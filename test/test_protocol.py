@@ -212,6 +212,62 @@ def test_an_interrupted_run_resumes_without_rerunning_its_finished_learners(
     monkeypatch.setattr(protocol, "save_stage", save_stage)
 
 
+def test_a_learner_cut_off_while_it_trains_goes_on_from_its_kept_state(
+        tmp_path, monkeypatch, caplog):
+    from mixadv_ros.experiment import protocol
+
+    config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, test_prior=False,
+                                 pretrain_episodes=60, pretrain_updates=30,
+                                 episodes_per_iteration=5, iterations=4)
+    settings = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
+    whole = run_experiment(config, tmp_path / "whole", workers=1, settings=settings,
+                           report=False, keep_seconds=None)
+    train_iteration = protocol.train_iteration
+    calls = []
+
+    def cut_at(iteration):
+        def counted(learner, *args):
+            if learner.config.kind == "mixed" and learner.iteration >= 1:
+                calls.append(learner.iteration)
+                if learner.iteration == iteration:
+                    raise RuntimeError("stopped")
+            return train_iteration(learner, *args)
+        return counted
+
+    # Kept after every iteration (0 s); the mixed learner is stopped in its third.
+    cut = tmp_path / "cut"
+    monkeypatch.setattr(protocol, "train_iteration", cut_at(3))
+    with pytest.raises(RuntimeError, match="stopped"):
+        run_experiment(config, cut, workers=1, settings=settings, report=False,
+                       keep_seconds=0.0)
+    kept = json.loads((cut / "stages" / "bar_seed0_person_mixed.json").read_text())
+    assert kept["iteration"] == 3 and kept["seconds"]["train"] > 0
+    broken = tmp_path / "broken"
+    shutil.copytree(cut, broken)
+    calls.clear()
+    monkeypatch.setattr(protocol, "train_iteration", cut_at(None))
+    with caplog.at_level(logging.INFO, logger="mixadv_ros.experiment.protocol"):
+        resumed = run_experiment(config, cut, workers=1, settings=settings, report=False,
+                                 resume=True, keep_seconds=0.0)
+    assert calls == [3]  # only the iteration it had left
+    assert any("mixed: goes on from its state kept at iteration 3" in r.getMessage()
+               for r in caplog.records)
+    assert _numbers(resumed) == _numbers(whole)
+    assert _numbers(whole)[1], "no force was recorded"
+    assert not list((cut / "stages").iterdir())
+    # A kept state that is corrupt is named in the log; the learner starts from the fork.
+    data_file = broken / "stages" / "bar_seed0_person_mixed.data.safetensors"
+    data_file.write_bytes(data_file.read_bytes()[:100])
+    calls.clear()
+    with caplog.at_level(logging.WARNING, logger="mixadv_ros.experiment.protocol"):
+        replayed = run_experiment(config, broken, workers=1, settings=settings, report=False,
+                                  resume=True, keep_seconds=0.0)
+    assert calls == [1, 2, 3]
+    assert any(str(data_file) in r.getMessage() and "starts again from the fork" in
+               r.getMessage() for r in caplog.records)
+    assert _numbers(replayed) == _numbers(whole)
+
+
 def test_a_stage_that_cannot_be_kept_is_logged_and_the_run_goes_on(tmp_path, monkeypatch,
                                                                    caplog):
     from mixadv_ros.experiment import protocol

@@ -94,3 +94,22 @@ def test_a_stage_that_is_not_the_one_asked_for_or_is_broken_is_refused(tmp_path)
     sidecar.unlink()
     with pytest.raises(StageError, match="not written whole"):
         load_stage(path, "bar", 3, CONFIG, iteration, NET)
+
+
+def test_a_branchs_kept_state_comes_back_with_its_force_records_at_an_iteration_of_a_range(
+        tmp_path):
+    stage, path = _stage(), tmp_path / "bar_seed3_person_mixed.safetensors"
+    rows = [{"object": "bar", "iteration": 2, "predicted_before": float("nan")},
+            {"object": "bar", "iteration": 2, "predicted_before": 0.25}]
+    save_stage(path, dataclasses.replace(stage, forces=rows), {"train": 3.0})
+    back, seconds = load_stage(path, "bar", 3, CONFIG, range(1, 6), NET)
+    assert back.learner.iteration == 2 and seconds == {"train": 3.0}
+    assert back.forces[1] == rows[1] and np.isnan(back.forces[0]["predicted_before"])
+    with pytest.raises(StageError, match="at iteration 2, not of 'bar' seed 3 at an iteration "
+                                         r"in 3\.\.5"):
+        load_stage(path, "bar", 3, CONFIG, range(3, 6), NET)
+    record = json.loads(path.with_suffix(".json").read_text())
+    record["forces"] = ["not a record"]
+    path.with_suffix(".json").write_text(json.dumps(record))
+    with pytest.raises(StageError, match="malformed entry.*forces"):
+        load_stage(path, "bar", 3, CONFIG, range(1, 6), NET)

@@ -414,6 +414,11 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
     return lifted
 
 
+#: A learner branch keeps its state for a resume after every this many seconds of
+#: training (``branch_job``): at 128 px about every 13 iterations; the files are as large
+#: as the kept shared iterations and grow with the data set.
+KEEP_SECONDS = 600.0
+
 #: The prior's updates run in chunks of this many steps, so that its progress bar moves
 #: (600 updates at 128 px are half an hour on a CPU without AVX-512).
 PRIOR_UPDATE_CHUNK = 25
@@ -738,23 +743,24 @@ def _load_stage(out_dir: Path, setting: Setting, obj: str, seed: int, config: Ex
         return None
 
 
-def _keep_stage(path: Path, stage: StageState, seconds: dict[str, float]) -> None:
-    """Keep the shared iterations for a resume; a failure to write them (a full disk) is
-    logged and the run goes on without (a resume would play them again)."""
+def _keep_stage(path: Path, stage: StageState, seconds: dict[str, float],
+                what: str = "the shared iterations") -> None:
+    """Keep ``what`` for a resume; a failure to write them (a full disk) is logged and the
+    run goes on without (a resume would play them again)."""
     try:
         save_stage(path, stage, seconds)
     except OSError as error:
-        log.warning("%s: cannot keep the shared iterations (%s); the run goes on, and a "
-                    "resume would play them again", path, error)
+        log.warning("%s: cannot keep %s (%s); the run goes on, and a resume would play "
+                    "them again", path, what, error)
         _drop_stage(path)
 
 
 def _drop_stage(path: Path) -> None:
-    """Remove kept shared iterations; a failure is logged (the files only take room)."""
+    """Remove a kept state; a failure is logged (the files only take room)."""
     try:
         remove_stage(path)
     except OSError as error:
-        log.warning("%s: cannot remove the kept shared iterations (%s)", path, error)
+        log.warning("%s: cannot remove a kept state (%s)", path, error)
 
 
 def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
@@ -813,8 +819,17 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
 
 
 def branch_job(stage: StageState, setting: Setting, variant: str, config: ExperimentConfig,
-               out_dir: Path, shared_seconds: dict[str, float] | None = None) -> BranchRun:
-    """One learner from the shared iterations to ``iterations``, then its tests."""
+               out_dir: Path, shared_seconds: dict[str, float] | None = None,
+               keep_seconds: float | None = None) -> BranchRun:
+    """One learner from the shared iterations to ``iterations``, then its tests.
+
+    With ``keep_seconds`` the learner's state (and its force records and seconds so far)
+    is kept on disk whenever that many seconds of training have passed since the last
+    keep (``_branch_path``), and a branch that finds its kept state there (an interrupted
+    run, resumed) goes on from it instead of from the fork, to the same end. The seconds
+    of a kept state are those of the training it holds; work lost to the interruption
+    is in no phase.
+    """
     obj, seed = stage.object, stage.seed
     _seed_torch([seed, _object_index(obj), _setting_key(setting),
                  list(LEARNER_VARIANTS).index(variant)])
@@ -829,20 +844,36 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
                            if v.force_rule == "random_keep" else None),
         far_help_lever_cm=(config.far_help_lever_cm
                            if v.force_rule == "far_help_oracle" else None))
-    policy = _policy(branch.net, config)
-    agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
-                       help_mode=setting.help_mode)
     clock = PhaseClock()
     forces: list[ForceRecord] = []
     last = (config.unclassified_iterations if variant in UNTRAINED_AFTER_FORK
             else config.iterations)
+    keep = _branch_path(out_dir, setting, obj, seed, variant)
+    if keep_seconds is not None and last > branch.iteration:
+        kept = _load_branch(keep, stage, branch, last, config)
+        if kept is not None:
+            stage, forces, seconds = kept
+            branch = stage.learner
+            clock.seconds.update(seconds)
+            log.info("%s seed %d %s %s: goes on from its state kept at iteration %d",
+                     obj, seed, setting.name, variant, branch.iteration)
+    policy = _policy(branch.net, config)
+    agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
+                       help_mode=setting.help_mode)
     bar = _progress(None, f"{obj} s{seed} {setting.name} {variant}",
                     total=last - branch.iteration)
-    with clock.phase("train"), clock.training(branch, policy):
+    kept_at = time.perf_counter()
+    with clock.training(branch, policy):
         while branch.iteration < last:
             bar.update(1)
-            train_iteration(branch, cell, judge, obj, policy, agent, stage.streams, config,
-                            config.train_scale(obj), forces, stage.state)
+            with clock.phase("train"):
+                train_iteration(branch, cell, judge, obj, policy, agent, stage.streams,
+                                config, config.train_scale(obj), forces, stage.state)
+            if keep_seconds is not None and time.perf_counter() - kept_at >= keep_seconds:
+                _keep_stage(keep, StageState(obj, seed, branch, stage.streams, stage.state,
+                                             [dataclasses.asdict(f) for f in forces]),
+                            dict(clock.seconds), what="the learner's state")
+                kept_at = time.perf_counter()
     bar.close()
     save_checkpoint(out_dir / f"{obj}_seed{seed}_{setting.name}_{variant}.safetensors",
                     branch.net, iteration=branch.iteration, learner_kind=kind, seed=seed)
@@ -860,6 +891,35 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     training = dataclasses.asdict(branch.stats) | {"recorded_total": len(branch.data)}
     training.pop("losses", None)
     return BranchRun(setting.name, obj, seed, variant, tests, forces, seconds, training)
+
+
+def _branch_path(out_dir: Path, setting: Setting, obj: str, seed: int, variant: str) -> Path:
+    """Where a learner branch keeps its state while it trains (``branch_job``)."""
+    return out_dir / "stages" / f"{obj}_seed{seed}_{setting.name}_{variant}.safetensors"
+
+
+def _load_branch(path: Path, stage: StageState, branch: Learner, last: int,
+                 config: ExperimentConfig
+                 ) -> tuple[StageState, list[ForceRecord], dict[str, float]] | None:
+    """The state that the branch forked as ``branch`` from ``stage`` kept at ``path``
+    (its streams, learner and force records), or None (logged where refused)."""
+    if not path.with_suffix(".json").exists():
+        return None
+    vote_net = (path.parents[1] / f"{stage.object}_seed{stage.seed}_prior.safetensors"
+                if branch.config.vote_weights == "prior" else None)
+    try:
+        kept, seconds = load_stage(path, stage.object, stage.seed, branch.config,
+                                   range(branch.iteration + 1, last + 1), config.net,
+                                   vote_net=vote_net)
+        forces = [ForceRecord(**row) for row in kept.forces]
+    except StageError as error:
+        log.warning("%s; the learner starts again from the fork", error)
+        return None
+    except TypeError as error:
+        log.warning("%s: a malformed force record (%s); the learner starts again from the "
+                    "fork", path.with_suffix(".json"), error)
+        return None
+    return kept, forces, seconds
 
 
 def predicted_reward_map(net: GraspNet, image: np.ndarray) -> np.ndarray:
@@ -964,7 +1024,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
                    settings: Sequence[Setting] | None = None, report: bool = True,
-                   resume: bool = False) -> ExperimentRun:
+                   resume: bool = False, keep_seconds: float | None = KEEP_SECONDS
+                   ) -> ExperimentRun:
     """Run every (object, seed) prior, shared stage and learner branch, in ``workers``
     processes (default: every core), and write the report of each setting.
 
@@ -981,6 +1042,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
     none are kept (or they are refused, which is logged) the prior and the shared
     iterations are run again, which gives the same learner as before (the jobs seed
     themselves from their keys). Either way the prior's tests of the first run are kept.
+    A learner branch also keeps its state every ``keep_seconds`` of training (None: never)
+    until it has finished, and a resumed run continues it from there.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = tuple(settings or default_settings(config))
@@ -1039,7 +1102,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
         for variant, tier in left(setting, stage.object, stage.seed):
             push((setting.group, tier, seeds.index(stage.seed), -2, k,
                   _object_index(stage.object)), branch_job,
-                 (stage, setting, variant, config, out_dir, seconds), ("branch", k))
+                 (stage, setting, variant, config, out_dir, seconds, keep_seconds),
+                 ("branch", k))
 
     for seed_index, seed in enumerate(seeds):
         for obj in objects:
@@ -1054,7 +1118,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
             push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
                  (obj, seed, config, out_dir, freeze), ("prior",))
     in_flight: dict[Future, tuple] = {}
-    spent: list[Path] = []  # kept shared iterations whose branches have all finished
+    spent: list[Path] = []  # kept states whose branches have all finished
     try:
         while ready or in_flight:
             while ready and len(in_flight) < workers:
@@ -1085,6 +1149,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                     branch = future.result()
                     run.branches.append(branch)
                     setting = settings[tag[1]]
+                    spent.append(_branch_path(out_dir, setting, branch.object, branch.seed,
+                                              branch.learner))
                     finished = {b.learner for b in run.branches
                                 if (b.setting, b.object, b.seed)
                                 == (setting.name, branch.object, branch.seed)}
@@ -1350,8 +1416,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--resume", action="store_true",
                         help="continue the interrupted run in --out (its progress.json) "
                              "with the same options: finished learners are not run again")
+    parser.add_argument("--keep-minutes", type=float, default=KEEP_SECONDS / 60, metavar="M",
+                        help="a learner keeps its state for --resume after every M minutes "
+                             f"of training (default {KEEP_SECONDS / 60:g}; 0: after every "
+                             "iteration)")
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
+    if not args.keep_minutes >= 0:
+        parser.error(f"--keep-minutes: {args.keep_minutes} is not a number of minutes >= 0")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     config = PROFILES[args.profile]
     changes = {k: v for k, v in (("objects", tuple(args.objects) if args.objects else None),
@@ -1397,7 +1469,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     try:
-        run_experiment(config, args.out, args.workers, resume=args.resume)
+        run_experiment(config, args.out, args.workers, resume=args.resume,
+                       keep_seconds=60 * args.keep_minutes)
     except ResumeError as error:
         parser.error(str(error))
     return 0

@@ -8,13 +8,17 @@ that ``--resume`` forks the branches left from it instead of playing the prior a
 shared iterations again (at the paper's sizes and a 128 px patch, about 26 minutes of
 one core per seed).
 
+A learner branch keeps its own state the same way every few minutes while it trains
+(with the force records it has written since the fork), so that a resume continues it
+from there instead of from the fork (at 128 px a branch trains for about 35 minutes).
+
 A stage's files, beside one another under ``<out>/stages/``:
 
 * ``<name>.safetensors``, ``<name>.data.safetensors``, ``<name>.pending.safetensors``:
   the learner, as the learner node keeps its own (``learning.run.LearnerStore``);
 * ``<name>.json``: the episode streams' states, the episode counter, the seconds the
-  shared iterations took and the learner's config. It is written last, so a stage is on
-  disk whole or not at all.
+  stage took, the learner's config and (a branch's) force records. It is written last,
+  so a stage is on disk whole or not at all.
 
 Every file is read as untrusted input (safetensors and JSON, no pickle); a stage that
 is missing a file, is corrupt or was written with another learner config is refused
@@ -26,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -44,13 +48,15 @@ STAGE_FORMAT_VERSION = 1
 @dataclass
 class StageState:
     """What a stage hands to its children: the learner, the streams, the episode counter
-    and the exploration rule's state (pickled between processes)."""
+    and the exploration rule's state (pickled between processes); a branch's kept state
+    also holds the force records (plain dicts) it has written since the fork."""
 
     object: str
     seed: int
     learner: Learner
     streams: EpisodeStreams
     state: dict
+    forces: list[dict] = field(default_factory=list)
 
 
 class StageError(ValueError):
@@ -73,14 +79,16 @@ def save_stage(path: Path, stage: StageState, seconds: dict[str, float]) -> None
               "object": stage.object, "seed": stage.seed,
               "iteration": stage.learner.iteration, "state": stage.state,
               "streams": streams, "seconds": seconds,
-              "learner_config": _config_json(stage.learner.config)}
+              "learner_config": _config_json(stage.learner.config),
+              "forces": list(stage.forces)}
     write_atomic(path.with_suffix(".json"), json.dumps(record).encode())
 
 
-def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration: int,
+def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration: int | range,
                net: GraspNetConfig, vote_net: Path | None = None
                ) -> tuple[StageState, dict[str, float]]:
-    """The stage of (``obj``, ``seed``) at ``iteration`` that ``save_stage`` wrote to
+    """The stage of (``obj``, ``seed``) at ``iteration`` (or at one of a range of
+    iterations: a branch's kept state) that ``save_stage`` wrote to
     ``path``, with its learner built on ``config`` (which must be the one it was written
     with) around a net of ``net``'s architecture and, given ``vote_net`` (a checkpoint:
     the prior), voting with that net.
@@ -102,10 +110,13 @@ def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration
             or record.get("format_version") != STAGE_FORMAT_VERSION:
         raise StageError(f"{sidecar}: not a protocol stage of format version "
                          f"{STAGE_FORMAT_VERSION}")
+    iterations = iteration if isinstance(iteration, range) else range(iteration, iteration + 1)
     found = (record.get("object"), record.get("seed"), record.get("iteration"))
-    if found != (obj, seed, iteration):
+    if found[:2] != (obj, seed) or not isinstance(found[2], int) or found[2] not in iterations:
+        wanted = (f"iteration {iteration}" if not isinstance(iteration, range) else
+                  f"an iteration in {iterations.start}..{iterations.stop - 1}")
         raise StageError(f"{sidecar}: the stage of {found[0]!r} seed {found[1]!r} at iteration "
-                         f"{found[2]!r}, not of {obj!r} seed {seed} at iteration {iteration}")
+                         f"{found[2]!r}, not of {obj!r} seed {seed} at {wanted}")
     if record.get("learner_config") != _config_json(config):
         raise StageError(f"{sidecar}: written with another learner config (was "
                          f"{record.get('learner_config')!r}, now {_config_json(config)!r})")
@@ -117,19 +128,22 @@ def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration
         raise StageError(f"{path}: {error}") from error
     if learner.net.config != net:
         raise StageError(f"{path}: a net of {learner.net.config}, the run's is {net}")
-    if learner.iteration != iteration or observed:
+    if learner.iteration != found[2] or observed:
         raise StageError(f"{path}: a learner at iteration {learner.iteration} with "
                          f"{observed} transitions since its update, not one just updated "
-                         f"to iteration {iteration}")
+                         f"to iteration {found[2]}")
     try:
         streams = EpisodeStreams(*(_generator(record["streams"][role])
                                    for role in EpisodeStreams.ROLES))
         state = {"episode": int(record["state"]["episode"]),
                  "failed": bool(record["state"]["failed"])}
         seconds = {str(k): float(v) for k, v in record["seconds"].items()}
+        forces = record.get("forces", [])
+        if not isinstance(forces, list) or not all(isinstance(f, dict) for f in forces):
+            raise TypeError("forces: not a list of records")
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise StageError(f"{sidecar}: a malformed entry ({error!r})") from error
-    return StageState(obj, seed, learner, streams, state), seconds
+    return StageState(obj, seed, learner, streams, state, forces), seconds
 
 
 def remove_stage(path: Path) -> None:
