@@ -268,6 +268,52 @@ def test_a_learner_cut_off_while_it_trains_goes_on_from_its_kept_state(
     assert _numbers(replayed) == _numbers(whole)
 
 
+def test_a_prior_cut_off_in_its_updates_goes_on_from_its_kept_learner(tmp_path, monkeypatch,
+                                                                      caplog):
+    from mixadv_ros.experiment import protocol
+
+    monkeypatch.setattr(protocol, "PRIOR_UPDATE_CHUNK", 10)  # 3 chunks of the 30 updates
+    config = dataclasses.replace(TINY, seeds=(0,), map_trials=0, pretrain_episodes=60,
+                                 pretrain_updates=30, episodes_per_iteration=5)
+    settings = (Setting("person", "person", 0.5, ("bar",), ("baseline",)),)
+    whole = run_experiment(config, tmp_path / "whole", workers=1, settings=settings,
+                           report=False, keep_seconds=None)
+    update = Learner.update
+    chunks = []
+
+    def cut_at(k):
+        def counted(self, steps=None):
+            if steps == 10:  # a chunk of the prior's updates
+                chunks.append(self.iteration)
+                if self.iteration == k:
+                    raise RuntimeError("stopped")
+            return update(self, steps)
+        return counted
+
+    cut = tmp_path / "cut"
+    monkeypatch.setattr(Learner, "update", cut_at(2))
+    with pytest.raises(RuntimeError, match="stopped"):
+        run_experiment(config, cut, workers=1, settings=settings, report=False,
+                       keep_seconds=0.0)
+    assert json.loads((cut / "stages" / "bar_seed0_prior.json").read_text())["iteration"] == 2
+    chunks.clear()
+    monkeypatch.setattr(Learner, "update", cut_at(None))
+    with caplog.at_level(logging.INFO, logger="mixadv_ros.experiment.protocol"):
+        resumed = run_experiment(config, cut, workers=1, settings=settings, report=False,
+                                 resume=True, keep_seconds=0.0)
+    assert chunks == [2]  # only the chunk it had left, and no random grasps again
+    assert any("the prior goes on from its learner kept after 2 of 3 chunks" in r.getMessage()
+               for r in caplog.records)
+    assert _numbers(resumed) == _numbers(whole)
+    assert resumed.priors[0].lifted == whole.priors[0].lifted
+    assert not list((cut / "stages").iterdir())
+    for name in ("prior", "person_baseline"):
+        a = load_checkpoint(cut / f"bar_seed0_{name}.safetensors").build_net().state_dict()
+        b = load_checkpoint(tmp_path / "whole" / f"bar_seed0_{name}.safetensors"
+                            ).build_net().state_dict()
+        assert all(torch.equal(a[key], b[key]) for key in a), name
+
+
 def test_a_stage_that_cannot_be_kept_is_logged_and_the_run_goes_on(tmp_path, monkeypatch,
                                                                    caplog):
     from mixadv_ros.experiment import protocol

@@ -33,7 +33,7 @@ import pickle
 import sys
 import time
 from collections import defaultdict
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -401,6 +401,17 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
     With ``forces`` every lifted grasp also meets the paper's random force at ``scale``
     and the learner records its outcome (Eq. 2; ``ExperimentConfig.prior_forces``).
     Leaves the learner at iteration 0; returns how many grasps lifted."""
+    lifted = prior_grasps(learner, cell, obj, policy, streams, episodes, scale, forces)
+    update_in_chunks(learner, updates, f"{obj} prior updates")
+    learner.iteration = 0
+    return lifted
+
+
+def prior_grasps(learner: Learner, cell: RobotCell, obj: str, policy: GraspPolicy,
+                 streams: EpisodeStreams, episodes: int, scale: float,
+                 forces: bool = False) -> int:
+    """The prior's random grasps (``pretrain_prior``), recorded by ``learner``; returns
+    how many lifted."""
     lifted = 0
     agent = RandomAgent(ForceRange())  # without ``forces`` never called
     for k in _progress(range(episodes), f"{obj} prior"):
@@ -409,8 +420,6 @@ def pretrain_prior(learner: Learner, cell: RobotCell, obj: str, policy: GraspPol
         if result is not None:
             lifted += result.transition.pre_success
             learner.observe(result.transition)
-    update_in_chunks(learner, updates, f"{obj} prior updates")
-    learner.iteration = 0
     return lifted
 
 
@@ -425,17 +434,28 @@ PRIOR_UPDATE_CHUNK = 25
 
 
 def update_in_chunks(learner: Learner, updates: int, desc: str,
-                     chunk: int = PRIOR_UPDATE_CHUNK) -> float:
+                     chunk: int = PRIOR_UPDATE_CHUNK, done: int = 0,
+                     after_chunk: Callable[[], None] | None = None) -> float:
     """``learner.update(updates)`` with a progress bar: the same steps in chunks of
     ``chunk`` (the same batches, the same weights: a step depends only on the data, the
     learner's generators and the optimiser), booked as one update call — one iteration,
-    one mean loss in ``learner.stats.losses``. Returns the mean loss."""
+    one mean loss in ``learner.stats.losses``. Returns the mean loss.
+
+    Each chunk is an update call of its own until the last has run (one iteration and one
+    loss each), so that ``after_chunk``, called after every chunk but the last, can keep
+    the learner part-way; ``done``: the chunks a learner so kept has run already."""
     if updates <= 0:
         return learner.update(updates)
-    start, booked = learner.iteration, len(learner.stats.losses)
-    sizes = [min(chunk, updates - done) for done in range(0, updates, chunk)]
-    for steps in _progress(sizes, desc):
-        learner.update(steps)
+    start, booked = learner.iteration - done, len(learner.stats.losses) - done
+    sizes = [min(chunk, updates - n) for n in range(0, updates, chunk)]
+    bar = _progress(None, desc, total=len(sizes))
+    bar.update(done)
+    for k in range(done, len(sizes)):
+        learner.update(sizes[k])
+        bar.update(1)
+        if after_chunk is not None and k < len(sizes) - 1:
+            after_chunk()
+    bar.close()
     learner.iteration = start + 1
     chunks = learner.stats.losses[booked:]
     if not chunks:  # nothing recorded: update() returned NaN without booking a loss
@@ -764,22 +784,51 @@ def _drop_stage(path: Path) -> None:
 
 
 def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
-              freeze: bool = False) -> tuple[PriorRun, StageState]:
+              freeze: bool = False, keep_seconds: float | None = None
+              ) -> tuple[PriorRun, StageState]:
     """The R^R prior of (object, seed) and its tests; with ``freeze`` the learner keeps a
-    frozen copy of it for the learners that vote with the prior."""
+    frozen copy of it for the learners that vote with the prior.
+
+    With ``keep_seconds`` the learner is kept on disk between the prior's chunks of
+    updates whenever that many seconds have passed since its random grasps or the last
+    keep (``_prior_path``), and a prior job that finds it there (a resumed run) goes on
+    from it with the chunks left, to the same prior."""
     _seed_torch([seed, _object_index(obj)])
     cell, _ = _cells()
-    streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
-    net = GraspNet(config.net)
-    learner = Learner(net, _prior_learner_config(config, seed))
-    policy = _policy(net, config)
     clock = PhaseClock()
-    with clock.phase("prior_episodes"), clock.timing(learner, "update", "prior_updates"):
-        lifted = pretrain_prior(learner, cell, obj, policy, streams, config.pretrain_episodes,
-                                config.pretrain_updates, config.train_scale(obj),
-                                forces=config.prior_forces)
-    clock.seconds["prior_episodes"] -= clock.seconds["prior_updates"]
-    clock.seconds["prior_episodes:cpu"] -= clock.seconds["prior_updates:cpu"]
+    keep = _prior_path(out_dir, obj, seed)
+    chunks = -(-config.pretrain_updates // PRIOR_UPDATE_CHUNK)
+    kept = _load_prior(keep, obj, seed, config, chunks) if keep_seconds is not None else None
+    if kept is None:
+        learner = Learner(GraspNet(config.net), _prior_learner_config(config, seed))
+        streams = EpisodeStreams.from_seed([seed, _object_index(obj)])
+        with clock.phase("prior_episodes"):
+            lifted = prior_grasps(learner, cell, obj, _policy(learner.net, config), streams,
+                                  config.pretrain_episodes, config.train_scale(obj),
+                                  forces=config.prior_forces)
+    else:
+        stage, seconds = kept
+        learner, streams, lifted = stage.learner, stage.streams, stage.state["lifted"]
+        clock.seconds.update(seconds)
+        log.info("%s seed %d: the prior goes on from its learner kept after %d of %d chunks "
+                 "of updates", obj, seed, learner.iteration, chunks)
+    net = learner.net
+    kept_at = time.perf_counter()
+
+    def after_chunk() -> None:
+        nonlocal kept_at
+        if keep_seconds is not None and time.perf_counter() - kept_at >= keep_seconds:
+            state = {"episode": config.pretrain_episodes, "failed": False, "lifted": lifted,
+                     "chunk": PRIOR_UPDATE_CHUNK}
+            _keep_stage(keep, StageState(obj, seed, learner, streams, state),
+                        dict(clock.seconds), what="the prior's learner")
+            kept_at = time.perf_counter()
+
+    with clock.timing(learner, "update", "prior_updates"):
+        update_in_chunks(learner, config.pretrain_updates, f"{obj} prior updates",
+                         chunk=PRIOR_UPDATE_CHUNK, done=learner.iteration,
+                         after_chunk=after_chunk)
+    learner.iteration = 0
     log.info("%s seed %d: prior on %d random grasps (%.0f %% lifted) in %.0f s", obj, seed,
              config.pretrain_episodes, 100 * lifted / config.pretrain_episodes,
              clock.seconds["prior_episodes"] + clock.seconds["prior_updates"])
@@ -795,6 +844,30 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
     state = {"episode": config.pretrain_episodes, "failed": False}
     return (PriorRun(obj, seed, tests, lifted, dict(clock.seconds)),
             StageState(obj, seed, learner, streams, state))
+
+
+def _prior_path(out_dir: Path, obj: str, seed: int) -> Path:
+    """Where the prior of (``obj``, ``seed``) keeps its learner part-way (``prior_job``)."""
+    return out_dir / "stages" / f"{obj}_seed{seed}_prior.safetensors"
+
+
+def _load_prior(path: Path, obj: str, seed: int, config: ExperimentConfig, chunks: int
+                ) -> tuple[StageState, dict[str, float]] | None:
+    """The prior's learner kept at ``path`` after 1 to ``chunks`` - 1 of its chunks of
+    updates, or None (logged where refused)."""
+    if not path.with_suffix(".json").exists():
+        return None
+    try:
+        kept, seconds = load_stage(path, obj, seed, _prior_learner_config(config, seed),
+                                   range(1, chunks), config.net)
+        if kept.state.get("chunk") != PRIOR_UPDATE_CHUNK or "lifted" not in kept.state:
+            raise StageError(f"{path.with_suffix('.json')}: kept with chunks of "
+                             f"{kept.state.get('chunk')!r} updates, not {PRIOR_UPDATE_CHUNK}, "
+                             "or without the lifted count")
+    except StageError as error:
+        log.warning("%s; the prior starts again", error)
+        return None
+    return kept, seconds
 
 
 def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
@@ -1060,6 +1133,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
             log.warning("%s: an earlier run's shared iterations; removed", stale)
             _drop_stage(stale.with_suffix(".safetensors"))
         run = ExperimentRun(config, settings, [], [], 0.0, workers)
+        write_progress(run, out_dir)  # a run cut off in its first jobs can be resumed
     done_branches = {(b.setting, b.object, b.seed, b.learner) for b in run.branches}
     done_priors = {(p.object, p.seed) for p in run.priors}
 
@@ -1116,7 +1190,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                 continue
             group = min(s.group for s in settings if obj in s.objects)
             push((group, 0, seed_index, 0, 0, _object_index(obj)), prior_job,
-                 (obj, seed, config, out_dir, freeze), ("prior",))
+                 (obj, seed, config, out_dir, freeze, keep_seconds), ("prior",))
     in_flight: dict[Future, tuple] = {}
     spent: list[Path] = []  # kept states whose branches have all finished
     try:
@@ -1129,6 +1203,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
                 tag = in_flight.pop(future)
                 if tag[0] == "prior":
                     prior, stage = future.result()
+                    spent.append(_prior_path(out_dir, prior.object, prior.seed))
                     if (prior.object, prior.seed) not in done_priors:
                         run.priors.append(prior)
                     seed_index = seeds.index(stage.seed)

@@ -137,6 +137,7 @@ def load_stage(path: Path, obj: str, seed: int, config: LearnerConfig, iteration
                                    for role in EpisodeStreams.ROLES))
         state = {"episode": int(record["state"]["episode"]),
                  "failed": bool(record["state"]["failed"])}
+        state |= {str(k): int(v) for k, v in record["state"].items() if k not in state}
         seconds = {str(k): float(v) for k, v in record["seconds"].items()}
         forces = record.get("forces", [])
         if not isinstance(forces, list) or not all(isinstance(f, dict) for f in forces):
