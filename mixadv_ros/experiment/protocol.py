@@ -1493,8 +1493,8 @@ def main(argv: list[str] | None = None) -> int:
                              "with the same options: finished learners are not run again")
     parser.add_argument("--keep-minutes", type=float, default=KEEP_SECONDS / 60, metavar="M",
                         help="a learner keeps its state for --resume after every M minutes "
-                             f"of training (default {KEEP_SECONDS / 60:g}; 0: after every "
-                             "iteration)")
+                             "of training, a prior between chunks of its updates (default "
+                             f"{KEEP_SECONDS / 60:g}; 0: after every iteration or chunk)")
     parser.add_argument("--out", type=Path, default=Path("out/experiment"))
     args = parser.parse_args(argv)
     if not args.keep_minutes >= 0:
