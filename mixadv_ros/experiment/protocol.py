@@ -1115,8 +1115,9 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None 
     none are kept (or they are refused, which is logged) the prior and the shared
     iterations are run again, which gives the same learner as before (the jobs seed
     themselves from their keys). Either way the prior's tests of the first run are kept.
-    A learner branch also keeps its state every ``keep_seconds`` of training (None: never)
-    until it has finished, and a resumed run continues it from there.
+    A learner branch also keeps its state every ``keep_seconds`` of training, and a prior
+    its learner between chunks of its updates (None: never), until the job has finished;
+    a resumed run continues them from there.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = tuple(settings or default_settings(config))
