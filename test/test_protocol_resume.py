@@ -24,6 +24,19 @@ SETTINGS = (Setting("person", "person", 0.5, ("bar",), ("mixed", "baseline")),)
 CHUNK = 10  # the prior's 30 updates in 3 chunks, so that a prior can be cut between two
 
 
+def _stopping(original, counted, at, seen):
+    """``original`` that records ``counted(*args)`` in ``seen`` where it is not None, and
+    raises "stopped" when that is ``at`` (a run cut off there)."""
+    def wrapped(*args, **kwargs):
+        key = counted(*args, **kwargs)
+        if key is not None:
+            seen.append(key)
+            if key == at:
+                raise RuntimeError("stopped")
+        return original(*args, **kwargs)
+    return wrapped
+
+
 @pytest.fixture(autouse=True)
 def _chunks(monkeypatch):
     monkeypatch.setattr(protocol, "PRIOR_UPDATE_CHUNK", CHUNK)
@@ -140,17 +153,12 @@ def test_a_learner_cut_off_while_it_trains_goes_on_from_its_kept_state(
         tmp_path, monkeypatch, caplog, whole):
     config, settings = CONFIG, SETTINGS
     whole = whole[0]
-    train_iteration = protocol.train_iteration
-    calls = []
+    train_iteration, calls = protocol.train_iteration, []
 
-    def cut_at(iteration):
-        def counted(learner, *args):
-            if learner.config.kind == "mixed" and learner.iteration >= 1:
-                calls.append(learner.iteration)
-                if learner.iteration == iteration:
-                    raise RuntimeError("stopped")
-            return train_iteration(learner, *args)
-        return counted
+    def cut_at(iteration):  # counts the mixed learner's iterations after the fork
+        return _stopping(train_iteration, lambda learner, *args: learner.iteration
+                         if learner.config.kind == "mixed" and learner.iteration >= 1
+                         else None, iteration, calls)
 
     # Kept after every iteration (0 s); the mixed learner is stopped in its second.
     cut = tmp_path / "cut"
@@ -188,17 +196,11 @@ def test_a_learner_cut_off_while_it_trains_goes_on_from_its_kept_state(
 def test_a_prior_cut_off_in_its_updates_goes_on_from_its_kept_learner(tmp_path, monkeypatch,
                                                                       caplog, whole):
     whole, whole_dir = whole
-    update = Learner.update
-    chunks = []
+    update, chunks = Learner.update, []
 
-    def cut_at(k):
-        def counted(self, steps=None):
-            if steps == CHUNK:  # a chunk of the prior's updates
-                chunks.append(self.iteration)
-                if self.iteration == k:
-                    raise RuntimeError("stopped")
-            return update(self, steps)
-        return counted
+    def cut_at(k):  # counts the chunks of the prior's updates
+        return _stopping(update, lambda self, steps=None: self.iteration
+                         if steps == CHUNK else None, k, chunks)
 
     cut = tmp_path / "cut"
     monkeypatch.setattr(Learner, "update", cut_at(2))

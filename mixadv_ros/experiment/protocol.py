@@ -433,6 +433,11 @@ KEEP_SECONDS = 600.0
 PRIOR_UPDATE_CHUNK = 25
 
 
+def chunk_sizes(updates: int, chunk: int) -> list[int]:
+    """The steps of each chunk that ``update_in_chunks`` splits ``updates`` into."""
+    return [min(chunk, updates - n) for n in range(0, updates, chunk)]
+
+
 def update_in_chunks(learner: Learner, updates: int, desc: str,
                      chunk: int = PRIOR_UPDATE_CHUNK, done: int = 0,
                      after_chunk: Callable[[], None] | None = None) -> float:
@@ -447,7 +452,7 @@ def update_in_chunks(learner: Learner, updates: int, desc: str,
     if updates <= 0:
         return learner.update(updates)
     start, booked = learner.iteration - done, len(learner.stats.losses) - done
-    sizes = [min(chunk, updates - n) for n in range(0, updates, chunk)]
+    sizes = chunk_sizes(updates, chunk)
     bar = _progress(None, desc, total=len(sizes))
     bar.update(done)
     for k in range(done, len(sizes)):
@@ -750,17 +755,29 @@ def _load_stage(out_dir: Path, setting: Setting, obj: str, seed: int, config: Ex
                 freeze: bool) -> tuple[StageState, dict[str, float]] | None:
     """The kept shared iterations of (``setting``, ``obj``, ``seed``), or None (logged)
     where none are kept or they are refused."""
-    path = _stage_path(out_dir, setting, obj, seed)
+    return _load_kept(_stage_path(out_dir, setting, obj, seed),
+                      "its prior and shared iterations are played again", obj, seed,
+                      _shared_learner_config(config, seed, setting),
+                      config.unclassified_iterations, config.net,
+                      vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors" if freeze
+                      else None)
+
+
+def _load_kept(path: Path, then: str, *args, check: Callable[[StageState], None] | None = None,
+               **kwargs) -> tuple[StageState, dict[str, float]] | None:
+    """``load_stage(path, *args, **kwargs)`` where a state is kept at ``path``, else None;
+    a state it refuses, or ``check`` does (raising a StageError), is logged with what
+    happens ``then`` and gives None too."""
     if not path.with_suffix(".json").exists():
         return None
-    learner_config = _shared_learner_config(config, seed, setting)
     try:
-        return load_stage(path, obj, seed, learner_config, config.unclassified_iterations,
-                          config.net, vote_net=out_dir / f"{obj}_seed{seed}_prior.safetensors"
-                          if freeze else None)
+        kept = load_stage(path, *args, **kwargs)
+        if check is not None:
+            check(kept[0])
     except StageError as error:
-        log.warning("%s; its prior and shared iterations are played again", error)
+        log.warning("%s; %s", error, then)
         return None
+    return kept
 
 
 def _keep_stage(path: Path, stage: StageState, seconds: dict[str, float],
@@ -797,7 +814,7 @@ def prior_job(obj: str, seed: int, config: ExperimentConfig, out_dir: Path,
     cell, _ = _cells()
     clock = PhaseClock()
     keep = _prior_path(out_dir, obj, seed)
-    chunks = -(-config.pretrain_updates // PRIOR_UPDATE_CHUNK)
+    chunks = len(chunk_sizes(config.pretrain_updates, PRIOR_UPDATE_CHUNK))
     kept = _load_prior(keep, obj, seed, config, chunks) if keep_seconds is not None else None
     if kept is None:
         learner = Learner(GraspNet(config.net), _prior_learner_config(config, seed))
@@ -855,19 +872,15 @@ def _load_prior(path: Path, obj: str, seed: int, config: ExperimentConfig, chunk
                 ) -> tuple[StageState, dict[str, float]] | None:
     """The prior's learner kept at ``path`` after 1 to ``chunks`` - 1 of its chunks of
     updates, or None (logged where refused)."""
-    if not path.with_suffix(".json").exists():
-        return None
-    try:
-        kept, seconds = load_stage(path, obj, seed, _prior_learner_config(config, seed),
-                                   range(1, chunks), config.net)
+    def check(kept: StageState) -> None:
         if kept.state.get("chunk") != PRIOR_UPDATE_CHUNK or "lifted" not in kept.state:
             raise StageError(f"{path.with_suffix('.json')}: kept with chunks of "
                              f"{kept.state.get('chunk')!r} updates, not {PRIOR_UPDATE_CHUNK}, "
                              "or without the lifted count")
-    except StageError as error:
-        log.warning("%s; the prior starts again", error)
-        return None
-    return kept, seconds
+
+    return _load_kept(path, "the prior starts again", obj, seed,
+                      _prior_learner_config(config, seed), range(1, chunks), config.net,
+                      check=check)
 
 
 def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
@@ -976,23 +989,21 @@ def _load_branch(path: Path, stage: StageState, branch: Learner, last: int,
                  ) -> tuple[StageState, list[ForceRecord], dict[str, float]] | None:
     """The state that the branch forked as ``branch`` from ``stage`` kept at ``path``
     (its streams, learner and force records), or None (logged where refused)."""
-    if not path.with_suffix(".json").exists():
-        return None
+    forces: list[ForceRecord] = []
+
+    def check(kept: StageState) -> None:
+        try:
+            forces.extend(ForceRecord(**row) for row in kept.forces)
+        except TypeError as error:
+            raise StageError(f"{path.with_suffix('.json')}: a malformed force record "
+                             f"({error})") from error
+
     vote_net = (path.parents[1] / f"{stage.object}_seed{stage.seed}_prior.safetensors"
                 if branch.config.vote_weights == "prior" else None)
-    try:
-        kept, seconds = load_stage(path, stage.object, stage.seed, branch.config,
-                                   range(branch.iteration + 1, last + 1), config.net,
-                                   vote_net=vote_net)
-        forces = [ForceRecord(**row) for row in kept.forces]
-    except StageError as error:
-        log.warning("%s; the learner starts again from the fork", error)
-        return None
-    except TypeError as error:
-        log.warning("%s: a malformed force record (%s); the learner starts again from the "
-                    "fork", path.with_suffix(".json"), error)
-        return None
-    return kept, forces, seconds
+    loaded = _load_kept(path, "the learner starts again from the fork", stage.object,
+                        stage.seed, branch.config, range(branch.iteration + 1, last + 1),
+                        config.net, vote_net=vote_net, check=check)
+    return None if loaded is None else (loaded[0], forces, loaded[1])
 
 
 def predicted_reward_map(net: GraspNet, image: np.ndarray) -> np.ndarray:
