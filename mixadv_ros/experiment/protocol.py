@@ -424,8 +424,8 @@ def prior_grasps(learner: Learner, cell: RobotCell, obj: str, policy: GraspPolic
 
 
 #: A learner branch keeps its state for a resume after every this many seconds of
-#: training (``branch_job``): at 128 px about every 13 iterations; the files are as large
-#: as the kept shared iterations and grow with the data set.
+#: training (``branch_job``), a prior between chunks of its updates (``prior_job``); the
+#: files are as large as the kept shared iterations and grow with the data set.
 KEEP_SECONDS = 600.0
 
 #: The prior's updates run in chunks of this many steps, so that its progress bar moves

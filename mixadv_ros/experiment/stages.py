@@ -10,7 +10,8 @@ one core per seed).
 
 A learner branch keeps its own state the same way every few minutes while it trains
 (with the force records it has written since the fork), so that a resume continues it
-from there instead of from the fork (at 128 px a branch trains for about 35 minutes).
+from there instead of from the fork; a prior keeps its learner between chunks of its
+updates the same way.
 
 A stage's files, beside one another under ``<out>/stages/``:
 
