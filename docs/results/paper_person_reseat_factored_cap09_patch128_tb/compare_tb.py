@@ -54,6 +54,38 @@ def held_on(forces: pd.DataFrame, obj: str, learner: str = "mixed") -> str:
     return table_ii(mine, learner) if (mine.learner == learner).any() else "—"
 
 
+def per_object(rows: pd.DataFrame, forces: pd.DataFrame, pooled: pd.DataFrame,
+               obj: str) -> None:
+    """P1 on one object: rates beside the pooled view, the tests, the per-seed rates."""
+    print(f"\n## {obj}\n")
+    print("| learner | full 128 px patch (this run) | pooled 128 px view, same seeds | "
+          "held forces recorded (this run) |")
+    print("|---|---|---|---|")
+    for learner in LEARNERS:
+        cells = [interval(rates(r, obj, learner)) if len(rates(r, obj, learner)) else "—"
+                 for r in (rows, pooled)]
+        share = kept_share(forces[forces.object == obj], learner) \
+            if learner != "prior" else "–"
+        print(f"| {NAMES[learner]} | " + " | ".join(cells) + f" | {share} |")
+    print("\n| this run | Welch over seeds × tests | seeds' means | two-way ANOVA |")
+    print("|---|---|---|---|")
+    for name, a, b in (("P1: vote − baseline", "mixed", "baseline"),
+                       ("baseline − prior", "baseline", "prior"),
+                       ("vote − prior", "mixed", "prior")):
+        mine, theirs = rates(rows, obj, a), rates(rows, obj, b)
+        print(f"| {name} | {welch(mine, theirs)} | {over_seeds(mine, theirs)} | "
+              f"{anova_over_seeds(rows, obj, a, b)} |")
+    said = {"above": "above", "level": "level with", "below": "below"}[verdict(rows, obj)]
+    print(f"\nP1 on the {obj}: the vote is **{said}** the baseline.")
+    per_seed = rows[rows.object == obj].groupby(["learner", "seed"]).robust_rate.mean()
+    table = per_seed.unstack()
+    print("\nPer seed (robust rate, mean of the tests):\n")
+    print(table.reindex(list(LEARNERS)).round(3).to_string())
+    fell = [int(s) for s in table.columns
+            if table.loc["baseline", s] < table.loc["prior", s]]
+    print(f"\nSeeds whose baseline is below its prior: {fell or 'none'}")
+
+
 def main(folder: Path) -> None:
     if not (folder / "results.csv").exists():
         print(f"{folder}: no results.csv (the run has not finished, or its rows were not "
@@ -65,33 +97,7 @@ def main(folder: Path) -> None:
     pooled, pooled_forces = load(POOLED)
     pooled = pooled[pooled.seed.isin(seeds)]
     for obj in OBJECTS:
-        print(f"\n## {obj}\n")
-        print("| learner | full 128 px patch (this run) | pooled 128 px view, same seeds | "
-              "held forces recorded (this run) |")
-        print("|---|---|---|---|")
-        for learner in LEARNERS:
-            cells = [interval(rates(r, obj, learner)) if len(rates(r, obj, learner)) else "—"
-                     for r in (rows, pooled)]
-            share = kept_share(forces[forces.object == obj], learner) \
-                if learner != "prior" else "–"
-            print(f"| {NAMES[learner]} | " + " | ".join(cells) + f" | {share} |")
-        print("\n| this run | Welch over seeds × tests | seeds' means | two-way ANOVA |")
-        print("|---|---|---|---|")
-        for name, a, b in (("P1: vote − baseline", "mixed", "baseline"),
-                           ("baseline − prior", "baseline", "prior"),
-                           ("vote − prior", "mixed", "prior")):
-            mine, theirs = rates(rows, obj, a), rates(rows, obj, b)
-            print(f"| {name} | {welch(mine, theirs)} | {over_seeds(mine, theirs)} | "
-                  f"{anova_over_seeds(rows, obj, a, b)} |")
-        said = {"above": "above", "level": "level with", "below": "below"}[verdict(rows, obj)]
-        print(f"\nP1 on the {obj}: the vote is **{said}** the baseline.")
-        per_seed = rows[rows.object == obj].groupby(["learner", "seed"]).robust_rate.mean()
-        table = per_seed.unstack()
-        print("\nPer seed (robust rate, mean of the tests):\n")
-        print(table.reindex(list(LEARNERS)).round(3).to_string())
-        fell = [int(s) for s in table.columns
-                if table.loc["baseline", s] < table.loc["prior", s]]
-        print(f"\nSeeds whose baseline is below its prior: {fell or 'none'}")
+        per_object(rows, forces, pooled, obj)
 
     print("\n## P2: Table II of the vote on held forces against intent, attacks / helps (n)\n")
     bottle345 = load(POOLED_BOTTLE_345)[1] if (POOLED_BOTTLE_345 / "results.csv").exists() \
