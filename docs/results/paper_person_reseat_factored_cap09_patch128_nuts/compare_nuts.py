@@ -25,8 +25,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"))
-from compare_tb import (  # noqa: E402
-    POOLED, SEEDS, held_on, load, per_object, rates, verdict)
+from compare_tb import POOLED, SEEDS, held_on, load, per_object, rates, verdict  # noqa: E402
 
 OBJECTS = ("round_nut", "half_nut")
 SMALL = RESULTS / "paper_person_reseat_factored_cap09" / "rows_rest"
