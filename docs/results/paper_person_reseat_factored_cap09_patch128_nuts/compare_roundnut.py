@@ -107,8 +107,9 @@ def main() -> None:
                   > pooled.rates(late, OBJ, "baseline").robust_rate.mean())
         p = pooled.welch_p(pooled.rates(rows, OBJ, "mixed"), pooled.rates(rows, OBJ, "baseline"))
         met = higher and p < 0.05
+        said = "replicates" if met else "does not replicate"
         print(f"\nR: the vote above the baseline in the mean on seeds 3–5: {higher}; "
-              f"seeds 0–5 pooled p = {p:.2g}: the gain {'replicates' if met else 'does not replicate'}")
+              f"seeds 0–5 pooled p = {p:.2g}: the gain {said}")
         held = forces[forces.seed.isin((3, 4, 5)) & (forces.learner == "mixed")]
         print(f"Table II of the vote on seeds 3–5's held forces, attacks / helps (n): "
               f"{pooled.table_ii(held, 'mixed') if len(held) else '—'}")
