@@ -25,7 +25,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"))
-from compare_tb import POOLED, SEEDS, held_on, load, per_object, rates, verdict  # noqa: E402
+from compare_tb import SEEDS, held_on, load, load_run, per_object, rates, verdict  # noqa: E402
 
 OBJECTS = ("round_nut", "half_nut")
 SMALL = RESULTS / "paper_person_reseat_factored_cap09" / "rows_rest"
@@ -36,15 +36,11 @@ PRIOR_CEILING = 0.85  # issue 7: a prior above this means the tests cannot separ
 
 
 def main(folder: Path) -> None:
-    if not (folder / "results.csv").exists():
-        print(f"{folder}: no results.csv (the run has not finished, or its rows were not "
-              "copied there); nothing to read")
+    loaded = load_run(folder)
+    if loaded is None:
         return
-    rows, forces = load(folder)
+    rows, forces, pooled, pooled_forces = loaded
     seeds = sorted(set(rows.seed))
-    print(f"Rows: {folder} (seeds {seeds}; the reading rule asks for seeds {list(SEEDS)})")
-    pooled, pooled_forces = load(POOLED)
-    pooled = pooled[pooled.seed.isin(seeds)]
     for obj in OBJECTS:
         per_object(rows, forces, pooled, obj)
         prior = rates(rows, obj, "prior").robust_rate.mean()

@@ -86,16 +86,25 @@ def per_object(rows: pd.DataFrame, forces: pd.DataFrame, pooled: pd.DataFrame,
     print(f"\nSeeds whose baseline is below its prior: {fell or 'none'}")
 
 
-def main(folder: Path) -> None:
+def load_run(folder: Path):
+    """The run's rows and forces and the pooled view's of the same seeds, or None (said)
+    where the run's rows are not there."""
     if not (folder / "results.csv").exists():
         print(f"{folder}: no results.csv (the run has not finished, or its rows were not "
               "copied there); nothing to read")
-        return
+        return None
     rows, forces = load(folder)
     seeds = sorted(set(rows.seed))
     print(f"Rows: {folder} (seeds {seeds}; the reading rule asks for seeds {list(SEEDS)})")
     pooled, pooled_forces = load(POOLED)
-    pooled = pooled[pooled.seed.isin(seeds)]
+    return rows, forces, pooled[pooled.seed.isin(seeds)], pooled_forces
+
+
+def main(folder: Path) -> None:
+    loaded = load_run(folder)
+    if loaded is None:
+        return
+    rows, forces, pooled, pooled_forces = loaded
     for obj in OBJECTS:
         per_object(rows, forces, pooled, obj)
 
