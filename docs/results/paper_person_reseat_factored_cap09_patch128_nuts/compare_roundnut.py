@@ -21,39 +21,12 @@ RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_bottle"))
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
 import compare_pool128_bottle as pooled  # noqa: E402  (the shared statistics)
-from compare_tshape_controls import seeds_above  # noqa: E402
+from compare_tshape_controls import rules_table  # noqa: E402
 
 OBJ = "round_nut"
 LEARNERS = ("prior", "baseline", "mixed", "mixed_random", "mixed_intent")
 NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)",
          "mixed_random": "coin at 0.474", "mixed_intent": "intent oracle"}
-
-
-def verdict(rows: pd.DataFrame, a: str, b: str) -> str:
-    """C1/C2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the mean
-    on at least two thirds of the seeds; below by the same rule the other way; else level."""
-    mine, theirs = pooled.rates(rows, OBJ, a), pooled.rates(rows, OBJ, b)
-    significant = pooled.welch_p(mine, theirs) < 0.05
-    higher = mine.robust_rate.mean() > theirs.robust_rate.mean()
-    up, n = seeds_above(rows, a, b, OBJ)
-    down, _ = seeds_above(rows, b, a, OBJ)
-    if significant and higher and 3 * up >= 2 * n:
-        return f"above (on {up} of {n} seeds)"
-    if significant and not higher and 3 * down >= 2 * n:
-        return f"below (under on {down} of {n} seeds)"
-    return f"level (above on {up} of {n} seeds)"
-
-
-def rule_table(rows: pd.DataFrame, rules: tuple[tuple[str, str, str], ...]) -> None:
-    print("| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
-    print("|---|---|---|---|---|---|")
-    for rule, a, b in rules:
-        mine, theirs = pooled.rates(rows, OBJ, a), pooled.rates(rows, OBJ, b)
-        if not (len(mine) and len(theirs)):
-            continue
-        print(f"| {rule} | {NAMES[a]} − {NAMES[b]} | {pooled.welch(mine, theirs)} | "
-              f"{pooled.over_seeds(mine, theirs)} | "
-              f"{pooled.anova_over_seeds(rows, OBJ, a, b)} | {verdict(rows, a, b)} |")
 
 
 def rate_table(rows: pd.DataFrame, forces: pd.DataFrame, seed_sets) -> None:
@@ -100,7 +73,9 @@ def main() -> None:
              ("–", "mixed_intent", "mixed"))
     for seeds in seed_sets[:1] + seed_sets[2:]:
         print(f"\nSeeds {list(seeds)}:\n")
-        rule_table(rows[rows.seed.isin(seeds)], rules)
+        # C1/C2's rule: p < 0.05 and above in the mean on two thirds of the seeds
+        rules_table(rows[rows.seed.isin(seeds)], OBJ, NAMES, rules,
+                    min_above=-(-2 * len(seeds) // 3))
     if len(seed_sets) > 1:
         late = rows[rows.seed.isin((3, 4, 5))]
         higher = (pooled.rates(late, OBJ, "mixed").robust_rate.mean()

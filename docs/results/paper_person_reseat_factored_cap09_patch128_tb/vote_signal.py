@@ -10,11 +10,15 @@ factored R) that differ in the patch: the full 128 px patch (this run), the pool
 128 px view and the 64 px patch.
 """
 
+import sys
 from pathlib import Path
 
 import pandas as pd
 
 RESULTS = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import held_votes  # noqa: E402  (Table II's held, voted forces)
+
 RUNS = {
     "full 128 px": RESULTS / "paper_person_reseat_factored_cap09_patch128_tb" / "rows",
     "pooled 128 px": RESULTS / "paper_person_reseat_factored_cap09_pool128" / "rows",
@@ -23,14 +27,8 @@ RUNS = {
 
 
 def held_forces(rows):
-    frame = pd.read_csv(rows / "classification.csv.gz")
-    keep = (
-        (frame.learner == "mixed")
-        & ~frame.snatched
-        & frame.object.isin(["t_shape", "bottle"])
-        & frame.seed.isin([0, 1, 2])
-    )
-    frame = frame[keep].copy()
+    frame = held_votes(pd.read_csv(rows / "classification.csv.gz"), "mixed")
+    frame = frame[frame.object.isin(["t_shape", "bottle"]) & frame.seed.isin([0, 1, 2])].copy()
     frame["change"] = frame.predicted_after - frame.predicted_before
     frame["collaborative_votes"] = frame.votes_collaborative / frame.votes
     frame["right"] = frame.label == frame.intent

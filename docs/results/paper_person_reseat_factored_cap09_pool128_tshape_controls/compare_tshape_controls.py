@@ -37,17 +37,19 @@ def seeds_above(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> tuple[int
     return int((means[a] > means[b]).sum()), len(means)
 
 
-def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> str:
+def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ,
+            min_above: int = MIN_SEEDS_ABOVE) -> str:
     """K1/K2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the
-    mean on at least 4 of the 6 seeds; below by the same rule the other way; else level."""
+    mean on at least ``min_above`` seeds (4 of the 6); below by the same rule the other
+    way; else level."""
     mine, theirs = pooled.rates(rows, obj, a), pooled.rates(rows, obj, b)
     significant = pooled.welch_p(mine, theirs) < 0.05
     higher = mine.robust_rate.mean() > theirs.robust_rate.mean()
     up, n = seeds_above(rows, a, b, obj)
     down, _ = seeds_above(rows, b, a, obj)
-    if significant and higher and up >= MIN_SEEDS_ABOVE:
+    if significant and higher and up >= min_above:
         return f"above (on {up} of {n} seeds)"
-    if significant and not higher and down >= MIN_SEEDS_ABOVE:
+    if significant and not higher and down >= min_above:
         return f"below (under on {down} of {n} seeds)"
     return f"level (above on {up} of {n} seeds)"
 
@@ -64,13 +66,22 @@ def tables(six: pd.DataFrame, forces: pd.DataFrame, obj: str, learners: tuple[st
         share = pooled.kept_share(forces, learner) if learner != "prior" else "–"
         print(f"| {names[learner]} | " + " | ".join(cells) + f" | {share} |")
 
-    print("\n| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
+    print()
+    rules_table(six, obj, names, rules)
+
+
+def rules_table(rows: pd.DataFrame, obj: str, names: dict[str, str],
+                rules: tuple[tuple[str, str, str], ...],
+                min_above: int = MIN_SEEDS_ABOVE) -> None:
+    """Each ``(rule, a, b)``: ``a`` against ``b`` over the seeds of ``rows``, with its
+    verdict (``min_above`` seeds needed)."""
+    print("| rule | test | Welch over seeds × tests | seeds' means | two-way ANOVA | verdict |")
     print("|---|---|---|---|---|---|")
     for rule, a, b in rules:
-        mine, theirs = pooled.rates(six, obj, a), pooled.rates(six, obj, b)
+        mine, theirs = pooled.rates(rows, obj, a), pooled.rates(rows, obj, b)
         print(f"| {rule} | {names[a]} − {names[b]} | {pooled.welch(mine, theirs)} | "
-              f"{pooled.over_seeds(mine, theirs)} | {pooled.anova_over_seeds(six, obj, a, b)} | "
-              f"{verdict(six, a, b, obj)} |")
+              f"{pooled.over_seeds(mine, theirs)} | {pooled.anova_over_seeds(rows, obj, a, b)} | "
+              f"{verdict(rows, a, b, obj, min_above)} |")
 
 
 def main() -> None:
