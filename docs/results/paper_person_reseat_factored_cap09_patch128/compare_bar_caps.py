@@ -1,0 +1,86 @@
+"""The bar at the full 128 px patch against the person's help cap: the README's rules K0-K3
+(last section), written before ``rows_cap0/`` and ``rows_cap05/`` existed.
+
+    python docs/results/paper_person_reseat_factored_cap09_patch128/compare_bar_caps.py
+
+Caps 0 and 0.5: ``rows_cap0/``, ``rows_cap05/`` (seeds 0-2, vote and baseline). Cap 0.9:
+``rows/`` and ``rows_seeds345/`` (seeds 0-5, on another machine: other priors).
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored"))
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
+from compare_table_vote import held_votes, load, same_prior_rows  # noqa: E402
+
+OBJ = "bar"
+CAPS = {0.0: [HERE / "rows_cap0"], 0.5: [HERE / "rows_cap05"],
+        0.9: [HERE / "rows", HERE / "rows_seeds345"]}
+
+
+def called_right(forces: pd.DataFrame, intent: str) -> str:
+    held = held_votes(forces[forces.object == OBJ], "mixed")
+    mine = held[held.intent == intent]
+    return f"{(mine.label == intent).mean():.2f} ({len(mine)})" if len(mine) else "—"
+
+
+def gain(rows: pd.DataFrame) -> tuple[float, float]:
+    mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
+    return mixed.robust_rate.mean() - baseline.robust_rate.mean(), welch_p(mixed, baseline)
+
+
+def main() -> None:
+    if not all((f / "results.csv").exists() for f in CAPS[0.0] + CAPS[0.5]):
+        print("rows_cap0/ or rows_cap05/: no results.csv yet; nothing to read")
+        return
+    runs = {cap: load(*folders) for cap, folders in CAPS.items()}
+    n, same = same_prior_rows(runs[0.0][0], runs[0.5][0], OBJ)
+    print(f"K0: the cap 0 and cap 0.5 runs' priors: {'the same' if same else 'DIFFERENT'} "
+          f"({n} tests)\n")
+
+    print("The bar at 128 px, robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 "
+          "greedy episodes per seed\n")
+    print("| help cap | seeds | prior | baseline | vote | vote − baseline (Welch over seeds × "
+          "tests; seeds' means) | held attacks called adversarial | held helps called "
+          "collaborative |")
+    print("|---|---|---|---|---|---|---|---|")
+    gains = {}
+    for cap, (rows, forces) in runs.items():
+        rows = rows[rows.object == OBJ]
+        mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
+        seeds = sorted(set(rows.seed))
+        gains[cap] = gain(rows)
+        print(f"| {cap} | {seeds[0]}–{seeds[-1]} | {interval(rates(rows, OBJ, 'prior'))} | "
+              f"{interval(baseline)} | {interval(mixed)} | {welch(mixed, baseline)}; "
+              f"{over_seeds(mixed, baseline)} | {called_right(forces, 'adversarial')} | "
+              f"{called_right(forces, 'collaborative')} |")
+
+    def word(cap: float) -> str:
+        diff, p = gains[cap]
+        return "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
+
+    print(f"\nK1 (cap 0): the vote {word(0.0)} the baseline")
+    print(f"K2 (cap 0.5): the vote {word(0.5)} the baseline")
+    pays = word(0.9) == "above"
+    elsewhere = [cap for cap in (0.0, 0.5) if word(cap) == "above"]
+    crosses = pays and not elsewhere
+    print(f"K3: significant gain at 0.9: {pays}; positive and significant at "
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
+          f"{'crosses' if crosses else 'does not cross'}")
+
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    for cap, (rows, _) in runs.items():
+        table = rows[rows.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
+        print(f"cap {cap}:\n{table.unstack().round(3).to_string()}\n")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
