@@ -37,13 +37,18 @@ def gain(rows: pd.DataFrame) -> tuple[float, float]:
 
 
 def main() -> None:
-    if not all((f / "results.csv").exists() for f in CAPS[0.0] + CAPS[0.5]):
-        print("rows_cap0/ or rows_cap05/: no results.csv yet; nothing to read")
+    # The cap 0.5 run was cut for time (README): each cap is read where its rows exist.
+    runs = {cap: load(*folders) for cap, folders in CAPS.items()
+            if all((f / "results.csv").exists() for f in folders)}
+    if 0.0 not in runs:
+        print("rows_cap0/: no results.csv yet; nothing to read")
         return
-    runs = {cap: load(*folders) for cap, folders in CAPS.items()}
-    n, same = same_prior_rows(runs[0.0][0], runs[0.5][0], OBJ)
-    print(f"K0: the cap 0 and cap 0.5 runs' priors: {'the same' if same else 'DIFFERENT'} "
-          f"({n} tests)\n")
+    if 0.5 in runs:
+        n, same = same_prior_rows(runs[0.0][0], runs[0.5][0], OBJ)
+        print(f"K0: the cap 0 and cap 0.5 runs' priors: "
+              f"{'the same' if same else 'DIFFERENT'} ({n} tests)\n")
+    else:
+        print("K0: not read (no cap 0.5 run)\n")
 
     print("The bar at 128 px, robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 "
           "greedy episodes per seed\n")
@@ -63,6 +68,8 @@ def main() -> None:
               f"{called_right(forces, 'collaborative')} |")
 
     def word(cap: float) -> str:
+        if cap not in gains:
+            return "not run against"
         diff, p = gains[cap]
         return "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
 
@@ -70,10 +77,11 @@ def main() -> None:
     print(f"K2 (cap 0.5): the vote {word(0.5)} the baseline")
     pays = word(0.9) == "above"
     elsewhere = [cap for cap in (0.0, 0.5) if word(cap) == "above"]
-    crosses = pays and not elsewhere
+    missing = [cap for cap in (0.0, 0.5) if cap not in gains]
+    verdict = ("not decided (no run at cap " + ", ".join(map(str, missing)) + ")" if missing
+               else "crosses" if pays and not elsewhere else "does not cross")
     print(f"K3: significant gain at 0.9: {pays}; positive and significant at "
-          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
-          f"{'crosses' if crosses else 'does not cross'}")
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve {verdict}")
 
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     for cap, (rows, _) in runs.items():
