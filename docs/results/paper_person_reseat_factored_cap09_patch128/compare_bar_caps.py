@@ -4,7 +4,8 @@
     python docs/results/paper_person_reseat_factored_cap09_patch128/compare_bar_caps.py
 
 Caps 0 and 0.5: ``rows_cap0/``, ``rows_cap05/`` (seeds 0-2, vote and baseline). Cap 0.9:
-``rows/`` and ``rows_seeds345/`` (seeds 0-5, on another machine: other priors).
+``rows/`` and ``rows_seeds345/`` (seeds 0-5, on another machine: other priors). Cap 0 on
+seeds 3-5 (rule K1', written before its run): ``rows_cap0_seeds345/``, read with seeds 0-2.
 """
 
 import sys
@@ -87,6 +88,27 @@ def main() -> None:
     for cap, (rows, _) in runs.items():
         table = rows[rows.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
         print(f"cap {cap}:\n{table.unstack().round(3).to_string()}\n")
+
+    if (HERE / "rows_cap0_seeds345" / "results.csv").exists():
+        six_seeds(*load(HERE / "rows_cap0", HERE / "rows_cap0_seeds345"))
+
+
+def six_seeds(rows: pd.DataFrame, forces: pd.DataFrame) -> None:
+    """Rule K1': cap 0 over seeds 0-5, the same test as K1, with the seeds' signs."""
+    rows = rows[rows.object == OBJ]
+    mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
+    diff, p = gain(rows)
+    per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
+    above = int((per_seed.loc["mixed"] > per_seed.loc["baseline"]).sum())
+    word = "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
+    print("K1' (cap 0, seeds 0-5):\n")
+    print(f"- prior {interval(rates(rows, OBJ, 'prior'))}, baseline {interval(baseline)}, "
+          f"vote {interval(mixed)}")
+    print(f"- vote − baseline: {welch(mixed, baseline)}; {over_seeds(mixed, baseline)}; "
+          f"above on {above} of {per_seed.shape[1]} seeds")
+    print(f"- held attacks called adversarial {called_right(forces, 'adversarial')}")
+    print(f"- K1': the vote {word} the baseline over six seeds\n")
+    print(f"{per_seed.round(3).to_string()}\n")
 
 
 if __name__ == "__main__":
