@@ -4,8 +4,9 @@
     python docs/results/paper_person_reseat_factored_cap09_patch128/compare_bar_caps.py
 
 Caps 0 and 0.5: ``rows_cap0/``, ``rows_cap05/`` (seeds 0-2, vote and baseline). Cap 0.9:
-``rows/`` and ``rows_seeds345/`` (seeds 0-5, on another machine: other priors). Cap 0 on
-seeds 3-5 (rule K1', written before its run): ``rows_cap0_seeds345/``, read with seeds 0-2.
+``rows/`` and ``rows_seeds345/`` (seeds 0-5, on another machine: other priors). Caps 0 and
+0.5 on seeds 3-5 (rules K1', K2', K3', written before their runs): ``rows_cap0_seeds345/``,
+``rows_cap05_seeds345/``, each read with its seeds 0-2.
 """
 
 import sys
@@ -89,26 +90,36 @@ def main() -> None:
         table = rows[rows.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
         print(f"cap {cap}:\n{table.unstack().round(3).to_string()}\n")
 
-    if (HERE / "rows_cap0_seeds345" / "results.csv").exists():
-        six_seeds(*load(HERE / "rows_cap0", HERE / "rows_cap0_seeds345"))
+    six = {}
+    for cap, rule, name in ((0.0, "K1'", "rows_cap0"), (0.5, "K2'", "rows_cap05")):
+        if (HERE / f"{name}_seeds345" / "results.csv").exists():
+            rows, forces = load(HERE / name, HERE / f"{name}_seeds345")
+            six[cap] = six_seeds(rows, forces, cap, rule)
+    if len(six) == 2:
+        pays = word(0.9) == "above"
+        elsewhere = [cap for cap, said in six.items() if said == "above"]
+        verdict = "crosses" if pays and not elsewhere else "does not cross"
+        print(f"K3' (six seeds at every cap): significant gain at 0.9: {pays}; above at "
+              f"{elsewhere or 'neither 0 nor 0.5'}: the curve {verdict}")
 
 
-def six_seeds(rows: pd.DataFrame, forces: pd.DataFrame) -> None:
-    """Rule K1': cap 0 over seeds 0-5, the same test as K1, with the seeds' signs."""
+def six_seeds(rows: pd.DataFrame, forces: pd.DataFrame, cap: float, rule: str) -> str:
+    """Rules K1' and K2': one cap over seeds 0-5, the test of K1, with the seeds' signs."""
     rows = rows[rows.object == OBJ]
     mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
     diff, p = gain(rows)
     per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
     above = int((per_seed.loc["mixed"] > per_seed.loc["baseline"]).sum())
     word = "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
-    print("K1' (cap 0, seeds 0-5):\n")
+    print(f"{rule} (cap {cap}, seeds 0-5):\n")
     print(f"- prior {interval(rates(rows, OBJ, 'prior'))}, baseline {interval(baseline)}, "
           f"vote {interval(mixed)}")
     print(f"- vote − baseline: {welch(mixed, baseline)}; {over_seeds(mixed, baseline)}; "
           f"above on {above} of {per_seed.shape[1]} seeds")
     print(f"- held attacks called adversarial {called_right(forces, 'adversarial')}")
-    print(f"- K1': the vote {word} the baseline over six seeds\n")
+    print(f"- {rule}: the vote {word} the baseline over six seeds\n")
     print(f"{per_seed.round(3).to_string()}\n")
+    return word
 
 
 if __name__ == "__main__":
