@@ -81,13 +81,21 @@ def main() -> None:
     print(f"\nwrote {HERE / 'fig_help_cap.png'}")
 
 
-def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path) -> None:
+def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path,
+           seeds: str = "3 seeds", title: str = "") -> None:
+    """A panel per object. Where all caps share one prior (the same priors and tests) it is
+    a line; otherwise (runs with other priors) it is a series of its own, per cap."""
     fig = Figure(figsize=(3.7 * len(objects), 3.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(objects), sharey=True))
     for ax, obj in zip(axes, objects, strict=True):
-        prior = rates(rows[0.0], obj, "prior").groupby("seed").robust_rate.mean().mean()
-        ax.axhline(prior, color="grey", ls="--", lw=1, label="R^R prior")
-        for k, (learner, (color, marker, name)) in enumerate(STYLE.items()):
+        priors = {cap: rates(r, obj, "prior").groupby("seed").robust_rate.mean().mean()
+                  for cap, r in rows.items()}
+        style = dict(STYLE)
+        if len(set(priors.values())) == 1:
+            ax.axhline(priors[0.0], color="grey", ls="--", lw=1, label="R^R prior")
+        else:
+            style["prior"] = ("grey", "x", "R^R prior (per run)")
+        for k, (learner, (color, marker, name)) in enumerate(style.items()):
             caps, means, lows, highs = [], [], [], []
             for cap, r in rows.items():
                 per_seed = rates(r, obj, learner).groupby("seed").robust_rate.mean()
@@ -100,10 +108,10 @@ def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path) -> N
                 highs.append(high - mean)
             ax.errorbar(caps, means, yerr=[lows, highs], color=color, marker=marker,
                         capsize=3, label=name, lw=1.2)
-        ax.set_title(obj.replace("_", "-"))
+        ax.set_title(obj.replace("_", "-") + title)
         ax.set_xlabel("person's help cap (largest help probability)")
         ax.set_xticks(sorted(rows))
-    axes[0].set_ylabel("robust rate (3 seeds, 95 % CI)")
+    axes[0].set_ylabel(f"robust rate ({seeds}, 95 % CI)")
     axes[-1].legend(loc="lower left", fontsize=8)
     fig.savefig(path, dpi=120)
 

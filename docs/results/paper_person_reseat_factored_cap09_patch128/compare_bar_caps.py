@@ -22,6 +22,9 @@ sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"
 from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
 from compare_table_vote import held_votes, load, same_prior_rows  # noqa: E402
 
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
+from help_cap_figure import figure  # noqa: E402
+
 OBJ = "bar"
 CAPS = {0.0: [HERE / "rows_cap0"], 0.5: [HERE / "rows_cap05"],
         0.9: [HERE / "rows", HERE / "rows_seeds345"]}
@@ -95,6 +98,14 @@ def main() -> None:
         if (HERE / f"{name}_seeds345" / "results.csv").exists():
             rows, forces = load(HERE / name, HERE / f"{name}_seeds345")
             six[cap] = six_seeds(rows, forces, cap, rule)
+    curve = {cap: rows[rows.object == OBJ] for cap, (rows, _) in runs.items()}
+    for cap, name in ((0.0, "rows_cap0"), (0.5, "rows_cap05")):
+        if cap in six:
+            curve[cap] = load(HERE / name, HERE / f"{name}_seeds345")[0]
+    counts = sorted({len(set(r.seed)) for r in curve.values()})
+    figure(curve, [OBJ], HERE / "fig_bar128_help_cap.png",
+           seeds=" or ".join(map(str, counts)) + " seeds", title=", 128 px patch")
+    print(f"wrote {HERE / 'fig_bar128_help_cap.png'}")
     if len(six) == 2:
         pays = word(0.9) == "above"
         elsewhere = [cap for cap, said in six.items() if said == "above"]
