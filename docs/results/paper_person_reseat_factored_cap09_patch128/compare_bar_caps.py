@@ -25,6 +25,9 @@ from compare_table_vote import held_votes, load, same_prior_rows  # noqa: E402
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
 from help_cap_figure import figure  # noqa: E402
 
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
+from compare_tshape_controls import seeds_above  # noqa: E402
+
 OBJ = "bar"
 CAPS = {0.0: [HERE / "rows_cap0"], 0.5: [HERE / "rows_cap05"],
         0.9: [HERE / "rows", HERE / "rows_seeds345"]}
@@ -36,9 +39,13 @@ def called_right(forces: pd.DataFrame, intent: str) -> str:
     return f"{(mine.label == intent).mean():.2f} ({len(mine)})" if len(mine) else "—"
 
 
-def gain(rows: pd.DataFrame) -> tuple[float, float]:
+def said(rows: pd.DataFrame) -> str:
+    """K1-K2's test: the vote against the baseline, Welch over seeds × tests at p < 0.05."""
     mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
-    return mixed.robust_rate.mean() - baseline.robust_rate.mean(), welch_p(mixed, baseline)
+    diff = mixed.robust_rate.mean() - baseline.robust_rate.mean()
+    if welch_p(mixed, baseline) >= 0.05:
+        return "within noise of"
+    return "above" if diff > 0 else "below"
 
 
 def main() -> None:
@@ -61,28 +68,25 @@ def main() -> None:
           "tests; seeds' means) | held attacks called adversarial | held helps called "
           "collaborative |")
     print("|---|---|---|---|---|---|---|---|")
-    gains = {}
+    words = {}
     for cap, (rows, forces) in runs.items():
         rows = rows[rows.object == OBJ]
         mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
         seeds = sorted(set(rows.seed))
-        gains[cap] = gain(rows)
+        words[cap] = said(rows)
         print(f"| {cap} | {seeds[0]}–{seeds[-1]} | {interval(rates(rows, OBJ, 'prior'))} | "
               f"{interval(baseline)} | {interval(mixed)} | {welch(mixed, baseline)}; "
               f"{over_seeds(mixed, baseline)} | {called_right(forces, 'adversarial')} | "
               f"{called_right(forces, 'collaborative')} |")
 
     def word(cap: float) -> str:
-        if cap not in gains:
-            return "not run against"
-        diff, p = gains[cap]
-        return "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
+        return words.get(cap, "not run against")
 
     print(f"\nK1 (cap 0): the vote {word(0.0)} the baseline")
     print(f"K2 (cap 0.5): the vote {word(0.5)} the baseline")
     pays = word(0.9) == "above"
     elsewhere = [cap for cap in (0.0, 0.5) if word(cap) == "above"]
-    missing = [cap for cap in (0.0, 0.5) if cap not in gains]
+    missing = [cap for cap in (0.0, 0.5) if cap not in words]
     verdict = ("not decided (no run at cap " + ", ".join(map(str, missing)) + ")" if missing
                else "crosses" if pays and not elsewhere else "does not cross")
     print(f"K3: significant gain at 0.9: {pays}; positive and significant at "
@@ -93,15 +97,18 @@ def main() -> None:
         table = rows[rows.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean()
         print(f"cap {cap}:\n{table.unstack().round(3).to_string()}\n")
 
-    six = {}
+    six, curve = {}, {cap: rows[rows.object == OBJ] for cap, (rows, _) in runs.items()}
+    late_rows = {}
     for cap, rule, name in ((0.0, "K1'", "rows_cap0"), (0.5, "K2'", "rows_cap05")):
         if (HERE / f"{name}_seeds345" / "results.csv").exists():
+            late_rows[cap] = load(HERE / f"{name}_seeds345")[0]
+            if cap == 0.5 and 0.0 in late_rows:
+                n, same = same_prior_rows(late_rows[0.0], late_rows[0.5], OBJ)
+                print(f"K0 on seeds 3-5: the cap 0 and cap 0.5 runs' priors: "
+                      f"{'the same' if same else 'DIFFERENT'} ({n} tests)\n")
             rows, forces = load(HERE / name, HERE / f"{name}_seeds345")
-            six[cap] = six_seeds(rows, forces, cap, rule)
-    curve = {cap: rows[rows.object == OBJ] for cap, (rows, _) in runs.items()}
-    for cap, name in ((0.0, "rows_cap0"), (0.5, "rows_cap05")):
-        if cap in six:
-            curve[cap] = load(HERE / name, HERE / f"{name}_seeds345")[0]
+            curve[cap] = rows[rows.object == OBJ]
+            six[cap] = six_seeds(curve[cap], forces, cap, rule)
     counts = sorted({len(set(r.seed)) for r in curve.values()})
     figure(curve, [OBJ], HERE / "fig_bar128_help_cap.png",
            seeds=" or ".join(map(str, counts)) + " seeds", title=", 128 px patch")
@@ -116,19 +123,25 @@ def main() -> None:
 
 def six_seeds(rows: pd.DataFrame, forces: pd.DataFrame, cap: float, rule: str) -> str:
     """Rules K1' and K2': one cap over seeds 0-5, the test of K1, with the seeds' signs."""
-    rows = rows[rows.object == OBJ]
     mixed, baseline = rates(rows, OBJ, "mixed"), rates(rows, OBJ, "baseline")
-    diff, p = gain(rows)
-    per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-    above = int((per_seed.loc["mixed"] > per_seed.loc["baseline"]).sum())
-    word = "within noise of" if p >= 0.05 else ("above" if diff > 0 else "below")
+    word = said(rows)
+    above, n = seeds_above(rows, "mixed", "baseline", OBJ)
     print(f"{rule} (cap {cap}, seeds 0-5):\n")
     print(f"- prior {interval(rates(rows, OBJ, 'prior'))}, baseline {interval(baseline)}, "
           f"vote {interval(mixed)}")
     print(f"- vote − baseline: {welch(mixed, baseline)}; {over_seeds(mixed, baseline)}; "
-          f"above on {above} of {per_seed.shape[1]} seeds")
-    print(f"- held attacks called adversarial {called_right(forces, 'adversarial')}")
+          f"above on {above} of {n} seeds")
+    print(f"- held attacks called adversarial {called_right(forces, 'adversarial')}, held "
+          f"helps called collaborative {called_right(forces, 'collaborative')}")
+    late, late_forces = rows[rows.seed.isin((3, 4, 5))], forces[forces.seed.isin((3, 4, 5))]
+    m, b = rates(late, OBJ, "mixed"), rates(late, OBJ, "baseline")
+    print(f"- seeds 3-5 alone: prior {interval(rates(late, OBJ, 'prior'))}, baseline "
+          f"{interval(b)}, vote {interval(m)}; vote − baseline {welch(m, b)}; "
+          f"{over_seeds(m, b)}; held attacks called adversarial "
+          f"{called_right(late_forces, 'adversarial')}, held helps called collaborative "
+          f"{called_right(late_forces, 'collaborative')}")
     print(f"- {rule}: the vote {word} the baseline over six seeds\n")
+    per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
     print(f"{per_seed.round(3).to_string()}\n")
     return word
 

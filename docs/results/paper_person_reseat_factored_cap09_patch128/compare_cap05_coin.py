@@ -18,24 +18,21 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored"))
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
-from compare import interval, over_seeds, rates, welch, welch_p  # noqa: E402
+from compare import interval, over_seeds, rates, welch  # noqa: E402
 from compare_table_vote import kept_share, load, same_prior_rows  # noqa: E402
+
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
+from compare_tshape_controls import verdict as seeds_rule  # noqa: E402
 
 OBJ = "bar"
 
 
 def verdict(rows: pd.DataFrame, a: str, b: str) -> str:
-    """p < 0.05 over seeds × tests and the same sign on at least two thirds of the seeds."""
+    """p < 0.05 over seeds × tests and the same sign in the mean on at least two thirds of
+    the seeds (2 of 3), else level: the shared seeds rule."""
     mine, theirs = rates(rows, OBJ, a), rates(rows, OBJ, b)
-    diff = mine.robust_rate.mean() - theirs.robust_rate.mean()
-    per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-    wins = per_seed.loc[a] - per_seed.loc[b]
-    same_sign = int(((wins > 0) if diff > 0 else (wins < 0)).sum())
-    enough = same_sign * 3 >= 2 * len(wins)
-    word = ("above" if diff > 0 else "below") if welch_p(mine, theirs) < 0.05 and enough \
-        else "level"
-    return (f"{a} − {b}: {welch(mine, theirs)}; seeds' means {over_seeds(mine, theirs)}; "
-            f"same sign on {same_sign} of {len(wins)} seeds: {word}")
+    return (f"{a} − {b}: {welch(mine, theirs)}; seeds' means {over_seeds(mine, theirs)}: "
+            f"{seeds_rule(rows, a, b, OBJ, min_above=2)}")
 
 
 def main() -> None:
