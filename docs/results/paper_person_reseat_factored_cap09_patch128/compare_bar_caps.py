@@ -26,7 +26,7 @@ sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
 from help_cap_figure import figure  # noqa: E402
 
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import seeds_above  # noqa: E402
+from compare_tshape_controls import per_seed, seeds_above  # noqa: E402
 
 OBJ = "bar"
 CAPS = {0.0: [HERE / "rows_cap0"], 0.5: [HERE / "rows_cap05"],
@@ -141,8 +141,7 @@ def six_seeds(rows: pd.DataFrame, forces: pd.DataFrame, cap: float, rule: str) -
           f"{called_right(late_forces, 'adversarial')}, held helps called collaborative "
           f"{called_right(late_forces, 'collaborative')}")
     print(f"- {rule}: the vote {word} the baseline over six seeds\n")
-    per_seed = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-    print(f"{per_seed.round(3).to_string()}\n")
+    print(f"{per_seed(rows)}\n")
     return word
 
 

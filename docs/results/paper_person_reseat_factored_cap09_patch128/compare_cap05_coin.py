@@ -22,6 +22,7 @@ from compare import interval, over_seeds, rates, welch  # noqa: E402
 from compare_table_vote import kept_share, load, same_prior_rows  # noqa: E402
 
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
+from compare_tshape_controls import per_seed  # noqa: E402
 from compare_tshape_controls import verdict as seeds_rule  # noqa: E402
 
 OBJ = "bar"
@@ -53,8 +54,7 @@ def main() -> None:
           f"{kept_share(forces, 'mixed_random')}\n")
     print(f"C1'': {verdict(rows, 'mixed', 'mixed_random')}")
     print(f"C2'': {verdict(rows, 'mixed_random', 'baseline')}\n")
-    table = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-    print(table.round(3).to_string())
+    print(per_seed(rows))
 
 
 if __name__ == "__main__":

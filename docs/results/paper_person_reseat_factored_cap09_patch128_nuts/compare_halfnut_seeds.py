@@ -15,7 +15,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import pooled, rules_table, tables  # noqa: E402
+from compare_tshape_controls import (  # noqa: E402
+    per_seed,
+    pooled,
+    rules_table,
+    tables,
+    wall_time,
+)
 
 OBJ = "half_nut"
 LEARNERS = ("prior", "baseline", "mixed")
@@ -35,10 +41,10 @@ def main() -> None:
     rules_table(six[six.seed.isin((3, 4, 5))], OBJ, NAMES,
                 (("seeds 3–5 alone", "mixed", "baseline"),), min_above=2)
     print("\nPer seed (robust rate, mean of 5 tests):\n")
-    print(six.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-          .reindex(list(LEARNERS)).round(3).to_string())
+    print(per_seed(six, LEARNERS))
     print(f"\nTable II of the vote on held forces against intent, seeds 0–5, attacks / helps "
           f"(n): {pooled.table_ii(forces, 'mixed')}")
+    print(f"\nThe seeds 3–5 run's wall time: {wall_time(HERE / 'rows_halfnut345')}")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ this file. Held forces are the ones the object survived; snatches are counted ap
 (they are adversarial by rule and need no vote).
 """
 
-import json
 import sys
 from pathlib import Path
 
@@ -20,7 +19,14 @@ import pandas as pd
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import pooled, rules_table, tables, verdict  # noqa: E402
+from compare_tshape_controls import (  # noqa: E402
+    per_seed,
+    pooled,
+    rules_table,
+    tables,
+    verdict,
+    wall_time,
+)
 
 OBJECTS = ("t_shape", "bottle")
 LEARNERS = ("prior", "baseline", "mixed", "mixed_random")
@@ -45,8 +51,7 @@ def per_object(six: pd.DataFrame, forces: pd.DataFrame, obj: str) -> tuple[str, 
                                    ("S3", "mixed_random", "baseline")), min_above=2)
 
     print("\nPer seed (robust rate, mean of 5 tests):\n")
-    print(rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
-          .reindex(list(LEARNERS)).round(3).to_string())
+    print(per_seed(rows, LEARNERS))
     means = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
     fell = [int(s) for s in means.index if means.loc[s, "baseline"] < means.loc[s, "prior"]]
     print(f"\nSeeds whose baseline is below its prior: {fell or 'none'}")
@@ -73,8 +78,7 @@ def main() -> None:
         print(f"- {obj}: S1 {s1}; S2 {s2}; counts by p alone: "
               f"{'yes' if s1.startswith('above') else 'no'}; by the bar's standard: "
               f"{'yes' if bar_standard else 'no'}")
-    wall = json.loads((HERE / "rows_seeds345" / "runs.json").read_text())["wall_seconds"]
-    print(f"\nThe seeds 3–5 run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+    print(f"\nThe seeds 3–5 run's wall time: {wall_time(HERE / 'rows_seeds345')}")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,19 @@ def seeds_above(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ) -> tuple[int
     return int((means[a] > means[b]).sum()), len(means)
 
 
+def per_seed(rows: pd.DataFrame, learners: tuple[str, ...] | None = None) -> str:
+    """Each learner's robust rate per seed (the mean of its tests) as a table, in the order
+    of ``learners`` where given."""
+    table = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack()
+    return (table if learners is None else table.reindex(list(learners))).round(3).to_string()
+
+
+def wall_time(folder: Path) -> str:
+    """The run's wall time from ``folder/runs.json``, in seconds and minutes."""
+    wall = json.loads((folder / "runs.json").read_text())["wall_seconds"]
+    return f"{wall:.0f} s ({wall / 60:.0f} min)"
+
+
 def verdict(rows: pd.DataFrame, a: str, b: str, obj: str = OBJ,
             min_above: int = MIN_SEEDS_ABOVE) -> str:
     """K1/K2's rule: ``a`` above ``b`` if p < 0.05 over seeds x tests and above in the
@@ -108,12 +121,10 @@ def main() -> None:
             ("–", "mixed", "baseline")))
 
     print("\nK4, per seed (robust rate, mean of 5 tests):\n")
-    print(six[six.object == OBJ].groupby(["learner", "seed"]).robust_rate.mean().unstack()
-          .reindex(list(LEARNERS)).round(3).to_string())
+    print(per_seed(six[six.object == OBJ], LEARNERS))
 
     for name, folder in (("seeds 0–2", "rows_012"), ("seeds 3–5", "rows_345")):
-        wall = json.loads((HERE / folder / "runs.json").read_text())["wall_seconds"]
-        print(f"\nThe {name} run's wall time: {wall:.0f} s ({wall / 60:.0f} min)")
+        print(f"\nThe {name} run's wall time: {wall_time(HERE / folder)}")
 
 
 if __name__ == "__main__":
