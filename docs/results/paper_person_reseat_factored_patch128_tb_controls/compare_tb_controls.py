@@ -127,8 +127,12 @@ def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> N
         if cap in CAP_FOLDERS and exists(CAP_FOLDERS[cap]):
             print(f"Run's wall time: {wall_time(CAP_FOLDERS[cap])}")
 
-    figure({cap: rows[rows.object == obj] for cap, (rows, _) in sorted(curve.items())}, [obj],
-           FIGURE, seeds="seeds 3–5", title=", 128 px patch")
+    drawn = {cap: rows[rows.object == obj] for cap, (rows, _) in sorted(curve.items())}
+    if exists(HERE / "rows_intent345"):  # run A's intent oracle, drawn at its cap, 0.9
+        oracle = pooled.load(HERE / "rows_intent345")[0]
+        drawn[0.9] = pd.concat([drawn[0.9], oracle[(oracle.object == obj)
+                                                  & (oracle.learner == "mixed_intent")]])
+    figure(drawn, [obj], FIGURE, seeds="seeds 3–5", title=", 128 px patch")
     print(f"\nwrote {FIGURE.relative_to(RESULTS.parent.parent)}")
     missing = [cap for cap in CAP_FOLDERS if cap not in curve]
     if missing:
