@@ -20,6 +20,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
 from compare_tshape_controls import (  # noqa: E402
+    fell_below_prior,
     per_seed,
     pooled,
     rules_table,
@@ -52,9 +53,7 @@ def per_object(six: pd.DataFrame, forces: pd.DataFrame, obj: str) -> tuple[str, 
 
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     print(per_seed(rows, LEARNERS))
-    means = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
-    fell = [int(s) for s in means.index if means.loc[s, "baseline"] < means.loc[s, "prior"]]
-    print(f"\nSeeds whose baseline is below its prior: {fell or 'none'}")
+    print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
     print(f"Table II of the vote on held forces against intent, seeds 0–5, attacks / helps "
           f"(n): {pooled.table_ii(mine, 'mixed')}; seeds 3–5 alone: "
           f"{pooled.table_ii(mine[mine.seed.isin(SEEDS345)], 'mixed')}")

@@ -44,6 +44,12 @@ def per_seed(rows: pd.DataFrame, learners: tuple[str, ...] | None = None) -> str
     return (table if learners is None else table.reindex(list(learners))).round(3).to_string()
 
 
+def fell_below_prior(rows: pd.DataFrame) -> list[int]:
+    """The seeds whose baseline's mean robust rate is below its prior's."""
+    means = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
+    return [int(s) for s in means.index if means.loc[s, "baseline"] < means.loc[s, "prior"]]
+
+
 def wall_time(folder: Path) -> str:
     """The run's wall time from ``folder/runs.json``, in seconds and minutes."""
     wall = json.loads((folder / "runs.json").read_text())["wall_seconds"]

@@ -21,7 +21,14 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 CAP09 = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb" / "rows_seeds345"
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import per_seed, pooled, rules_table, verdict, wall_time  # noqa: E402
+from compare_tshape_controls import (  # noqa: E402
+    fell_below_prior,
+    per_seed,
+    pooled,
+    rules_table,
+    verdict,
+    wall_time,
+)
 
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
 from help_cap_figure import figure  # noqa: E402
@@ -54,12 +61,6 @@ def rate_table(rows: pd.DataFrame, forces: pd.DataFrame, obj: str,
         share = pooled.kept_share(forces, learner) if learner != "prior" else "–"
         print(f"| {NAMES[learner]} | {pooled.interval(pooled.rates(rows, obj, learner))} | "
               f"{share} |")
-
-
-def fell_below_prior(rows: pd.DataFrame) -> str:
-    means = rows.groupby(["learner", "seed"]).robust_rate.mean().unstack(0)
-    fell = [int(s) for s in means.index if means.loc[s, "baseline"] < means.loc[s, "prior"]]
-    return str(fell or "none")
 
 
 def intent_oracle(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> None:
@@ -115,7 +116,7 @@ def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> N
         rules_table(mine, obj, NAMES, (("Z", "mixed", "baseline"),), min_above=MIN_ABOVE)
         print("\nPer seed (robust rate, mean of 5 tests):\n")
         print(per_seed(mine, ("prior", "baseline", "mixed")))
-        print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(mine)}")
+        print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(mine) or 'none'}")
         print(f"Table II of the vote on held forces against intent, attacks / helps (n): "
               f"{pooled.table_ii(held, 'mixed')}")
         p = pooled.welch_p(pooled.rates(mine, obj, "mixed"), pooled.rates(mine, obj, "baseline"))
