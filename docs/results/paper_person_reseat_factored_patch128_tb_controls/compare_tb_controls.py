@@ -1,14 +1,15 @@
 """The intent oracle (T-shape, bottle) and the T-shape's help-cap curve at the full 128 px
 patch, seeds 3-5: the README's rules C0, I1-I3 and Z1-Z3, written before any of this
-folder's rows existed.
+folder's rows existed (Z1b, the bottle at help_cap 0, before its run D).
 
     python docs/results/paper_person_reseat_factored_patch128_tb_controls/compare_tb_controls.py
 
 Reads the committed seeds 3-5 rows of ``../paper_person_reseat_factored_cap09_patch128_tb/
 rows_seeds345/`` (help_cap 0.9: prior, baseline, vote, coin) and this folder's
 ``rows_intent345/`` (the intent oracle), ``rows_tshape_cap0_345/`` and
-``rows_tshape_cap05_345/`` (the T-shape at help_cap 0 and 0.5: prior, baseline, vote), each
-where it exists. Held forces are the ones the object survived; snatches are counted apart.
+``rows_tshape_cap05_345/`` (the T-shape at help_cap 0 and 0.5: prior, baseline, vote) and
+``rows_bottle_cap0_345/`` (run D, rule Z1b: the bottle at help_cap 0), each where it exists.
+Held forces are the ones the object survived; snatches are counted apart.
 """
 
 import sys
@@ -39,6 +40,7 @@ NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed 
 MIN_ABOVE = 2  # of the 3 seeds
 CAP_FOLDERS = {0.0: HERE / "rows_tshape_cap0_345", 0.5: HERE / "rows_tshape_cap05_345"}
 FIGURE = HERE / "fig_tshape128_help_cap.png"
+BOTTLE_CAP0 = HERE / "rows_bottle_cap0_345"
 
 
 def exists(folder: Path) -> bool:
@@ -92,6 +94,29 @@ def intent_oracle(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> No
     print(f"\nRun A's wall time: {wall_time(folder)}\n")
 
 
+def one_cap(rows: pd.DataFrame, forces: pd.DataFrame, obj: str, cap: float,
+            folder: Path | None) -> str:
+    """The vote against the baseline on ``obj`` at one help cap; returns the verdict."""
+    mine, held = rows[rows.object == obj], forces[forces.object == obj]
+    print(f"\n## {obj}, help_cap {cap}: the vote and the baseline\n")
+    rate_table(mine, held, obj, ("prior", "baseline", "mixed"))
+    print()
+    rules_table(mine, obj, NAMES, (("Z", "mixed", "baseline"),), min_above=MIN_ABOVE)
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(per_seed(mine, ("prior", "baseline", "mixed")))
+    print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(mine) or 'none'}")
+    print(f"Table II of the vote on held forces against intent, attacks / helps (n): "
+          f"{pooled.table_ii(held, 'mixed')}")
+    word = verdict(mine, "mixed", "baseline", obj, MIN_ABOVE)
+    if cap == 0.0:
+        p = pooled.welch_p(pooled.rates(mine, obj, "mixed"), pooled.rates(mine, obj, "baseline"))
+        print(f"Z1 (issue 7's 'within noise' is p ≥ 0.05): p = {p:.3g}, "
+              f"{'within noise' if p >= 0.05 else 'not within noise'}; by the seeds rule {word}")
+    if folder is not None:
+        print(f"Run's wall time: {wall_time(folder)}")
+    return word
+
+
 def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> None:
     obj = "t_shape"
     curve = {}
@@ -106,27 +131,7 @@ def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> N
         return
     curve[0.9] = (committed[committed.learner.isin(("prior", "baseline", "mixed"))],
                   committed_forces)
-    words = {}
-    for cap in sorted(curve):
-        rows, forces = curve[cap]
-        mine, held = rows[rows.object == obj], forces[forces.object == obj]
-        print(f"\n## T-shape, help_cap {cap}: the vote and the baseline\n")
-        rate_table(mine, held, obj, ("prior", "baseline", "mixed"))
-        print()
-        rules_table(mine, obj, NAMES, (("Z", "mixed", "baseline"),), min_above=MIN_ABOVE)
-        print("\nPer seed (robust rate, mean of 5 tests):\n")
-        print(per_seed(mine, ("prior", "baseline", "mixed")))
-        print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(mine) or 'none'}")
-        print(f"Table II of the vote on held forces against intent, attacks / helps (n): "
-              f"{pooled.table_ii(held, 'mixed')}")
-        p = pooled.welch_p(pooled.rates(mine, obj, "mixed"), pooled.rates(mine, obj, "baseline"))
-        words[cap] = verdict(mine, "mixed", "baseline", obj, MIN_ABOVE)
-        if cap == 0.0:
-            print(f"Z1 (issue 7's 'within noise' is p ≥ 0.05): p = {p:.3g}, "
-                  f"{'within noise' if p >= 0.05 else 'not within noise'}; by the seeds rule "
-                  f"{words[cap]}")
-        if cap in CAP_FOLDERS and exists(CAP_FOLDERS[cap]):
-            print(f"Run's wall time: {wall_time(CAP_FOLDERS[cap])}")
+    words = {cap: one_cap(*curve[cap], obj, cap, CAP_FOLDERS.get(cap)) for cap in sorted(curve)}
 
     drawn = {cap: rows[rows.object == obj] for cap, (rows, _) in sorted(curve.items())}
     if exists(HERE / "rows_intent345"):  # run A's intent oracle, drawn at its cap, 0.9
@@ -146,10 +151,23 @@ def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> N
           f"{'crosses' if pays and not elsewhere else 'does not cross'}")
 
 
+def bottle_cap0(committed: pd.DataFrame) -> None:
+    """Run D (rule Z1b): the bottle at help_cap 0."""
+    if not exists(BOTTLE_CAP0):
+        print(f"\n{BOTTLE_CAP0.name}/: no results.csv yet; Z1b not read")
+        return
+    rows, forces = pooled.load(BOTTLE_CAP0)
+    print()
+    same_priors(rows, committed[committed.object == "bottle"], "run D (bottle, cap 0)")
+    print("Z1b is Z1 on the bottle:")
+    one_cap(rows, forces, "bottle", 0.0, BOTTLE_CAP0)
+
+
 def main() -> None:
     committed, committed_forces = pooled.load(CAP09)
     intent_oracle(committed, committed_forces)
     help_cap_curve(committed, committed_forces)
+    bottle_cap0(committed)
 
 
 if __name__ == "__main__":
