@@ -65,11 +65,13 @@ def rate_table(rows: pd.DataFrame, forces: pd.DataFrame, obj: str,
               f"{share} |")
 
 
-def intent_oracle(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> None:
+def intent_oracle(committed: pd.DataFrame, committed_forces: pd.DataFrame
+                  ) -> pd.DataFrame | None:
+    """Run A's rules I1-I3; returns its rows (None before they exist)."""
     folder = HERE / "rows_intent345"
     if not exists(folder):
         print("rows_intent345/: no results.csv yet; I1-I3 not read\n")
-        return
+        return None
     oracle, oracle_forces = pooled.load(folder)
     same_priors(oracle, committed, "run A (intent oracle)")
     rows = pd.concat([committed, oracle[oracle.learner != "prior"]])
@@ -92,6 +94,7 @@ def intent_oracle(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> No
         print(f"\nThe intent oracle's forces: {len(snatched)}, of them {int(snatched.sum())} "
               f"snatched (recorded by rule)")
     print(f"\nRun A's wall time: {wall_time(folder)}\n")
+    return oracle
 
 
 def one_cap(rows: pd.DataFrame, forces: pd.DataFrame, obj: str, cap: float,
@@ -117,7 +120,8 @@ def one_cap(rows: pd.DataFrame, forces: pd.DataFrame, obj: str, cap: float,
     return word
 
 
-def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> None:
+def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame,
+                   oracle: pd.DataFrame | None) -> None:
     obj = "t_shape"
     curve = {}
     for cap, folder in CAP_FOLDERS.items():
@@ -134,8 +138,7 @@ def help_cap_curve(committed: pd.DataFrame, committed_forces: pd.DataFrame) -> N
     words = {cap: one_cap(*curve[cap], obj, cap, CAP_FOLDERS.get(cap)) for cap in sorted(curve)}
 
     drawn = {cap: rows[rows.object == obj] for cap, (rows, _) in sorted(curve.items())}
-    if exists(HERE / "rows_intent345"):  # run A's intent oracle, drawn at its cap, 0.9
-        oracle = pooled.load(HERE / "rows_intent345")[0]
+    if oracle is not None:  # run A's intent oracle, drawn at its cap, 0.9
         drawn[0.9] = pd.concat([drawn[0.9], oracle[(oracle.object == obj)
                                                   & (oracle.learner == "mixed_intent")]])
     figure(drawn, [obj], FIGURE, seeds="seeds 3–5", title=", 128 px patch")
@@ -165,8 +168,8 @@ def bottle_cap0(committed: pd.DataFrame) -> None:
 
 def main() -> None:
     committed, committed_forces = pooled.load(CAP09)
-    intent_oracle(committed, committed_forces)
-    help_cap_curve(committed, committed_forces)
+    oracle = intent_oracle(committed, committed_forces)
+    help_cap_curve(committed, committed_forces, oracle)
     bottle_cap0(committed)
 
 
