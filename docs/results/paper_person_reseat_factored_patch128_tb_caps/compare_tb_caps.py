@@ -1,0 +1,171 @@
+"""The T-shape at the full 128 px patch over six seeds of one machine kind (help_cap 0.9
+and 0.5) and the bottle's help-cap curve there (seeds 3-5): the README's rules C0, C1,
+S6a, S6b, Z2b and Z3b, written before any of this folder's rows existed.
+
+    python docs/results/paper_person_reseat_factored_patch128_tb_caps/compare_tb_caps.py
+
+Reads this folder's ``rows_tshape_cap09_012/`` (run F: the T-shape, seeds 0-2, cap 0.9),
+``rows_tshape_cap05_012/`` (run G: the same at cap 0.5) and ``rows_bottle_cap05_345/``
+(run E: the bottle, seeds 3-5, cap 0.5), each where it exists, beside the committed
+seeds 3-5 rows of ``../paper_person_reseat_factored_cap09_patch128_tb/rows_seeds345/``
+(cap 0.9) and ``../paper_person_reseat_factored_patch128_tb_controls/`` (caps 0 and 0.5),
+and, for C1's description only, the committed seeds 0-2 rows of
+``../paper_person_reseat_factored_cap09_patch128_tb/rows/`` (another machine kind).
+Held forces are the ones the object survived; snatches are counted apart.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+TB = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"
+CONTROLS = RESULTS / "paper_person_reseat_factored_patch128_tb_controls"
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
+from compare_tshape_controls import (  # noqa: E402
+    fell_below_prior,
+    per_seed,
+    pooled,
+    rules_table,
+    tables,
+    verdict,
+    wall_time,
+)
+
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
+from help_cap_figure import figure  # noqa: E402
+
+NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)"}
+LEARNERS = ("prior", "baseline", "mixed")
+RUN_F = HERE / "rows_tshape_cap09_012"
+RUN_G = HERE / "rows_tshape_cap05_012"
+RUN_E = HERE / "rows_bottle_cap05_345"
+SEEDS_LATE = {0.9: TB / "rows_seeds345", 0.5: CONTROLS / "rows_tshape_cap05_345"}
+BOTTLE_CAPS = {0.0: CONTROLS / "rows_bottle_cap0_345", 0.5: RUN_E, 0.9: TB / "rows_seeds345"}
+FIGURE = HERE / "fig_bottle128_help_cap.png"
+
+
+def exists(folder: Path) -> bool:
+    return (folder / "results.csv").exists()
+
+
+def only(rows: pd.DataFrame, obj: str) -> pd.DataFrame:
+    return rows[(rows.object == obj) & rows.learner.isin(LEARNERS)]
+
+
+def priors_agree(a: pd.DataFrame, b: pd.DataFrame, obj: str, what: str) -> bool:
+    n, same = pooled.same_prior_rows(a, b, obj)
+    print(f"{what}, {obj}: {'the same' if same else 'DIFFERENT'} ({n} tests)")
+    return same
+
+
+def consistency(early: dict[float, tuple[pd.DataFrame, pd.DataFrame]]) -> None:
+    """C1: runs F and G meet one prior per seed; described: the other kind's seeds 0-2."""
+    if len(early) == 2:
+        priors_agree(early[0.9][0], early[0.5][0], "t_shape",
+                     "C1: run F's prior, test for test run G's")
+    other, _ = pooled.load(TB / "rows")
+    for cap, (rows, _) in sorted(early.items()):
+        priors_agree(rows, other, "t_shape", f"described: run {'F' if cap == 0.9 else 'G'}'s "
+                     "prior against the committed seeds 0–2 prior (another machine kind)")
+    mine = only(other, "t_shape")
+    print("described: the committed seeds 0–2 rows of the other kind, cap 0.9, per seed:\n")
+    print(per_seed(mine, LEARNERS))
+    print()
+
+
+def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
+              folder: Path) -> None:
+    """S6a (cap 0.9) and S6b (cap 0.5): the vote against the baseline on the T-shape over
+    seeds 0-5 of this machine kind."""
+    late, late_forces = pooled.load(SEEDS_LATE[cap])
+    rows = pd.concat([only(early[0], "t_shape"), only(late, "t_shape")])
+    forces = pd.concat([early[1][early[1].object == "t_shape"],
+                        late_forces[late_forces.object == "t_shape"]])
+    print(f"\n## t_shape, help_cap {cap}: the vote and the baseline over seeds 0–5\n")
+    print("Robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
+          "per seed; the share of held forces each learner recorded (seeds 0–5)\n")
+    tables(rows, forces, "t_shape", LEARNERS, NAMES, ((rule, "mixed", "baseline"),))
+    print()
+    rules_table(rows[rows.seed.isin((0, 1, 2))], "t_shape", NAMES,
+                (("seeds 0–2 alone", "mixed", "baseline"),), min_above=2)
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(per_seed(rows, LEARNERS))
+    print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
+    both = pooled.table_ii(forces, "mixed")
+    print(f"Table II of the vote on held forces against intent, seeds 0–5, attacks / helps "
+          f"(n): {both}; seeds 0–2 alone: "
+          f"{pooled.table_ii(forces[forces.seed.isin((0, 1, 2))], 'mixed')}")
+    rates = [float(part.split()[0]) for part in both.split(" / ")]
+    print(f"Issue 7's Table II target (>= 0.80 on both classes), T-shape, cap {cap}, seeds "
+          f"0–5: {'met' if all(r >= 0.80 for r in rates) else 'missed'}")
+    snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
+    print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
+          f"{int(snatched.sum())} of {len(snatched)}")
+    print(f"{rule}: {verdict(rows, 'mixed', 'baseline', 't_shape')}")
+    print(f"Run's wall time (seeds 0–2): {wall_time(folder)}")
+
+
+def bottle_curve() -> None:
+    """Z2b (run E, cap 0.5) and Z3b (the bottle's curve, seeds 3-5, caps 0, 0.5, 0.9)."""
+    if not exists(RUN_E):
+        print(f"\n{RUN_E.name}/: no results.csv yet; Z2b and Z3b not read")
+        return
+    committed, _ = pooled.load(TB / "rows_seeds345")
+    curve = {}
+    for cap, folder in BOTTLE_CAPS.items():
+        rows, forces = pooled.load(folder)
+        curve[cap] = (only(rows, "bottle"), forces[forces.object == "bottle"])
+    print()
+    priors_agree(curve[0.5][0], committed, "bottle",
+                 "C0: run E's prior, test for test the committed seeds 3–5 prior's")
+    words = {}
+    for cap, (rows, forces) in curve.items():
+        print(f"\n## bottle, help_cap {cap}: the vote and the baseline, seeds 3–5"
+              f"{' (run E)' if cap == 0.5 else ' (committed)'}\n")
+        print("| learner | robust rate, seeds 3–5 [95 % CI over seeds] | held forces recorded |")
+        print("|---|---|---|")
+        for learner in LEARNERS:
+            share = pooled.kept_share(forces, learner) if learner != "prior" else "–"
+            print(f"| {NAMES[learner]} | "
+                  f"{pooled.interval(pooled.rates(rows, 'bottle', learner))} | {share} |")
+        print()
+        rules_table(rows, "bottle", NAMES, (("Z2b" if cap == 0.5 else "–", "mixed",
+                                             "baseline"),), min_above=2)
+        print(f"\nPer seed:\n\n{per_seed(rows, LEARNERS)}")
+        print(f"Seeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
+        print(f"Table II of the vote on held forces against intent, attacks / helps (n): "
+              f"{pooled.table_ii(forces, 'mixed')}")
+        words[cap] = verdict(rows, "mixed", "baseline", "bottle", 2)
+    print(f"\nRun E's wall time: {wall_time(RUN_E)}")
+    figure({cap: rows for cap, (rows, _) in curve.items()}, ["bottle"], FIGURE,
+           seeds="seeds 3–5", title=", 128 px patch")
+    print(f"wrote {FIGURE.relative_to(RESULTS.parent.parent)}")
+    print(f"Z2b (cap 0.5): {words[0.5]}")
+    pays = words[0.9].startswith("above")
+    elsewhere = [cap for cap in (0.0, 0.5) if words[cap].startswith("above")]
+    print(f"Z3b (seeds 3–5): the vote above the baseline at 0.9: {pays}; above at "
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
+          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
+
+
+def main() -> None:
+    early = {cap: pooled.load(folder) for cap, folder in ((0.9, RUN_F), (0.5, RUN_G))
+             if exists(folder)}
+    for folder in (RUN_F, RUN_G):
+        if not exists(folder):
+            print(f"{folder.name}/: no results.csv yet; its rule not read")
+    if early:
+        consistency(early)
+    for cap, rule, folder in ((0.9, "S6a", RUN_F), (0.5, "S6b", RUN_G)):
+        if cap in early:
+            six_seeds(cap, rule, early[cap], folder)
+    bottle_curve()
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
