@@ -85,6 +85,9 @@ def test_graph_benchmark_prints_latency_learned_per_run_and_rss_with_its_command
     results = json.loads((out / "graph_benchmark.json").read_text())
     free = results["graph_free"]
     assert free["learnable"] > 0 and 0 < free["learned"] <= free["learnable"]
+    # The window opens at the first complete episode, which its rate does not count.
+    assert free["first_episode_s"] > 0
+    assert round(free["cell_episodes_per_s"] * free["seconds"]) <= free["episodes_run"] - 1
     assert free["terminals"]["episodes"] >= free["learnable"]
     assert free["bridge_diagnostics"]["episodes"] <= free["terminals"]["episodes"] + 1
     assert set(free["peak_rss_bytes"]) == {"/learner", "/cell0/sim_bridge",

@@ -38,10 +38,12 @@ d. **Scale**: two cells (``/cell0``, ``/cell1``: a sim_bridge + grasp_planner + 
    over one cell, and each cell's counts from its bridge's ``/diagnostics`` and the
    learner's ``<cell>/episode/learned`` acknowledgements (contract C3).
 e. **Free run** (``--free-seconds``): one cell at its full rate (no ``sync_weights``, no
-   pacing) — the episodes the learner learned from per complete episode the cell ran
-   (from the acknowledgements, or the learner's diagnostics ``observed`` while a learner
-   sends none), and the peak RSS (``VmHWM`` in ``/proc/<pid>/status``) of each of the 4
-   node processes and of all of them (target <= 1.2 GB).
+   pacing), timed from its first complete episode (``first_episode_s`` after bring-up;
+   the rate counts the episodes that ended in the window after it) — the episodes the
+   learner learned from per complete episode the cell ran (from the acknowledgements, or
+   the learner's diagnostics ``observed`` while a learner sends none), and the peak RSS
+   (``VmHWM`` in ``/proc/<pid>/status``) of each of the 4 node processes and of all of
+   them (target <= 1.2 GB).
 f. **Paced run** (``--paced-seconds``): the same cell at full rate, but its bridge waits
    for the learner's acknowledgements (``pace_to_learner:=true``, contract C3): the
    episodes learned per episode run (from the acks; 1.00 when pacing works) and the
@@ -456,6 +458,16 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
         _start_graph(group, config, checkpoint, state, namespaces, sync_weights=False,
                      paced=paced)
         startup = _bring_up(monitor, group, config, namespaces)
+        # The window opens at the cell's first complete episode: its first grasp, render
+        # and CNN pass warm up, and on a loaded machine that alone can take a short
+        # window's length, so a fixed clock from bring-up could see no episode at all.
+        opened = time.monotonic()
+        monitor.spin_until(lambda: any(t.topic != contract.EPISODE_ABORTED
+                                       for t in monitor.terminals),
+                           "first complete episode of the "
+                           f"{'paced' if paced else 'free'} run", config.stall_timeout, group)
+        first_episode_s = time.monotonic() - opened
+        before = len(monitor.terminals)
         deadline = time.monotonic() + seconds
         monitor.spin_until(lambda: time.monotonic() >= deadline,
                            f"end of the {'paced' if paced else 'free'} run",
@@ -486,7 +498,8 @@ def run_free(config: GraphBenchmarkConfig, checkpoint: Path, state: Path, domain
         "seconds": seconds, "paced": paced, "episodes_run": ran["episodes"], "terminals": ran,
         "bridge_diagnostics": bridge,
         **learned_per_episode_run(ran, acks, learner.get("observed")),
-        "cell_episodes_per_s": ran["episodes"] / seconds,
+        "cell_episodes_per_s": (ran["episodes"] - before) / seconds,
+        "first_episode_s": first_episode_s,
         "learner_diagnostics": learner, "acks": acks, "drop_reasons": reasons,
         "peak_rss_bytes": rss, "peak_rss_total_bytes": sum(v or 0 for v in rss.values()),
         "startup_s": startup, "exit_codes": codes, "logs": str(log_dir),
