@@ -106,13 +106,19 @@ def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path,
                 means.append(mean)
                 lows.append(mean - low)
                 highs.append(high - mean)
+            if not caps:  # a learner none of these runs played: no empty legend entry
+                continue
             ax.errorbar(caps, means, yerr=[lows, highs], color=color, marker=marker,
                         capsize=3, label=name, lw=1.2)
         ax.set_title(obj.replace("_", "-") + title)
         ax.set_xlabel("person's help cap (largest help probability)")
         ax.set_xticks(sorted(rows))
     axes[0].set_ylabel(f"robust rate ({seeds}, 95 % CI)")
-    axes[-1].legend(loc="lower left", fontsize=8)
+    shown: dict = {}  # every panel's series once, in the first panel's order
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            shown.setdefault(label, handle)
+    axes[-1].legend(list(shown.values()), list(shown), loc="lower left", fontsize=8)
     fig.savefig(path, dpi=120)
 
 

@@ -1,11 +1,13 @@
 """The T-shape at the full 128 px patch over six seeds of one machine kind (help_cap 0.9
 and 0.5) and the bottle's help-cap curve there (seeds 3-5): the README's rules C0, C1,
-S6a, S6b, Z2b and Z3b, written before any of this folder's rows existed.
+S6a, S6b, Z2b and Z3b, written before any of this folder's rows existed; S6c and Z3c
+(the T-shape at help_cap 0, run H) before run H and before runs G's and E's rows.
 
     python docs/results/paper_person_reseat_factored_patch128_tb_caps/compare_tb_caps.py
 
 Reads this folder's ``rows_tshape_cap09_012/`` (run F: the T-shape, seeds 0-2, cap 0.9),
-``rows_tshape_cap05_012/`` (run G: the same at cap 0.5) and ``rows_bottle_cap05_345/``
+``rows_tshape_cap05_012/`` (run G: the same at cap 0.5), ``rows_tshape_cap0_012/``
+(run H: the same at cap 0) and ``rows_bottle_cap05_345/``
 (run E: the bottle, seeds 3-5, cap 0.5), each where it exists, beside the committed
 seeds 3-5 rows of ``../paper_person_reseat_factored_cap09_patch128_tb/rows_seeds345/``
 (cap 0.9) and ``../paper_person_reseat_factored_patch128_tb_controls/`` (caps 0 and 0.5),
@@ -42,10 +44,14 @@ NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed 
 LEARNERS = ("prior", "baseline", "mixed")
 RUN_F = HERE / "rows_tshape_cap09_012"
 RUN_G = HERE / "rows_tshape_cap05_012"
+RUN_H = HERE / "rows_tshape_cap0_012"
 RUN_E = HERE / "rows_bottle_cap05_345"
-SEEDS_LATE = {0.9: TB / "rows_seeds345", 0.5: CONTROLS / "rows_tshape_cap05_345"}
+EARLY = {0.9: ("F", "S6a", RUN_F), 0.5: ("G", "S6b", RUN_G), 0.0: ("H", "S6c", RUN_H)}
+SEEDS_LATE = {0.9: TB / "rows_seeds345", 0.5: CONTROLS / "rows_tshape_cap05_345",
+              0.0: CONTROLS / "rows_tshape_cap0_345"}
 BOTTLE_CAPS = {0.0: CONTROLS / "rows_bottle_cap0_345", 0.5: RUN_E, 0.9: TB / "rows_seeds345"}
 FIGURE = HERE / "fig_bottle128_help_cap.png"
+FIGURE_SIX = HERE / "fig_tshape128_help_cap_six_seeds.png"
 
 
 def exists(folder: Path) -> bool:
@@ -63,14 +69,17 @@ def priors_agree(a: pd.DataFrame, b: pd.DataFrame, obj: str, what: str) -> bool:
 
 
 def consistency(early: dict[float, tuple[pd.DataFrame, pd.DataFrame]]) -> None:
-    """C1: runs F and G meet one prior per seed; described: the other kind's seeds 0-2."""
-    if len(early) == 2:
-        priors_agree(early[0.9][0], early[0.5][0], "t_shape",
-                     "C1: run F's prior, test for test run G's")
+    """C1: runs F, G and H meet one prior per seed; described: the other kind's seeds 0-2."""
+    first = min(early, key=lambda cap: -cap)
+    for cap in sorted(early, reverse=True):
+        if cap != first:
+            priors_agree(early[first][0], early[cap][0], "t_shape",
+                         f"C1: run {EARLY[first][0]}'s prior, test for test run "
+                         f"{EARLY[cap][0]}'s")
     other, _ = pooled.load(TB / "rows")
-    for cap, (rows, _) in sorted(early.items()):
-        priors_agree(rows, other, "t_shape", f"described: run {'F' if cap == 0.9 else 'G'}'s "
-                     "prior against the committed seeds 0–2 prior (another machine kind)")
+    for cap, (rows, _) in sorted(early.items(), reverse=True):
+        priors_agree(rows, other, "t_shape", f"described: run {EARLY[cap][0]}'s prior "
+                     "against the committed seeds 0–2 prior (another machine kind)")
     mine = only(other, "t_shape")
     print("described: the committed seeds 0–2 rows of the other kind, cap 0.9, per seed:\n")
     print(per_seed(mine, LEARNERS))
@@ -78,9 +87,9 @@ def consistency(early: dict[float, tuple[pd.DataFrame, pd.DataFrame]]) -> None:
 
 
 def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
-              folder: Path) -> None:
-    """S6a (cap 0.9) and S6b (cap 0.5): the vote against the baseline on the T-shape over
-    seeds 0-5 of this machine kind."""
+              folder: Path) -> tuple[str, pd.DataFrame]:
+    """S6a (cap 0.9), S6b (cap 0.5) and S6c (cap 0): the vote against the baseline on the
+    T-shape over seeds 0-5 of this machine kind; returns the verdict and the rows."""
     late, late_forces = pooled.load(SEEDS_LATE[cap])
     rows = pd.concat([only(early[0], "t_shape"), only(late, "t_shape")])
     forces = pd.concat([early[1][early[1].object == "t_shape"],
@@ -99,14 +108,38 @@ def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
     print(f"Table II of the vote on held forces against intent, seeds 0–5, attacks / helps "
           f"(n): {both}; seeds 0–2 alone: "
           f"{pooled.table_ii(forces[forces.seed.isin((0, 1, 2))], 'mixed')}")
-    rates = [float(part.split()[0]) for part in both.split(" / ")]
-    print(f"Issue 7's Table II target (>= 0.80 on both classes), T-shape, cap {cap}, seeds "
-          f"0–5: {'met' if all(r >= 0.80 for r in rates) else 'missed'}")
+    if cap > 0:  # at cap 0 there are no helps to call
+        rates = [float(part.split()[0]) for part in both.split(" / ")]
+        print(f"Issue 7's Table II target (>= 0.80 on both classes), T-shape, cap {cap}, "
+              f"seeds 0–5: {'met' if all(r >= 0.80 for r in rates) else 'missed'}")
     snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
     print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
           f"{int(snatched.sum())} of {len(snatched)}")
-    print(f"{rule}: {verdict(rows, 'mixed', 'baseline', 't_shape')}")
+    word = verdict(rows, "mixed", "baseline", "t_shape")
+    print(f"{rule}: {word}")
+    if cap == 0.0:
+        p = pooled.welch_p(pooled.rates(rows, "t_shape", "mixed"),
+                           pooled.rates(rows, "t_shape", "baseline"))
+        print(f"S6c, issue 7's 'within noise' (p >= 0.05): p = {p:.3g}, "
+              f"{'within noise' if p >= 0.05 else 'not within noise'}")
     print(f"Run's wall time (seeds 0–2): {wall_time(folder)}")
+    return word, rows
+
+
+def six_seed_curve(read: dict[float, tuple[str, pd.DataFrame]]) -> None:
+    """Z3c: the T-shape's curve over seeds 0-5 (caps 0, 0.5, 0.9), and its figure."""
+    if len(read) >= 2:
+        figure({cap: rows for cap, (_, rows) in sorted(read.items())}, ["t_shape"],
+               FIGURE_SIX, seeds="seeds 0–5", title=", 128 px patch")
+        print(f"\nwrote {FIGURE_SIX.relative_to(RESULTS.parent.parent)}")
+    if len(read) < 3:
+        print(f"Z3c: not decided (six seeds at caps {sorted(read)} only)")
+        return
+    pays = read[0.9][0].startswith("above")
+    elsewhere = [cap for cap in (0.0, 0.5) if read[cap][0].startswith("above")]
+    print(f"Z3c (seeds 0–5): the vote above the baseline at 0.9: {pays}; above at "
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
+          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
 
 
 def bottle_curve() -> None:
@@ -153,16 +186,16 @@ def bottle_curve() -> None:
 
 
 def main() -> None:
-    early = {cap: pooled.load(folder) for cap, folder in ((0.9, RUN_F), (0.5, RUN_G))
+    early = {cap: pooled.load(folder) for cap, (_, _, folder) in EARLY.items()
              if exists(folder)}
-    for folder in (RUN_F, RUN_G):
+    for _, _, folder in EARLY.values():
         if not exists(folder):
             print(f"{folder.name}/: no results.csv yet; its rule not read")
     if early:
         consistency(early)
-    for cap, rule, folder in ((0.9, "S6a", RUN_F), (0.5, "S6b", RUN_G)):
-        if cap in early:
-            six_seeds(cap, rule, early[cap], folder)
+    read = {cap: six_seeds(cap, EARLY[cap][1], early[cap], EARLY[cap][2])
+            for cap in EARLY if cap in early}
+    six_seed_curve(read)
     bottle_curve()
 
 
