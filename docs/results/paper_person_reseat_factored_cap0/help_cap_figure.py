@@ -92,7 +92,7 @@ def figure(rows: dict[float, pd.DataFrame], objects: list[str], path: Path,
                   for cap, r in rows.items()}
         style = dict(STYLE)
         if len(set(priors.values())) == 1:
-            ax.axhline(priors[0.0], color="grey", ls="--", lw=1, label="R^R prior")
+            ax.axhline(next(iter(priors.values())), color="grey", ls="--", lw=1, label="R^R prior")
         else:
             style["prior"] = ("grey", "x", "R^R prior (per run)")
         for k, (learner, (color, marker, name)) in enumerate(style.items()):
