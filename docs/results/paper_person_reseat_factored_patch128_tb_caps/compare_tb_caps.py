@@ -17,6 +17,7 @@ Held forces are the ones the object survived; snatches are counted apart.
 """
 
 import sys
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,12 @@ from compare_tshape_controls import (  # noqa: E402
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
 from help_cap_figure import figure  # noqa: E402
 
+sys.path.insert(0, str(CONTROLS))
+from compare_tb_controls import one_cap  # noqa: E402
+
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import held_votes  # noqa: E402
+
 NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)"}
 LEARNERS = ("prior", "baseline", "mixed")
 RUN_F = HERE / "rows_tshape_cap09_012"
@@ -52,6 +59,10 @@ SEEDS_LATE = {0.9: TB / "rows_seeds345", 0.5: CONTROLS / "rows_tshape_cap05_345"
 BOTTLE_CAPS = {0.0: CONTROLS / "rows_bottle_cap0_345", 0.5: RUN_E, 0.9: TB / "rows_seeds345"}
 FIGURE = HERE / "fig_bottle128_help_cap.png"
 FIGURE_SIX = HERE / "fig_tshape128_help_cap_six_seeds.png"
+
+
+# Read once: the committed seeds 3-5 rows serve the T-shape's cap 0.9 and the bottle's.
+load = lru_cache(maxsize=None)(pooled.load)
 
 
 def exists(folder: Path) -> bool:
@@ -76,7 +87,7 @@ def consistency(early: dict[float, tuple[pd.DataFrame, pd.DataFrame]]) -> None:
             priors_agree(early[first][0], early[cap][0], "t_shape",
                          f"C1: run {EARLY[first][0]}'s prior, test for test run "
                          f"{EARLY[cap][0]}'s")
-    other, _ = pooled.load(TB / "rows")
+    other, _ = load(TB / "rows")
     for cap, (rows, _) in sorted(early.items(), reverse=True):
         priors_agree(rows, other, "t_shape", f"described: run {EARLY[cap][0]}'s prior "
                      "against the committed seeds 0–2 prior (another machine kind)")
@@ -90,7 +101,7 @@ def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
               folder: Path) -> tuple[str, pd.DataFrame]:
     """S6a (cap 0.9), S6b (cap 0.5) and S6c (cap 0): the vote against the baseline on the
     T-shape over seeds 0-5 of this machine kind; returns the verdict and the rows."""
-    late, late_forces = pooled.load(SEEDS_LATE[cap])
+    late, late_forces = load(SEEDS_LATE[cap])
     rows = pd.concat([only(early[0], "t_shape"), only(late, "t_shape")])
     forces = pd.concat([early[1][early[1].object == "t_shape"],
                         late_forces[late_forces.object == "t_shape"]])
@@ -104,14 +115,14 @@ def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     print(per_seed(rows, LEARNERS))
     print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
-    both = pooled.table_ii(forces, "mixed")
     print(f"Table II of the vote on held forces against intent, seeds 0–5, attacks / helps "
-          f"(n): {both}; seeds 0–2 alone: "
+          f"(n): {pooled.table_ii(forces, 'mixed')}; seeds 0–2 alone: "
           f"{pooled.table_ii(forces[forces.seed.isin((0, 1, 2))], 'mixed')}")
     if cap > 0:  # at cap 0 there are no helps to call
-        rates = [float(part.split()[0]) for part in both.split(" / ")]
+        held = held_votes(forces, "mixed")
+        right = (held.label == held.intent).groupby(held.intent).mean()
         print(f"Issue 7's Table II target (>= 0.80 on both classes), T-shape, cap {cap}, "
-              f"seeds 0–5: {'met' if all(r >= 0.80 for r in rates) else 'missed'}")
+              f"seeds 0–5: {'met' if (right >= 0.80).all() and len(right) == 2 else 'missed'}")
     snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
     print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
           f"{int(snatched.sum())} of {len(snatched)}")
@@ -147,33 +158,16 @@ def bottle_curve() -> None:
     if not exists(RUN_E):
         print(f"\n{RUN_E.name}/: no results.csv yet; Z2b and Z3b not read")
         return
-    committed, _ = pooled.load(TB / "rows_seeds345")
     curve = {}
     for cap, folder in BOTTLE_CAPS.items():
-        rows, forces = pooled.load(folder)
+        rows, forces = load(folder)
         curve[cap] = (only(rows, "bottle"), forces[forces.object == "bottle"])
     print()
-    priors_agree(curve[0.5][0], committed, "bottle",
+    priors_agree(curve[0.5][0], curve[0.9][0], "bottle",
                  "C0: run E's prior, test for test the committed seeds 3–5 prior's")
-    words = {}
-    for cap, (rows, forces) in curve.items():
-        print(f"\n## bottle, help_cap {cap}: the vote and the baseline, seeds 3–5"
-              f"{' (run E)' if cap == 0.5 else ' (committed)'}\n")
-        print("| learner | robust rate, seeds 3–5 [95 % CI over seeds] | held forces recorded |")
-        print("|---|---|---|")
-        for learner in LEARNERS:
-            share = pooled.kept_share(forces, learner) if learner != "prior" else "–"
-            print(f"| {NAMES[learner]} | "
-                  f"{pooled.interval(pooled.rates(rows, 'bottle', learner))} | {share} |")
-        print()
-        rules_table(rows, "bottle", NAMES, (("Z2b" if cap == 0.5 else "–", "mixed",
-                                             "baseline"),), min_above=2)
-        print(f"\nPer seed:\n\n{per_seed(rows, LEARNERS)}")
-        print(f"Seeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
-        print(f"Table II of the vote on held forces against intent, attacks / helps (n): "
-              f"{pooled.table_ii(forces, 'mixed')}")
-        words[cap] = verdict(rows, "mixed", "baseline", "bottle", 2)
-    print(f"\nRun E's wall time: {wall_time(RUN_E)}")
+    # Each cap as the controls' runs B-D were read (rule "Z" there; Z2b at cap 0.5 here).
+    words = {cap: one_cap(rows, forces, "bottle", cap, RUN_E if cap == 0.5 else None)
+             for cap, (rows, forces) in curve.items()}
     figure({cap: rows for cap, (rows, _) in curve.items()}, ["bottle"], FIGURE,
            seeds="seeds 3–5", title=", 128 px patch")
     print(f"wrote {FIGURE.relative_to(RESULTS.parent.parent)}")
@@ -186,7 +180,7 @@ def bottle_curve() -> None:
 
 
 def main() -> None:
-    early = {cap: pooled.load(folder) for cap, (_, _, folder) in EARLY.items()
+    early = {cap: load(folder) for cap, (_, _, folder) in EARLY.items()
              if exists(folder)}
     for _, _, folder in EARLY.values():
         if not exists(folder):
