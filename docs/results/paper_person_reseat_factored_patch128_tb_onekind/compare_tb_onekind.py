@@ -1,0 +1,189 @@
+"""The T-shape's and the bottle's controls at the full 128 px patch over six seeds of one
+machine kind: the README's rules C2, T1-T2, B1-B4, written and committed before any of
+this folder's rows existed.
+
+    python docs/results/paper_person_reseat_factored_patch128_tb_onekind/compare_tb_onekind.py
+
+Reads this folder's ``rows_tshape_coin09_012/`` (run I: the T-shape, seeds 0-2, cap 0.9,
+the coin at 0.488), ``rows_bottle_cap09_012/`` (run J: the bottle, seeds 0-2, cap 0.9,
+baseline, vote and the coin at 0.698) and ``rows_bottle_cap05_012/`` (run K: the bottle,
+seeds 0-2, cap 0.5, baseline and vote), each where it exists, beside the committed rows of
+this machine kind: the T-shape's seeds 0-2 at cap 0.9 (run F,
+``../paper_person_reseat_factored_patch128_tb_caps/rows_tshape_cap09_012/``), both objects'
+seeds 3-5 at cap 0.9 (``../paper_person_reseat_factored_cap09_patch128_tb/rows_seeds345/``)
+and the bottle's seeds 3-5 at cap 0.5 (run E, ``.../patch128_tb_caps/rows_bottle_cap05_345/``);
+and, for C2's description only, the committed seeds 0-2 rows of another machine kind
+(``../paper_person_reseat_factored_cap09_patch128_tb/rows/``). Held forces are the ones the
+object survived; snatches are counted apart.
+"""
+
+import sys
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+TB = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"
+CAPS = RESULTS / "paper_person_reseat_factored_patch128_tb_caps"
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
+from compare_tshape_controls import (  # noqa: E402
+    fell_below_prior,
+    per_seed,
+    pooled,
+    rules_table,
+    tables,
+    verdict,
+    wall_time,
+)
+
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import held_votes  # noqa: E402
+
+NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)",
+         "mixed_random": "coin at the vote's share"}
+RUN_I = HERE / "rows_tshape_coin09_012"
+RUN_J = HERE / "rows_bottle_cap09_012"
+RUN_K = HERE / "rows_bottle_cap05_012"
+RUN_F = CAPS / "rows_tshape_cap09_012"
+LATE_09 = TB / "rows_seeds345"
+LATE_BOTTLE_05 = CAPS / "rows_bottle_cap05_345"
+OTHER_KIND = TB / "rows"
+
+load = lru_cache(maxsize=None)(pooled.load)
+
+
+def exists(folder: Path) -> bool:
+    return (folder / "results.csv").exists()
+
+
+def of(folder: Path, obj: str, learners: tuple[str, ...]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``folder``'s rows and forces of ``obj`` and ``learners``."""
+    rows, forces = load(folder)
+    return (rows[(rows.object == obj) & rows.learner.isin(learners)],
+            forces[(forces.object == obj) & forces.learner.isin(learners)])
+
+
+def priors_agree(a: pd.DataFrame, b: pd.DataFrame, obj: str, what: str) -> bool:
+    n, same = pooled.same_prior_rows(a, b, obj)
+    print(f"{what}, {obj}: {'the same' if same else 'DIFFERENT'} ({n} tests)")
+    return same
+
+
+def table_ii_target(forces: pd.DataFrame, what: str) -> None:
+    """Table II of the vote on held forces against intent, and issue 7's 0.80 target."""
+    held = held_votes(forces, "mixed")
+    right = (held.label == held.intent).groupby(held.intent).mean()
+    met = len(right) == 2 and bool((right >= 0.80).all())
+    print(f"Table II of the vote on held forces against intent, {what}, attacks / helps (n): "
+          f"{pooled.table_ii(forces, 'mixed')}; issue 7's >= 0.80 on both classes: "
+          f"{'met' if met else 'missed'}")
+    snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
+    print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
+          f"{int(snatched.sum())} of {len(snatched)}")
+
+
+def six_seeds(obj: str, title: str, early: tuple[pd.DataFrame, pd.DataFrame],
+              late: tuple[pd.DataFrame, pd.DataFrame], learners: tuple[str, ...],
+              rules: tuple[tuple[str, str, str], ...]) -> dict[str, str]:
+    """The rate table and ``rules`` over seeds 0-5 (4 of 6 seeds needed), seeds 0-2 alone
+    beside (2 of 3); returns each rule's verdict."""
+    rows, forces = pd.concat([early[0], late[0]]), pd.concat([early[1], late[1]])
+    print(f"\n## {obj}, {title}: seeds 0–5 of this machine kind\n")
+    print("Robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
+          "per seed; the share of held forces each learner recorded (seeds 0–5)\n")
+    tables(rows, forces, obj, learners, NAMES, rules)
+    print()
+    rules_table(rows[rows.seed.isin((0, 1, 2))], obj, NAMES,
+                tuple((f"{rule}, seeds 0–2 alone", a, b) for rule, a, b in rules),
+                min_above=2)
+    print("\nPer seed (robust rate, mean of 5 tests):\n")
+    print(per_seed(rows, learners))
+    print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
+    if "mixed" in learners:
+        table_ii_target(forces, "seeds 0–5")
+    words = {rule: verdict(rows, a, b, obj) for rule, a, b in rules}
+    for rule, word in words.items():
+        print(f"{rule}: {word}")
+    return words
+
+
+def tshape_coin() -> dict[str, str]:
+    """T1 (the vote against the coin) and T2 (the coin against the baseline), T-shape, cap
+    0.9, seeds 0-5; the vote and the baseline of seeds 0-2 are run F's."""
+    if not exists(RUN_I):
+        print(f"{RUN_I.name}/: no results.csv yet; T1 and T2 not read")
+        return {}
+    coin, coin_forces = of(RUN_I, "t_shape", ("prior", "mixed_random"))
+    f_rows, f_forces = of(RUN_F, "t_shape", ("prior", "baseline", "mixed"))
+    priors_agree(coin, f_rows, "t_shape", "C2: run I's prior, test for test run F's")
+    early = (pd.concat([f_rows, coin[coin.learner == "mixed_random"]]),
+             pd.concat([f_forces, coin_forces]))
+    learners = ("prior", "baseline", "mixed", "mixed_random")
+    words = six_seeds("t_shape", "help_cap 0.9, the vote, the baseline and a coin at 0.488",
+                      early, of(LATE_09, "t_shape", learners), learners,
+                      (("T1: vote − coin", "mixed", "mixed_random"),
+                       ("T2: coin − baseline", "mixed_random", "baseline"),
+                       ("S6a (item 24): vote − baseline", "mixed", "baseline")))
+    print(f"Run I's wall time (seeds 0–2, the coin alone): {wall_time(RUN_I)}")
+    return words
+
+
+def bottle() -> dict[str, str]:
+    """B1-B3 (run J, cap 0.9) and B4 (run K, cap 0.5): the bottle over seeds 0-5."""
+    words: dict[str, str] = {}
+    learners = ("prior", "baseline", "mixed", "mixed_random")
+    runs = {name: folder for name, folder in (("J", RUN_J), ("K", RUN_K)) if exists(folder)}
+    for name, folder in (("J", RUN_J), ("K", RUN_K)):
+        if name not in runs:
+            print(f"\n{folder.name}/: no results.csv yet; run {name}'s rules not read")
+    if "J" in runs and "K" in runs:
+        priors_agree(of(RUN_J, "bottle", ("prior",))[0], of(RUN_K, "bottle", ("prior",))[0],
+                     "bottle", "C2: run J's prior, test for test run K's")
+    for name, folder in runs.items():
+        priors_agree(of(folder, "bottle", ("prior",))[0],
+                     of(OTHER_KIND, "bottle", ("prior",))[0], "bottle",
+                     f"described: run {name}'s prior against the committed seeds 0–2 prior "
+                     "(another machine kind)")
+    if "J" in runs:
+        words |= six_seeds("bottle", "help_cap 0.9, the vote, the baseline and a coin at 0.698",
+                           of(RUN_J, "bottle", learners), of(LATE_09, "bottle", learners),
+                           learners,
+                           (("B1: vote − baseline", "mixed", "baseline"),
+                            ("B2: vote − coin", "mixed", "mixed_random"),
+                            ("B3: coin − baseline", "mixed_random", "baseline")))
+        print(f"Run J's wall time (seeds 0–2): {wall_time(RUN_J)}")
+    if "K" in runs:
+        two = ("prior", "baseline", "mixed")
+        words |= six_seeds("bottle", "help_cap 0.5, the vote and the baseline",
+                           of(RUN_K, "bottle", two), of(LATE_BOTTLE_05, "bottle", two), two,
+                           (("B4: vote − baseline", "mixed", "baseline"),))
+        print(f"Run K's wall time (seeds 0–2): {wall_time(RUN_K)}")
+    return words
+
+
+def count(words: dict[str, str]) -> None:
+    """Issue 7's count at the full patch and cap 0.9, for these two objects, one kind:
+    by p alone (the vote above the baseline), by the bar's standard (and above the coin)."""
+    print("\n## Issue 7's count at the full patch, help_cap 0.9, one machine kind\n")
+    for obj, against_base, against_coin in (("t_shape", "S6a (item 24): vote − baseline",
+                                             "T1: vote − coin"),
+                                            ("bottle", "B1: vote − baseline", "B2: vote − coin")):
+        if against_base not in words:
+            print(f"{obj}: not read")
+            continue
+        by_p = words[against_base].startswith("above")
+        by_bar = by_p and words[against_coin].startswith("above")
+        print(f"{obj}: counts by p alone: {by_p}; by the bar's standard: {by_bar}")
+
+
+def main() -> None:
+    words = tshape_coin() | bottle()
+    count(words)
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
