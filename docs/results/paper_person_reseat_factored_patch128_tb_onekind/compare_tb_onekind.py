@@ -1,17 +1,20 @@
 """The T-shape's and the bottle's controls at the full 128 px patch over six seeds of one
 machine kind: the README's rules C2, T1-T2, B1-B4, written and committed before any of
-this folder's rows existed.
+this folder's rows existed; B5 and Z4 (run L, the bottle at help_cap 0) after run J's rows
+were read and before run K's existed.
 
     python docs/results/paper_person_reseat_factored_patch128_tb_onekind/compare_tb_onekind.py
 
 Reads this folder's ``rows_tshape_coin09_012/`` (run I: the T-shape, seeds 0-2, cap 0.9,
 the coin at 0.488), ``rows_bottle_cap09_012/`` (run J: the bottle, seeds 0-2, cap 0.9,
 baseline, vote and the coin at 0.698) and ``rows_bottle_cap05_012/`` (run K: the bottle,
-seeds 0-2, cap 0.5, baseline and vote), each where it exists, beside the committed rows of
+seeds 0-2, cap 0.5, baseline and vote) and ``rows_bottle_cap0_012/`` (run L: the same at
+cap 0), each where it exists, beside the committed rows of
 this machine kind: the T-shape's seeds 0-2 at cap 0.9 (run F,
 ``../paper_person_reseat_factored_patch128_tb_caps/rows_tshape_cap09_012/``), both objects'
 seeds 3-5 at cap 0.9 (``../paper_person_reseat_factored_cap09_patch128_tb/rows_seeds345/``)
-and the bottle's seeds 3-5 at cap 0.5 (run E, ``.../patch128_tb_caps/rows_bottle_cap05_345/``);
+the bottle's seeds 3-5 at cap 0.5 (run E, ``.../patch128_tb_caps/rows_bottle_cap05_345/``)
+and at cap 0 (``../paper_person_reseat_factored_patch128_tb_controls/rows_bottle_cap0_345/``);
 and, for C2's description only, the committed seeds 0-2 rows of another machine kind
 (``../paper_person_reseat_factored_cap09_patch128_tb/rows/``). Held forces are the ones the
 object survived; snatches are counted apart.
@@ -28,6 +31,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 TB = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"
 CAPS = RESULTS / "paper_person_reseat_factored_patch128_tb_caps"
+CONTROLS = RESULTS / "paper_person_reseat_factored_patch128_tb_controls"
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
 from compare_tshape_controls import (  # noqa: E402
     fell_below_prior,
@@ -39,6 +43,9 @@ from compare_tshape_controls import (  # noqa: E402
     wall_time,
 )
 
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
+from help_cap_figure import figure  # noqa: E402
+
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
 from compare_table_vote import held_votes  # noqa: E402
 
@@ -47,9 +54,12 @@ NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed 
 RUN_I = HERE / "rows_tshape_coin09_012"
 RUN_J = HERE / "rows_bottle_cap09_012"
 RUN_K = HERE / "rows_bottle_cap05_012"
+RUN_L = HERE / "rows_bottle_cap0_012"
 RUN_F = CAPS / "rows_tshape_cap09_012"
 LATE_09 = TB / "rows_seeds345"
 LATE_BOTTLE_05 = CAPS / "rows_bottle_cap05_345"
+LATE_BOTTLE_0 = CONTROLS / "rows_bottle_cap0_345"
+FIGURE = HERE / "fig_bottle128_help_cap_six_seeds.png"
 OTHER_KIND = TB / "rows"
 
 load = lru_cache(maxsize=None)(pooled.load)
@@ -132,21 +142,27 @@ def tshape_coin() -> dict[str, str]:
 
 
 def bottle() -> dict[str, str]:
-    """B1-B3 (run J, cap 0.9) and B4 (run K, cap 0.5): the bottle over seeds 0-5."""
+    """B1-B3 (run J, cap 0.9), B4 (run K, cap 0.5), B5 (run L, cap 0) and Z4 (the bottle's
+    help-cap curve over seeds 0-5, with its figure)."""
     words: dict[str, str] = {}
     learners = ("prior", "baseline", "mixed", "mixed_random")
-    runs = {name: folder for name, folder in (("J", RUN_J), ("K", RUN_K)) if exists(folder)}
-    for name, folder in (("J", RUN_J), ("K", RUN_K)):
+    two = ("prior", "baseline", "mixed")
+    order = (("J", RUN_J), ("K", RUN_K), ("L", RUN_L))
+    runs = {name: folder for name, folder in order if exists(folder)}
+    for name, folder in order:
         if name not in runs:
             print(f"\n{folder.name}/: no results.csv yet; run {name}'s rules not read")
-    if "J" in runs and "K" in runs:
-        priors_agree(of(RUN_J, "bottle", ("prior",))[0], of(RUN_K, "bottle", ("prior",))[0],
-                     "bottle", "C2: run J's prior, test for test run K's")
+    first = next(iter(runs), None)
     for name, folder in runs.items():
+        if name != first:
+            priors_agree(of(runs[first], "bottle", ("prior",))[0],
+                         of(folder, "bottle", ("prior",))[0], "bottle",
+                         f"C2: run {first}'s prior, test for test run {name}'s")
         priors_agree(of(folder, "bottle", ("prior",))[0],
                      of(OTHER_KIND, "bottle", ("prior",))[0], "bottle",
                      f"described: run {name}'s prior against the committed seeds 0–2 prior "
                      "(another machine kind)")
+    curve: dict[float, pd.DataFrame] = {}
     if "J" in runs:
         words |= six_seeds("bottle", "help_cap 0.9, the vote, the baseline and a coin at 0.698",
                            of(RUN_J, "bottle", learners), of(LATE_09, "bottle", learners),
@@ -155,13 +171,42 @@ def bottle() -> dict[str, str]:
                             ("B2: vote − coin", "mixed", "mixed_random"),
                             ("B3: coin − baseline", "mixed_random", "baseline")))
         print(f"Run J's wall time (seeds 0–2): {wall_time(RUN_J)}")
-    if "K" in runs:
-        two = ("prior", "baseline", "mixed")
-        words |= six_seeds("bottle", "help_cap 0.5, the vote and the baseline",
-                           of(RUN_K, "bottle", two), of(LATE_BOTTLE_05, "bottle", two), two,
-                           (("B4: vote − baseline", "mixed", "baseline"),))
-        print(f"Run K's wall time (seeds 0–2): {wall_time(RUN_K)}")
+        curve[0.9] = pd.concat([of(RUN_J, "bottle", two)[0], of(LATE_09, "bottle", two)[0]])
+    for name, folder, late, cap, rule in (("K", RUN_K, LATE_BOTTLE_05, 0.5, "B4"),
+                                          ("L", RUN_L, LATE_BOTTLE_0, 0.0, "B5")):
+        if name not in runs:
+            continue
+        words |= six_seeds("bottle", f"help_cap {cap}, the vote and the baseline",
+                           of(folder, "bottle", two), of(late, "bottle", two), two,
+                           ((f"{rule}: vote − baseline", "mixed", "baseline"),))
+        curve[cap] = pd.concat([of(folder, "bottle", two)[0], of(late, "bottle", two)[0]])
+        if cap == 0.0:
+            p = pooled.welch_p(pooled.rates(curve[cap], "bottle", "mixed"),
+                               pooled.rates(curve[cap], "bottle", "baseline"))
+            print(f"B5, issue 7's 'within noise' (p >= 0.05): p = {p:.3g}, "
+                  f"{'within noise' if p >= 0.05 else 'not within noise'}")
+        print(f"Run {name}'s wall time (seeds 0–2): {wall_time(folder)}")
+    bottle_curve(curve, words)
     return words
+
+
+def bottle_curve(curve: dict[float, pd.DataFrame], words: dict[str, str]) -> None:
+    """Z4: the bottle's help-cap curve over seeds 0-5 crosses if the vote is above the
+    baseline at cap 0.9 (B1) and at neither 0 (B5) nor 0.5 (B4); drawn with two caps or
+    more."""
+    if len(curve) >= 2:
+        figure(dict(sorted(curve.items())), ["bottle"], FIGURE, seeds="seeds 0–5",
+               title=", 128 px patch")
+        print(f"\nwrote {FIGURE.relative_to(RESULTS.parent.parent)}")
+    rules = {0.9: "B1: vote − baseline", 0.5: "B4: vote − baseline", 0.0: "B5: vote − baseline"}
+    if len(curve) < 3:
+        print(f"Z4: not decided (six seeds at caps {sorted(curve)} only)")
+        return
+    pays = words[rules[0.9]].startswith("above")
+    elsewhere = [cap for cap in (0.0, 0.5) if words[rules[cap]].startswith("above")]
+    print(f"Z4 (seeds 0–5): the vote above the baseline at 0.9: {pays}; above at "
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
+          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
 
 
 def count(words: dict[str, str]) -> None:
