@@ -79,6 +79,34 @@ def priors_agree(a: pd.DataFrame, b: pd.DataFrame, obj: str, what: str) -> bool:
     return same
 
 
+def table_ii_target(forces: pd.DataFrame, what: str) -> None:
+    """Table II of the vote on held forces against intent, issue 7's >= 0.80 target on both
+    classes (it does not apply where a class is absent: no helps at cap 0), and the
+    snatches, counted apart."""
+    held = held_votes(forces, "mixed")
+    right = (held.label == held.intent).groupby(held.intent).mean()
+    target = ("does not apply (a class has no forces)" if len(right) < 2
+              else "met" if bool((right >= 0.80).all()) else "missed")
+    print(f"Table II of the vote on held forces against intent, {what}, attacks / helps (n): "
+          f"{pooled.table_ii(forces, 'mixed')}; issue 7's >= 0.80 on both classes: {target}")
+    snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
+    print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
+          f"{int(snatched.sum())} of {len(snatched)}")
+
+
+def crossing(rule: str, words: dict[float, str], seeds: str) -> None:
+    """The help-cap curve crosses if the vote is above the baseline at cap 0.9 and at
+    neither cap 0 nor cap 0.5 (``words``: each cap's verdict); undecided without all three."""
+    if len(words) < 3:
+        print(f"{rule}: not decided ({seeds} at caps {sorted(words)} only)")
+        return
+    pays = words[0.9].startswith("above")
+    elsewhere = [cap for cap in (0.0, 0.5) if words[cap].startswith("above")]
+    print(f"{rule} ({seeds}): the vote above the baseline at 0.9: {pays}; above at "
+          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
+          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
+
+
 def consistency(early: dict[float, tuple[pd.DataFrame, pd.DataFrame]]) -> None:
     """C1: runs F, G and H meet one prior per seed; described: the other kind's seeds 0-2."""
     first = min(early, key=lambda cap: -cap)
@@ -115,17 +143,9 @@ def six_seeds(cap: float, rule: str, early: tuple[pd.DataFrame, pd.DataFrame],
     print("\nPer seed (robust rate, mean of 5 tests):\n")
     print(per_seed(rows, LEARNERS))
     print(f"\nSeeds whose baseline is below its prior: {fell_below_prior(rows) or 'none'}")
-    print(f"Table II of the vote on held forces against intent, seeds 0–5, attacks / helps "
-          f"(n): {pooled.table_ii(forces, 'mixed')}; seeds 0–2 alone: "
-          f"{pooled.table_ii(forces[forces.seed.isin((0, 1, 2))], 'mixed')}")
-    if cap > 0:  # at cap 0 there are no helps to call
-        held = held_votes(forces, "mixed")
-        right = (held.label == held.intent).groupby(held.intent).mean()
-        print(f"Issue 7's Table II target (>= 0.80 on both classes), T-shape, cap {cap}, "
-              f"seeds 0–5: {'met' if (right >= 0.80).all() and len(right) == 2 else 'missed'}")
-    snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
-    print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
-          f"{int(snatched.sum())} of {len(snatched)}")
+    print(f"Seeds 0–2 alone, Table II of the vote on held forces against intent, attacks / "
+          f"helps (n): {pooled.table_ii(forces[forces.seed.isin((0, 1, 2))], 'mixed')}")
+    table_ii_target(forces, f"T-shape, cap {cap}, seeds 0–5")
     word = verdict(rows, "mixed", "baseline", "t_shape")
     print(f"{rule}: {word}")
     if cap == 0.0:
@@ -143,14 +163,7 @@ def six_seed_curve(read: dict[float, tuple[str, pd.DataFrame]]) -> None:
         figure({cap: rows for cap, (_, rows) in sorted(read.items())}, ["t_shape"],
                FIGURE_SIX, seeds="seeds 0–5", title=", 128 px patch")
         print(f"\nwrote {FIGURE_SIX.relative_to(RESULTS.parent.parent)}")
-    if len(read) < 3:
-        print(f"Z3c: not decided (six seeds at caps {sorted(read)} only)")
-        return
-    pays = read[0.9][0].startswith("above")
-    elsewhere = [cap for cap in (0.0, 0.5) if read[cap][0].startswith("above")]
-    print(f"Z3c (seeds 0–5): the vote above the baseline at 0.9: {pays}; above at "
-          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
-          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
+    crossing("Z3c", {cap: word for cap, (word, _) in read.items()}, "seeds 0–5")
 
 
 def bottle_curve() -> None:
@@ -172,11 +185,7 @@ def bottle_curve() -> None:
            seeds="seeds 3–5", title=", 128 px patch")
     print(f"wrote {FIGURE.relative_to(RESULTS.parent.parent)}")
     print(f"Z2b (cap 0.5): {words[0.5]}")
-    pays = words[0.9].startswith("above")
-    elsewhere = [cap for cap in (0.0, 0.5) if words[cap].startswith("above")]
-    print(f"Z3b (seeds 3–5): the vote above the baseline at 0.9: {pays}; above at "
-          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
-          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
+    crossing("Z3b", words, "seeds 3–5")
 
 
 def main() -> None:

@@ -21,7 +21,6 @@ object survived; snatches are counted apart.
 """
 
 import sys
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -32,22 +31,23 @@ RESULTS = HERE.parent
 TB = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb"
 CAPS = RESULTS / "paper_person_reseat_factored_patch128_tb_caps"
 CONTROLS = RESULTS / "paper_person_reseat_factored_patch128_tb_controls"
-sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_pool128_tshape_controls"))
-from compare_tshape_controls import (  # noqa: E402
+sys.path.insert(0, str(CAPS))
+# compare_tb_caps's ``load`` reads each rows folder once (the seeds 3-5 rows serve both objects).
+from compare_tb_caps import (  # noqa: E402
+    crossing,
+    exists,
     fell_below_prior,
+    figure,
+    load,
     per_seed,
     pooled,
+    priors_agree,
     rules_table,
+    table_ii_target,
     tables,
     verdict,
     wall_time,
 )
-
-sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap0"))
-from help_cap_figure import figure  # noqa: E402
-
-sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
-from compare_table_vote import held_votes  # noqa: E402
 
 NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "mixed (the printed vote)",
          "mixed_random": "coin at the vote's share"}
@@ -62,13 +62,6 @@ LATE_BOTTLE_0 = CONTROLS / "rows_bottle_cap0_345"
 FIGURE = HERE / "fig_bottle128_help_cap_six_seeds.png"
 OTHER_KIND = TB / "rows"
 
-load = lru_cache(maxsize=None)(pooled.load)
-
-
-def exists(folder: Path) -> bool:
-    return (folder / "results.csv").exists()
-
-
 def of(folder: Path, obj: str, learners: tuple[str, ...]) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``folder``'s rows and forces of ``obj`` and ``learners``."""
     rows, forces = load(folder)
@@ -76,30 +69,11 @@ def of(folder: Path, obj: str, learners: tuple[str, ...]) -> tuple[pd.DataFrame,
             forces[(forces.object == obj) & forces.learner.isin(learners)])
 
 
-def priors_agree(a: pd.DataFrame, b: pd.DataFrame, obj: str, what: str) -> bool:
-    n, same = pooled.same_prior_rows(a, b, obj)
-    print(f"{what}, {obj}: {'the same' if same else 'DIFFERENT'} ({n} tests)")
-    return same
-
-
-def table_ii_target(forces: pd.DataFrame, what: str) -> None:
-    """Table II of the vote on held forces against intent, and issue 7's 0.80 target."""
-    held = held_votes(forces, "mixed")
-    right = (held.label == held.intent).groupby(held.intent).mean()
-    met = len(right) == 2 and bool((right >= 0.80).all())
-    print(f"Table II of the vote on held forces against intent, {what}, attacks / helps (n): "
-          f"{pooled.table_ii(forces, 'mixed')}; issue 7's >= 0.80 on both classes: "
-          f"{'met' if met else 'missed'}")
-    snatched = forces[forces.learner == "mixed"].snatched.astype(bool)
-    print(f"Snatches among the vote learner's forces (adversarial by rule, not voted): "
-          f"{int(snatched.sum())} of {len(snatched)}")
-
-
 def six_seeds(obj: str, title: str, early: tuple[pd.DataFrame, pd.DataFrame],
               late: tuple[pd.DataFrame, pd.DataFrame], learners: tuple[str, ...],
-              rules: tuple[tuple[str, str, str], ...]) -> dict[str, str]:
+              rules: tuple[tuple[str, str, str], ...]) -> tuple[dict[str, str], pd.DataFrame]:
     """The rate table and ``rules`` over seeds 0-5 (4 of 6 seeds needed), seeds 0-2 alone
-    beside (2 of 3); returns each rule's verdict."""
+    beside (2 of 3); returns each rule's verdict and the six seeds' rows."""
     rows, forces = pd.concat([early[0], late[0]]), pd.concat([early[1], late[1]])
     print(f"\n## {obj}, {title}: seeds 0–5 of this machine kind\n")
     print("Robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
@@ -117,7 +91,7 @@ def six_seeds(obj: str, title: str, early: tuple[pd.DataFrame, pd.DataFrame],
     words = {rule: verdict(rows, a, b, obj) for rule, a, b in rules}
     for rule, word in words.items():
         print(f"{rule}: {word}")
-    return words
+    return words, rows
 
 
 def tshape_coin() -> dict[str, str]:
@@ -132,81 +106,68 @@ def tshape_coin() -> dict[str, str]:
     early = (pd.concat([f_rows, coin[coin.learner == "mixed_random"]]),
              pd.concat([f_forces, coin_forces]))
     learners = ("prior", "baseline", "mixed", "mixed_random")
-    words = six_seeds("t_shape", "help_cap 0.9, the vote, the baseline and a coin at 0.488",
-                      early, of(LATE_09, "t_shape", learners), learners,
-                      (("T1: vote − coin", "mixed", "mixed_random"),
-                       ("T2: coin − baseline", "mixed_random", "baseline"),
-                       ("S6a (item 24): vote − baseline", "mixed", "baseline")))
+    words, _ = six_seeds("t_shape", "help_cap 0.9, the vote, the baseline and a coin at 0.488",
+                         early, of(LATE_09, "t_shape", learners), learners,
+                         (("T1: vote − coin", "mixed", "mixed_random"),
+                          ("T2: coin − baseline", "mixed_random", "baseline"),
+                          ("S6a (item 24): vote − baseline", "mixed", "baseline")))
     print(f"Run I's wall time (seeds 0–2, the coin alone): {wall_time(RUN_I)}")
     return words
+
+
+# The bottle's runs of this folder: (run, rows, committed seeds 3-5 rows, cap, learners,
+# rules); B1 at cap 0.9, B4 at 0.5 and B5 at 0 are the vote against the baseline.
+BOTTLE_RUNS = (
+    ("J", RUN_J, LATE_09, 0.9, ("prior", "baseline", "mixed", "mixed_random"),
+     (("B1: vote − baseline", "mixed", "baseline"),
+      ("B2: vote − coin", "mixed", "mixed_random"),
+      ("B3: coin − baseline", "mixed_random", "baseline"))),
+    ("K", RUN_K, LATE_BOTTLE_05, 0.5, ("prior", "baseline", "mixed"),
+     (("B4: vote − baseline", "mixed", "baseline"),)),
+    ("L", RUN_L, LATE_BOTTLE_0, 0.0, ("prior", "baseline", "mixed"),
+     (("B5: vote − baseline", "mixed", "baseline"),)),
+)
 
 
 def bottle() -> dict[str, str]:
     """B1-B3 (run J, cap 0.9), B4 (run K, cap 0.5), B5 (run L, cap 0) and Z4 (the bottle's
     help-cap curve over seeds 0-5, with its figure)."""
-    words: dict[str, str] = {}
-    learners = ("prior", "baseline", "mixed", "mixed_random")
-    two = ("prior", "baseline", "mixed")
-    order = (("J", RUN_J), ("K", RUN_K), ("L", RUN_L))
-    runs = {name: folder for name, folder in order if exists(folder)}
-    for name, folder in order:
-        if name not in runs:
+    runs = [run for run in BOTTLE_RUNS if exists(run[1])]
+    for name, folder, *_ in BOTTLE_RUNS:
+        if not exists(folder):
             print(f"\n{folder.name}/: no results.csv yet; run {name}'s rules not read")
-    first = next(iter(runs), None)
-    for name, folder in runs.items():
-        if name != first:
-            priors_agree(of(runs[first], "bottle", ("prior",))[0],
+    other = of(OTHER_KIND, "bottle", ("prior",))[0]
+    for name, folder, *_ in runs:
+        if name != runs[0][0]:
+            priors_agree(of(runs[0][1], "bottle", ("prior",))[0],
                          of(folder, "bottle", ("prior",))[0], "bottle",
-                         f"C2: run {first}'s prior, test for test run {name}'s")
-        priors_agree(of(folder, "bottle", ("prior",))[0],
-                     of(OTHER_KIND, "bottle", ("prior",))[0], "bottle",
+                         f"C2: run {runs[0][0]}'s prior, test for test run {name}'s")
+        priors_agree(of(folder, "bottle", ("prior",))[0], other, "bottle",
                      f"described: run {name}'s prior against the committed seeds 0–2 prior "
                      "(another machine kind)")
+    words: dict[str, str] = {}
     curve: dict[float, pd.DataFrame] = {}
-    if "J" in runs:
-        words |= six_seeds("bottle", "help_cap 0.9, the vote, the baseline and a coin at 0.698",
-                           of(RUN_J, "bottle", learners), of(LATE_09, "bottle", learners),
-                           learners,
-                           (("B1: vote − baseline", "mixed", "baseline"),
-                            ("B2: vote − coin", "mixed", "mixed_random"),
-                            ("B3: coin − baseline", "mixed_random", "baseline")))
-        print(f"Run J's wall time (seeds 0–2): {wall_time(RUN_J)}")
-        curve[0.9] = pd.concat([of(RUN_J, "bottle", two)[0], of(LATE_09, "bottle", two)[0]])
-    for name, folder, late, cap, rule in (("K", RUN_K, LATE_BOTTLE_05, 0.5, "B4"),
-                                          ("L", RUN_L, LATE_BOTTLE_0, 0.0, "B5")):
-        if name not in runs:
-            continue
-        words |= six_seeds("bottle", f"help_cap {cap}, the vote and the baseline",
-                           of(folder, "bottle", two), of(late, "bottle", two), two,
-                           ((f"{rule}: vote − baseline", "mixed", "baseline"),))
-        curve[cap] = pd.concat([of(folder, "bottle", two)[0], of(late, "bottle", two)[0]])
+    by_cap: dict[float, str] = {}
+    for name, folder, late, cap, learners, rules in runs:
+        shown = ("the vote, the baseline and a coin at 0.698" if "mixed_random" in learners
+                 else "the vote and the baseline")
+        read, curve[cap] = six_seeds("bottle", f"help_cap {cap}, {shown}",
+                                     of(folder, "bottle", learners),
+                                     of(late, "bottle", learners), learners, rules)
+        words |= read
+        by_cap[cap] = read[rules[0][0]]
         if cap == 0.0:
             p = pooled.welch_p(pooled.rates(curve[cap], "bottle", "mixed"),
                                pooled.rates(curve[cap], "bottle", "baseline"))
             print(f"B5, issue 7's 'within noise' (p >= 0.05): p = {p:.3g}, "
                   f"{'within noise' if p >= 0.05 else 'not within noise'}")
         print(f"Run {name}'s wall time (seeds 0–2): {wall_time(folder)}")
-    bottle_curve(curve, words)
-    return words
-
-
-def bottle_curve(curve: dict[float, pd.DataFrame], words: dict[str, str]) -> None:
-    """Z4: the bottle's help-cap curve over seeds 0-5 crosses if the vote is above the
-    baseline at cap 0.9 (B1) and at neither 0 (B5) nor 0.5 (B4); drawn with two caps or
-    more."""
-    if len(curve) >= 2:
+    if len(curve) >= 2:  # the figure's learners: the prior, the baseline and the vote
         figure(dict(sorted(curve.items())), ["bottle"], FIGURE, seeds="seeds 0–5",
                title=", 128 px patch")
         print(f"\nwrote {FIGURE.relative_to(RESULTS.parent.parent)}")
-    rules = {0.9: "B1: vote − baseline", 0.5: "B4: vote − baseline", 0.0: "B5: vote − baseline"}
-    if len(curve) < 3:
-        print(f"Z4: not decided (six seeds at caps {sorted(curve)} only)")
-        return
-    pays = words[rules[0.9]].startswith("above")
-    elsewhere = [cap for cap in (0.0, 0.5) if words[rules[cap]].startswith("above")]
-    print(f"Z4 (seeds 0–5): the vote above the baseline at 0.9: {pays}; above at "
-          f"{elsewhere or 'neither 0 nor 0.5'}: the curve "
-          f"{'crosses' if pays and not elsewhere else 'does not cross'}")
+    crossing("Z4", by_cap, "seeds 0–5")
+    return words
 
 
 def count(words: dict[str, str]) -> None:
