@@ -135,3 +135,33 @@ def test_picks_refuse_a_folder_that_is_not_a_protocol_run(tmp_path):
 
     with pytest.raises(SystemExit):
         main(["--picks", str(tmp_path), "--object", "bar"])
+
+
+def test_probe_reads_the_hold_output_of_a_factored_net_and_refuses_it_elsewhere(tmp_path):
+    import pytest
+
+    from mixadv_ros.experiment.probe import probe
+    from mixadv_ros.learning.grasp_net import GraspNetConfig
+
+    torch.manual_seed(0)
+    factored = save_checkpoint(tmp_path / "f.safetensors",
+                               GraspNet(GraspNetConfig(reward_model="factored")),
+                               iteration=0, learner_kind="prior", seed=0)
+    runs = {}
+    for head in ("reward", "hold"):
+        out = tmp_path / head
+        assert main(["--weights", str(factored), "--object", "bar", "--episodes", "8",
+                     "--agents", "adversarial", "--label-trials", "0", "--no-null-push",
+                     "--vote-head", head, "--out", str(out)]) == 0
+        assert f"the net's '{head}' output" in (out / "probe.md").read_text()
+        runs[head] = list(csv.DictReader(open(out / "forces.csv")))
+    # The same episodes (grasps are chosen on R either way), other predictions.
+    assert [r["episode"] for r in runs["reward"]] == [r["episode"] for r in runs["hold"]]
+    assert [r["r_lift"] for r in runs["reward"]] != [r["r_lift"] for r in runs["hold"]]
+    direct = save_checkpoint(tmp_path / "d.safetensors", GraspNet(), iteration=0,
+                             learner_kind="prior", seed=0)
+    with pytest.raises(ValueError, match="needs a factored net"):
+        probe(direct, "bar", 2, ["adversarial"], 0, 0, tmp_path / "x", null_push=False,
+              vote_head="hold")
+    with pytest.raises(ValueError, match="unknown vote_head"):
+        probe(factored, "bar", 2, ["adversarial"], 0, 0, tmp_path / "x", vote_head="lift")

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import functools
 import json
 import logging
 import math
@@ -42,10 +43,11 @@ from mixadv_ros.experiment.episodes import (
     in_hand_robustness,
 )
 from mixadv_ros.learning.agents import AGENT_KINDS, HELP_MODES, Intent, make_agent
+from mixadv_ros.learning.algorithm import VOTE_HEADS
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
 from mixadv_ros.learning.grasp_net import GraspNet, configure_cpu
-from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig
+from mixadv_ros.learning.policy import GraspPolicy, GraspPolicyConfig, predict_rewards
 
 log = logging.getLogger(__name__)
 
@@ -99,20 +101,28 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 
 def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
           seed: int, out: Path, forces: ForceRange | None = None,
-          null_push: bool = True, help_mode: str = "push") -> Path:
+          null_push: bool = True, help_mode: str = "push", vote_head: str = "reward") -> Path:
     """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``.
 
     With ``null_push`` every episode first holds the object still for one force duration
     (a zero push) to measure the CNN's noise on an unchanged grasp; the agent's force
     then acts on a grasp that has hung longer than in the protocol, so the agents table
     is the protocol's only with ``null_push=False`` (no noise table then). ``help_mode``:
-    how the helping agents help (``learning.agents.HELP_MODES``).
+    how the helping agents help (``learning.agents.HELP_MODES``). ``vote_head``: which
+    output of the net every prediction of the probe reads (``learning.algorithm.VOTE_HEADS``,
+    as ``LearnerConfig.vote_head``): "reward", R; "hold", a factored net's P(hold | lift)
+    as a reward. The grasps are chosen on R either way.
     """
+    if vote_head not in VOTE_HEADS:
+        raise ValueError(f"unknown vote_head {vote_head!r}: expected {VOTE_HEADS}")
     forces = forces or ForceRange()
     checkpoint = load_checkpoint(weights)
     net = GraspNet(checkpoint.config)
     net.load_state_dict(checkpoint.state_dict)
     net.eval()
+    if vote_head == "hold" and not net.factored:
+        raise ValueError(f"{weights}: vote_head 'hold' needs a factored net (reward_model "
+                         f"'factored'), this one is {net.config.reward_model!r}")
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=64))
     config = CellConfig()
     magnification = lifted_magnification(config)
@@ -120,7 +130,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     scale = resolve_object(obj).force_scale
     made = {kind: make_agent(kind, forces, help_mode=help_mode) for kind in agents}
     rng = np.random.default_rng(seed)
-    predict = policy.predict_rewards
+    predict = functools.partial(predict_rewards, net, output=vote_head)
     rows: list[dict] = []
     lifted_rows: list[tuple[float, float, float]] = []
     null_deltas: dict[str, list[float]] = {"paper": [], "rescaled": []}
@@ -211,7 +221,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
         writer.writeheader()
         writer.writerows(rows)
     report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
-                     np.array(lifted_rows), seconds)
+                     np.array(lifted_rows), seconds, vote_head)
     if null_push:
         report += _tolerance_report(rows, null_deltas)
     (out / "probe.md").write_text(report)
@@ -277,10 +287,11 @@ def _col(rows: list[dict], key: str) -> np.ndarray:
 
 
 def _report(weights, obj, episodes, label_trials, seed, magnification, rows, lifted,
-            seconds) -> str:
+            seconds, vote_head="reward") -> str:
     lines = [f"# Probe: {obj}, weights {weights}", "",
              f"{episodes} episodes, seed {seed}, label_trials {label_trials}, "
-             f"lifted magnification {magnification:.3f}, {seconds:.0f} s", ""]
+             f"lifted magnification {magnification:.3f}, {seconds:.0f} s; every R below "
+             f"is the net's {vote_head!r} output (vote_head)", ""]
     if len(lifted):
         t, raw, scaled = lifted.T
         lines += ["## Same configuration on the table (s) and lifted (s+), 1 patch", "",
@@ -644,6 +655,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--help-mode", choices=HELP_MODES, default="push",
                         help="how the helping agents help: push or reseat (second hand)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--vote-head", choices=VOTE_HEADS, default="reward",
+                        help="which output of the net the probe's predictions read: R "
+                        "(reward) or a factored net's P(hold | lift) (hold)")
     parser.add_argument("--out", type=Path, default=Path("out/probe"))
     parser.add_argument("--no-null-push", dest="null_push", action="store_false",
                         help="skip the zero push before each agent's force (no noise table; "
@@ -733,7 +747,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{row['sd']:.4f} | {row['share_ge']:.2f} |")
         return 0
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
-                 args.seed, args.out, null_push=args.null_push, help_mode=args.help_mode)
+                 args.seed, args.out, null_push=args.null_push, help_mode=args.help_mode,
+                 vote_head=args.vote_head)
     print(path.read_text())
     return 0
 

@@ -1,0 +1,71 @@
+"""The probe's vote variants on the trained vote learners' hold output (issue 7).
+
+    python docs/results/vote_evidence/probe_variants.py
+
+Reads ``probes/<set>/<object>_seed<k>/forces.csv`` (``python -m mixadv_ros.experiment.probe
+--vote-head hold``, commands in this folder's README): the final weights of the vote
+learner ("mixed") of the full 128 px patch at help_cap 0.9, 240 episodes each, the
+collaborative agent (second hand) and the adversarial agent in turn. ``screen`` holds
+seeds 0-2, ``confirm`` seeds 3-5. For every vote variant of the probe, on the forces the
+object survived and against intent: the variant's own labels (attacks / helps right),
+the AUC of its mean change R(s++) - R(s+) (helps against attacks), and the best cut's
+accuracy on the weaker class (cut chosen on the same rows: optimistic).
+"""
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parents[2]))
+from vote_evidence import auc, best_cut  # noqa: E402
+
+from mixadv_ros.experiment.probe import VARIANTS  # noqa: E402
+
+SETS = {"screen": (0, 1, 2), "confirm": (3, 4, 5)}
+
+
+def load(set_name: str) -> pd.DataFrame:
+    """Held forces of every probe of ``set_name``, with object and seed columns."""
+    parts = []
+    for path in sorted((HERE / "probes" / set_name).glob("*_seed*/forces.csv")):
+        obj, seed = path.parent.name.rsplit("_seed", 1)
+        if int(seed) not in SETS[set_name]:
+            raise SystemExit(f"{path}: seed {seed} is not in the {set_name} set")
+        rows = pd.read_csv(path)
+        parts.append(rows[~rows.snatched.astype(bool)].assign(object=obj, seed=int(seed)))
+    if not parts:
+        raise SystemExit(f"no probes under {HERE / 'probes' / set_name}")
+    return pd.concat(parts)
+
+
+def table(set_name: str) -> list[str]:
+    held = load(set_name)
+    lines = [f"### {set_name} (weights of seeds {', '.join(map(str, SETS[set_name]))})", "",
+             "| object | seeds | variant | n (attacks / helps) | labels: attacks / helps "
+             "| AUC of mean change | best cut: attacks / helps |",
+             "|---|---|---|---|---|---|---|"]
+    for obj, g in held.groupby("object"):
+        seeds = ",".join(map(str, sorted(g.seed.unique())))
+        attacks, helps = g[g.intent == "adversarial"], g[g.intent == "collaborative"]
+        for i, variant in enumerate(VARIANTS):
+            right = [(c[f"v{i}_label"] == c.intent).mean() for c in (attacks, helps)]
+            h = helps[f"v{i}_delta"].to_numpy(float)
+            a = attacks[f"v{i}_delta"].to_numpy(float)
+            _, h_cut, a_cut, _ = best_cut(h, a)
+            lines.append(f"| {obj} | {seeds} | {variant.name} | {len(attacks)} / {len(helps)} "
+                         f"| {right[0]:.2f} / {right[1]:.2f} | {auc(h, a):.2f} "
+                         f"| {a_cut:.2f} / {h_cut:.2f} |")
+    return lines + [""]
+
+
+def main() -> None:
+    for set_name in SETS:
+        if (HERE / "probes" / set_name).is_dir():
+            print("\n".join(table(set_name)))
+
+
+if __name__ == "__main__":
+    main()
