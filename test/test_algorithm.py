@@ -323,3 +323,29 @@ def test_table_view_vote_scores_the_transitions_table_image():
         LearnerConfig(vote_view="side")
     with pytest.raises(ValueError, match="no vote_rescale"):
         LearnerConfig(vote_view="table", lifted_magnification=m, vote_rescale=m)
+
+
+def test_the_prior_vote_refuses_a_factored_prior_whose_hold_output_never_learnt():
+    """A factored R^R prior learns P(lift) only; weight decay takes its P(hold | lift)
+    rows to zero, so a vote on that output ties on every force. vote_with refuses it
+    (with vote_head "hold"), and takes a factored net whose hold output has learnt."""
+    torch.manual_seed(0)
+    factored = GraspNetConfig(patch_size=48, reward_model="factored")
+    config = LearnerConfig(kind="mixed", vote_weights="prior", vote_head="hold", seed=0)
+    learner = Learner(GraspNet(factored), config)
+    prior = GraspNet(factored)
+    assert not prior.output_is_flat("hold") and not prior.output_is_flat("lift")
+    learner.vote_with(prior)  # a hold output with weights: accepted
+    last = list(prior.classifier.children())[-1]
+    with torch.no_grad():
+        last.weight[prior.num_angles:].zero_()
+        last.bias[prior.num_angles:].zero_()
+    assert prior.output_is_flat("hold") and not prior.output_is_flat("lift")
+    patches = np.random.default_rng(0).integers(0, 255, (4, 48, 48, 3), dtype=np.uint8)
+    assert np.all(prior.predict(patches, output="hold") == 0.5)
+    with pytest.raises(ValueError, match="P\\(hold \\| lift\\) output is flat"):
+        learner.vote_with(prior)
+    with pytest.raises(ValueError, match="one output of a factored net"):
+        prior.output_is_flat("reward")
+    with pytest.raises(ValueError, match="needs a factored net"):
+        GraspNet(NET).output_is_flat("hold")

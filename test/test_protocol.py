@@ -270,6 +270,11 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
         ExperimentConfig(learners=("mixed_far_help",))
     with pytest.raises(ValueError, match="far_help_lever_cm"):
         ExperimentConfig(far_help_lever_cm=-2.0)
+    factored = GraspNetConfig(patch_size=48, reward_model="factored")
+    with pytest.raises(ValueError, match="mixed_prior_vote.*factored prior never learns"):
+        ExperimentConfig(learners=("mixed", "mixed_prior_vote"), net=factored)
+    ExperimentConfig(learners=("mixed", "mixed_prior_vote"), net=GraspNetConfig(patch_size=48))
+    ExperimentConfig(learners=("mixed", "baseline"), net=factored)
     path = tmp_path / "experiment.yaml"
     path.write_text("test_force_scale:\n  bar: 2.5\n  bottle: 3\n")
     assert load_test_force_scales(path) == (("bar", 2.5), ("bottle", 3.0))

@@ -271,6 +271,12 @@ class ExperimentConfig:
         if self.far_help_lever_cm is not None:
             LearnerConfig(force_rule="far_help_oracle",
                           far_help_lever_cm=self.far_help_lever_cm)  # finite, >= 0
+        prior_voters = [le for le in self.learners if LEARNER_VARIANTS[le].vote_weights == "prior"]
+        if prior_voters and self.net.factored:
+            raise ValueError(f"learner {prior_voters[0]!r} votes with the R^R prior's "
+                             "P(hold | lift), which a factored prior never learns (it learns "
+                             "P(lift) only): its vote would call every held force "
+                             "collaborative; run it with the direct R (reward_model 'direct')")
         if "mixed_far_help" in self.learners and self.far_help_lever_cm is None:
             raise ValueError("learner 'mixed_far_help' needs far_help_lever_cm "
                              "(--far-help-lever-cm)")

@@ -150,7 +150,9 @@ class LearnerConfig:
     # own network before it met the second agent (Learner.vote_with). Measured with the
     # second hand's helps (docs/results/reseat_vote_probe/): the prior's vote tells helps
     # from attacks on the bottle (0.85 / 0.89) where the trained net's does not (0.47 /
-    # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape.
+    # 0.58), but not on the bar (attacks 0.12) and less well on the T-shape. Not with a
+    # factored prior and vote_head "hold": that prior never learns P(hold | lift)
+    # (vote_with refuses a flat output; docs/results/vote_evidence/).
     vote_weights: str = "current"
     # Which output of the net the vote compares: "reward", R itself (Algorithm 1 as
     # printed), or "hold", a factored net's P(hold | lift) (GraspNetConfig.reward_model
@@ -416,6 +418,12 @@ class Learner:
         not the trained one's. Forks share the copy; training never changes it."""
         import copy
 
+        if self.config.vote_head == "hold" and net.factored and net.output_is_flat("hold"):
+            raise ValueError(
+                "vote_weights 'prior' with vote_head 'hold': the frozen net's P(hold | lift) "
+                "output is flat (a factored R^R prior learns P(lift) only), so its vote would "
+                "tie on every held force and call it collaborative; vote with the trained "
+                "net (vote_weights 'current') or a prior that predicts R directly")
         frozen = copy.deepcopy(net).eval()
         for parameter in frozen.parameters():
             parameter.requires_grad_(False)
