@@ -102,6 +102,22 @@ def main() -> None:
             print(f"| {obj} | {len(attacks)} / {len(helps)} | {printed} | {name} | "
                   f"{auc(h, a):.2f} | {a_right:.2f} / {h_right:.2f} | {cut_text} | "
                   f"{'yes' if weaker >= TARGET else 'no'} |")
+    print("\nThe mean change's AUC and best cut by training iteration (the rows' 0-based "
+          "numbers; the vote's net learns as it goes, and votes after the 25 shared "
+          "iterations):\n")
+    print("| object | iterations | n (attacks / helps) | printed vote | AUC | best cut |")
+    print("|---|---|---|---|---|---|")
+    for obj in ROWS:
+        held = load(obj)
+        bands = pd.cut(held.iteration, [0, 40, 60, 80, 100])
+        for _, g in held.groupby(bands, observed=True):
+            attacks, helps = (g[g.intent == i] for i in ("adversarial", "collaborative"))
+            printed = " / ".join(f"{(c.label == c.intent).mean():.2f}" for c in (attacks, helps))
+            h, a = helps.change.to_numpy(float), attacks.change.to_numpy(float)
+            _, h_right, a_right, _ = best_cut(h, a)
+            print(f"| {obj} | {g.iteration.min()}-{g.iteration.max()} | "
+                  f"{len(attacks)} / {len(helps)} | "
+                  f"{printed} | {auc(h, a):.2f} | {a_right:.2f} / {h_right:.2f} |")
 
 
 if __name__ == "__main__":
