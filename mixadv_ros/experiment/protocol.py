@@ -83,6 +83,11 @@ class Variant:
     force_rule: str = "vote"  # LearnerConfig.force_rule
     vote_weights: str = "current"  # LearnerConfig.vote_weights
     vote_view: str = "lifted"  # LearnerConfig.vote_view
+    # LearnerConfig.vote_rescale: True sets it to the cell's lifted magnification (the
+    # vote undoes the lifted view's scale), False leaves it None.
+    vote_rescale: bool = False
+    vote_samples: int = LearnerConfig.vote_samples  # LearnerConfig.vote_samples
+    vote_sigma_px: float = LearnerConfig.vote_sigma_px  # LearnerConfig.vote_sigma_px
 
 
 #: The learners a protocol can train. "mixed" is Algorithm 1 with the vote; the two
@@ -141,7 +146,10 @@ def variant_name(config: LearnerConfig) -> str:
     for name, v in LEARNER_VARIANTS.items():
         if config.kind == v.kind and (v.kind == "baseline" or (
                 config.force_rule == v.force_rule and config.vote_weights == v.vote_weights
-                and config.vote_view == v.vote_view)):
+                and config.vote_view == v.vote_view
+                and (config.vote_rescale is not None) == v.vote_rescale
+                and config.vote_samples == v.vote_samples
+                and config.vote_sigma_px == v.vote_sigma_px)):
             return name
     raise ValueError(f"no learner variant for kind {config.kind!r}, rule {config.force_rule!r}")
 
@@ -932,6 +940,8 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     branch.config = dataclasses.replace(
         branch.config, force_rule=v.force_rule, vote_weights=v.vote_weights,
         vote_view=v.vote_view, lifted_magnification=lifted_magnification(cell.config),
+        vote_rescale=lifted_magnification(cell.config) if v.vote_rescale else None,
+        vote_samples=v.vote_samples, vote_sigma_px=v.vote_sigma_px,
         random_keep_share=(dict(config.random_keep_shares)[obj]
                            if v.force_rule == "random_keep" else None),
         far_help_lever_cm=(config.far_help_lever_cm

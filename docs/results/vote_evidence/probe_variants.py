@@ -56,8 +56,51 @@ def table(set_name: str) -> list[str]:
             a = attacks[f"v{i}_delta"].to_numpy(float)
             _, h_cut, a_cut, _ = best_cut(h, a)
             lines.append(f"| {obj} | {seeds} | {variant.name} | {len(attacks)} / {len(helps)} "
-                         f"| {right[0]:.2f} / {right[1]:.2f} | {auc(h, a):.2f} "
+                         f"| {right[0]:.2f} / {right[1]:.2f} | {auc(h, a):.3f} "
                          f"| {a_cut:.2f} / {h_cut:.2f} |")
+    return lines + [""]
+
+
+def aucs(set_name: str) -> dict[tuple[str, int], float]:
+    """(object, variant index) -> AUC of the variant's mean change over the set's seeds."""
+    held, out = load(set_name), {}
+    for obj, g in held.groupby("object"):
+        attacks, helps = g[g.intent == "adversarial"], g[g.intent == "collaborative"]
+        for i in range(len(VARIANTS)):
+            out[obj, i] = auc(helps[f"v{i}_delta"].to_numpy(float),
+                              attacks[f"v{i}_delta"].to_numpy(float))
+    return out
+
+
+def labels_meet(set_name: str, obj: str, i: int) -> bool:
+    held = load(set_name)
+    g = held[held.object == obj]
+    return all((c[f"v{i}_label"] == c.intent).mean() >= 0.80
+               for c in (g[g.intent == "adversarial"], g[g.intent == "collaborative"]))
+
+
+def verdicts() -> list[str]:
+    """The README's rule: a candidate on the screen set (bottle and T-shape: own labels
+    >= 0.80 on both classes, or AUC >= the printed variant's + 0.05), confirmed on the
+    confirm set (the same on the bottle and T-shape, and the half nut's AUC not below the
+    printed variant's)."""
+    def passes(set_name, found, obj, i):
+        margin = found[obj, i] - found[obj, 0]
+        return labels_meet(set_name, obj, i) or margin >= 0.05, margin
+
+    screen, confirm = aucs("screen"), aucs("confirm")
+    lines = ["### The rule's verdicts (AUC margins over the printed variant, 4 decimals)", "",
+             "| variant | screen: bottle, T-shape | candidate | confirm: bottle, T-shape, "
+             "half nut | confirmed |", "|---|---|---|---|---|"]
+    for i, variant in enumerate(VARIANTS[1:], start=1):
+        s = [passes("screen", screen, o, i) for o in ("bottle", "t_shape")]
+        c = [passes("confirm", confirm, o, i) for o in ("bottle", "t_shape")]
+        half = confirm["half_nut", i] - confirm["half_nut", 0]
+        candidate = all(ok for ok, _ in s)
+        confirmed = candidate and all(ok for ok, _ in c) and half >= 0
+        lines.append(f"| {variant.name} | {s[0][1]:+.4f}, {s[1][1]:+.4f} | "
+                     f"{'yes' if candidate else 'no'} | {c[0][1]:+.4f}, {c[1][1]:+.4f}, "
+                     f"{half:+.4f} | {'yes' if confirmed else 'no'} |")
     return lines + [""]
 
 
@@ -65,6 +108,8 @@ def main() -> None:
     for set_name in SETS:
         if (HERE / "probes" / set_name).is_dir():
             print("\n".join(table(set_name)))
+    if all((HERE / "probes" / name).is_dir() for name in SETS):
+        print("\n".join(verdicts()))
 
 
 if __name__ == "__main__":
