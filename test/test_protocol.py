@@ -50,7 +50,8 @@ def _numbers(run):
 
 def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_path):
     kinds = ("mixed", "baseline", "mixed_intent", "mixed_truth", "mixed_random",
-             "mixed_prior_vote", "shared", "mixed_table_vote", "mixed_far_help")
+             "mixed_prior_vote", "shared", "mixed_table_vote", "mixed_far_help",
+             "mixed_rescaled_vote")
     config = dataclasses.replace(TINY, seeds=(1,), test_force_scales=(("bar", 2.5),),
                                  learners=kinds, random_keep_shares=(("bar", 0.4),),
                                  far_help_lever_cm=3.0)
@@ -85,6 +86,11 @@ def test_tiny_protocol_trains_every_learner_and_tests_them_and_the_prior(tmp_pat
     assert (table.iteration, table.intent, table.lever_arm_cm) == \
         (printed.iteration, printed.intent, printed.lever_arm_cm)
     assert table.predicted_before != printed.predicted_before
+    # So is the vote on the rescaled views: the same force, other predicted rewards.
+    rescaled = first_vote("mixed_rescaled_vote")
+    assert rescaled.votes == 17 and (rescaled.iteration, rescaled.intent) == \
+        (printed.iteration, printed.intent)
+    assert rescaled.predicted_before != printed.predicted_before
     assert all(f.label == "adversarial" for f in forces if f.snatched)
     # The far-help ablation leaves out exactly the held helps at a lever arm >= 3 cm.
     far = [f for f in forces if f.learner == "mixed_far_help" and not f.snatched
@@ -266,6 +272,9 @@ def test_settings_and_config_refuse_bad_values(tmp_path):
         ExperimentConfig(random_keep_shares=(("bar", 2.0),))
     assert variant_name(LearnerConfig(force_rule="far_help_oracle", far_help_lever_cm=6.0)
                         ) == "mixed_far_help"
+    assert variant_name(LearnerConfig(vote_rescale=1.222)) == "mixed_rescaled_vote"
+    with pytest.raises(ValueError, match="no learner variant"):
+        variant_name(LearnerConfig(vote_sigma_px=3.0))
     with pytest.raises(ValueError, match="mixed_far_help.*far_help_lever_cm"):
         ExperimentConfig(learners=("mixed_far_help",))
     with pytest.raises(ValueError, match="far_help_lever_cm"):

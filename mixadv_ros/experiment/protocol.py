@@ -116,6 +116,11 @@ LEARNER_VARIANTS: dict[str, Variant] = {
     # read after the runs): records every held force except the helps on grasps whose
     # lever arm is at least ExperimentConfig.far_help_lever_cm.
     "mixed_far_help": Variant("mixed", "far_help_oracle"),
+    # The vote as printed, on s+ and s++ shrunk by the lifted magnification about the
+    # principal point (LearnerConfig.vote_rescale): the trained nets' P(hold | lift) on
+    # those views tells the bottle's held helps from its attacks better than on the
+    # views as taken (docs/results/vote_evidence/: a probe screen, not confirmed).
+    "mixed_rescaled_vote": Variant("mixed", vote_rescale=True),
 }
 #: Variants tested at the fork itself, without iterations of their own.
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})

@@ -38,6 +38,7 @@ from mixadv_ros.experiment.stats import (
     MIXED_INTENT,
     MIXED_PRIOR_VOTE,
     MIXED_RANDOM,
+    MIXED_RESCALED_VOTE,
     MIXED_TABLE_VOTE,
     MIXED_TRUTH,
     PRIOR,
@@ -64,12 +65,13 @@ LEARNER_COLOURS: dict[str, str] = {MIXED: "tab:blue", BASELINE: "tab:red",
                                    MIXED_INTENT: "tab:cyan", MIXED_TRUTH: "tab:green",
                                    MIXED_RANDOM: "tab:olive", MIXED_PRIOR_VOTE: "tab:orange",
                                    MIXED_TABLE_VOTE: "tab:brown", MIXED_FAR_HELP: "tab:pink",
+                                   MIXED_RESCALED_VOTE: "tab:gray",
                                    SHARED: "tab:purple", PRIOR: "0.6"}
 # Short column labels, as in the paper's "with (left) and without (right)".
 LEARNER_SHORT: dict[str, str] = {MIXED: "with", BASELINE: "without"}
 
 #: The learners that vote (Table II is theirs), the printed vote first.
-VOTING_LEARNERS = (MIXED, MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE)
+VOTING_LEARNERS = (MIXED, MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE, MIXED_RESCALED_VOTE)
 
 MISSING = "n/a"
 
@@ -691,13 +693,13 @@ def _paired_results(results: Sequence[TestResult], pair: Sequence[str]) -> list[
 def _pairs(learners: Sequence[str]) -> list[tuple[str, str]]:
     """The comparisons the report makes: every trained learner against the baseline, the
     vote against the random control (same share of forces kept, chosen at random) and
-    the prior's and the table view's votes against the printed one."""
+    the prior's, the table view's and the rescaled views' votes against the printed one."""
     if BASELINE not in learners:
         return []
     pairs = [(le, BASELINE) for le in learners if le not in (BASELINE, PRIOR)]
     if MIXED in learners and MIXED_RANDOM in learners:
         pairs.append((MIXED, MIXED_RANDOM))
-    for other in (MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE):
+    for other in (MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE, MIXED_RESCALED_VOTE):
         if MIXED in learners and other in learners:
             pairs.append((other, MIXED))
     return pairs

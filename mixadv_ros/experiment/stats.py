@@ -24,7 +24,8 @@ oracle ablations ``"mixed_intent"`` (the agent's intent replaces the vote) and
 (the vote compares the R^R prior's predicted reward instead of the trained net's),
 ``"mixed_table_vote"`` (the vote asks the CNN on the table view s at the held grasps),
 ``"mixed_far_help"`` (an oracle ablation: every held force is kept but the helps on
-grasps with a long lever arm),
+grasps with a long lever arm), ``"mixed_rescaled_vote"`` (the vote on the lifted views
+shrunk by the lifted magnification),
 ``"shared"`` (the weights
 after the shared, unclassified iterations that every learner starts from, tested
 without further training) and ``"prior"`` (the R^R initialisation, tested without
@@ -61,14 +62,15 @@ MIXED_RANDOM = "mixed_random"
 MIXED_PRIOR_VOTE = "mixed_prior_vote"
 MIXED_TABLE_VOTE = "mixed_table_vote"
 MIXED_FAR_HELP = "mixed_far_help"
+MIXED_RESCALED_VOTE = "mixed_rescaled_vote"
 SHARED = "shared"
 PRIOR = "prior"
 # The paper's comparison: with and without force classification.
 LEARNERS: tuple[str, ...] = (MIXED, BASELINE)
 # Every learner a result may name, in report order.
 KNOWN_LEARNERS: tuple[str, ...] = (MIXED, BASELINE, MIXED_INTENT, MIXED_TRUTH, MIXED_RANDOM,
-                                   MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE, MIXED_FAR_HELP, SHARED,
-                                   PRIOR)
+                                   MIXED_PRIOR_VOTE, MIXED_TABLE_VOTE, MIXED_FAR_HELP,
+                                   MIXED_RESCALED_VOTE, SHARED, PRIOR)
 # The paper's words for the two learners, as in its table captions, and the ablations'.
 LEARNER_TITLES: dict[str, str] = {
     MIXED: "with force classification",
@@ -79,6 +81,7 @@ LEARNER_TITLES: dict[str, str] = {
     MIXED_PRIOR_VOTE: "the vote with the prior's predicted reward",
     MIXED_TABLE_VOTE: "the vote on the table view at the held grasps",
     MIXED_FAR_HELP: "every held force but the helps on long lever arms",
+    MIXED_RESCALED_VOTE: "the vote on the lifted views at the table's scale",
     SHARED: "after the shared iterations only",
     PRIOR: "R^R prior, untrained",
 }
