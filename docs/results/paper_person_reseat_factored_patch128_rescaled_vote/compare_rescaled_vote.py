@@ -1,0 +1,115 @@
+"""The vote on the rescaled views through the protocol, full 128 px patch, help_cap 0.9:
+the README's rules C3 and Q1-Q3, written and committed before this folder's rows existed.
+
+    python docs/results/paper_person_reseat_factored_patch128_rescaled_vote/compare_rescaled_vote.py
+
+Reads ``rows/`` beside this file (run R: the bottle and the T-shape, seeds 0-2, the
+learner ``mixed_rescaled_vote``) and the committed rows of the same seeds, setting and
+machine kind: the bottle's run J
+(``../paper_person_reseat_factored_patch128_tb_onekind/rows_bottle_cap09_012/``: baseline,
+printed vote, coin) and the T-shape's run F
+(``../paper_person_reseat_factored_patch128_tb_caps/rows_tshape_cap09_012/``: baseline,
+printed vote). Held forces are the ones the object survived; snatches are counted apart.
+"""
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_patch128_tb_caps"))
+from compare_tb_caps import exists, load, pooled, priors_agree, rules_table, wall_time  # noqa: E402
+
+sys.path.insert(0, str(RESULTS / "vote_evidence"))
+from vote_evidence import auc, best_cut  # noqa: E402
+
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import held_votes  # noqa: E402
+
+RUN_R = HERE / "rows"
+REFERENCE = {"bottle": RESULTS / "paper_person_reseat_factored_patch128_tb_onekind"
+                       / "rows_bottle_cap09_012",
+             "t_shape": RESULTS / "paper_person_reseat_factored_patch128_tb_caps"
+                        / "rows_tshape_cap09_012"}
+RESCALED = "mixed_rescaled_vote"
+VOTERS = ("mixed", RESCALED)
+LEARNERS = ("prior", "baseline", "mixed", RESCALED)
+NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "printed vote",
+         RESCALED: "rescaled vote"}
+RULES = (("Q2a", RESCALED, "baseline"), ("Q2b", RESCALED, "mixed"),
+         ("(reference) printed vote − baseline", "mixed", "baseline"))
+MIN_ABOVE = 2  # of 3 seeds, as the earlier three-seed rules
+
+
+def right(forces: pd.DataFrame, learner: str) -> tuple[float, float]:
+    """Held attacks and helps called right against intent."""
+    held = held_votes(forces, learner)
+    return tuple(float((g.label == g.intent).mean())
+                 for g in (held[held.intent == i] for i in ("adversarial", "collaborative")))
+
+
+def evidence(forces: pd.DataFrame, learner: str) -> str:
+    """AUC of the vote's mean change (helps against attacks) and the best cut (post hoc)."""
+    held = held_votes(forces, learner)
+    change = held.predicted_after - held.predicted_before
+    h = change[held.intent == "collaborative"].to_numpy(float)
+    a = change[held.intent == "adversarial"].to_numpy(float)
+    _, h_right, a_right, _ = best_cut(h, a)
+    return f"AUC {auc(h, a):.3f}; best cut {a_right:.2f} / {h_right:.2f}"
+
+
+def one_object(obj: str) -> None:
+    mine_rows, mine_forces = load(RUN_R)
+    ref_rows, ref_forces = load(REFERENCE[obj])
+    print(f"\n## {obj}, help_cap 0.9, seeds 0–2\n")
+    what = f"C3: run R's prior against {REFERENCE[obj].name}'s"
+    if not priors_agree(mine_rows, ref_rows, obj, what):
+        print("C3 failed: the rows are not comparable; nothing below is read.")
+        return
+    rows = pd.concat([ref_rows[(ref_rows.object == obj) & ref_rows.learner.isin(LEARNERS)],
+                      mine_rows[(mine_rows.object == obj) & (mine_rows.learner == RESCALED)]])
+    forces = pd.concat([ref_forces[(ref_forces.object == obj)
+                                   & ref_forces.learner.isin(VOTERS)],
+                        mine_forces[(mine_forces.object == obj)
+                                    & (mine_forces.learner == RESCALED)]])
+    print("\nRobust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
+          "per seed; per seed; the share of held forces recorded\n")
+    print("| learner | seeds 0–2 | per seed | recorded |")
+    print("|---|---|---|---|")
+    for learner in LEARNERS:
+        rates = pooled.rates(rows, obj, learner)
+        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
+        share = pooled.kept_share(forces, learner) if learner in VOTERS else "–"
+        print(f"| {NAMES[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+    print()
+    rules_table(rows, obj, NAMES, RULES, MIN_ABOVE)
+    print("\nQ1, Table II on held forces against intent, attacks / helps (n), seeds pooled; "
+          "issue 7's >= 0.80 on both classes:\n")
+    for learner in VOTERS:
+        a, h = right(forces, learner)
+        met = "met" if min(a, h) >= 0.80 else "missed"
+        print(f"- {NAMES[learner]}: {pooled.table_ii(forces, learner)}: {met}")
+    a_r, h_r = right(forces, RESCALED)
+    a_p, h_p = right(forces, "mixed")
+    print(f"- the rescaled vote against the printed: attacks {a_r - a_p:+.3f}, "
+          f"helps {h_r - h_p:+.3f}")
+    print("\nQ3, the vote's own evidence in training (post hoc cut, as in ../vote_evidence/):\n")
+    for learner in VOTERS:
+        print(f"- {NAMES[learner]}: {evidence(forces, learner)}")
+    snatched = forces[forces.learner == RESCALED].snatched.astype(bool)
+    print(f"\nSnatches among the rescaled vote's forces (adversarial by rule, not voted): "
+          f"{int(snatched.sum())} of {len(snatched)}")
+
+
+def main() -> None:
+    if not exists(RUN_R):
+        raise SystemExit(f"{RUN_R}: no rows yet")
+    print(f"Run R: {wall_time(RUN_R)}")
+    for obj in REFERENCE:
+        one_object(obj)
+
+
+if __name__ == "__main__":
+    main()
