@@ -182,8 +182,8 @@ def test_a_capped_person_gets_a_setting_of_its_own():
 def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own(
         tmp_path, caplog):
     """A run of two settings writes each into a sub-folder; one with a single learner (a
-    twin, a control) writes results.csv and classification.csv there, creating it, and
-    its log names those files, not a report it did not write."""
+    twin, a control) writes results.csv, classification.csv and a summary.md of its rates
+    there, creating it, and its log names those files, not a report it did not write."""
     from mixadv_ros.experiment.protocol import (
         BranchRun,
         ExperimentRun,
@@ -205,7 +205,9 @@ def test_a_setting_without_a_comparison_writes_its_rows_into_a_folder_of_its_own
     assert len(rows) == 3 and rows[0].startswith("object,learner")
     assert (tmp_path / "out" / twin.name / "classification.csv").is_file()
     assert not (tmp_path / "out" / twin.name / "report.md").exists()
-    assert "no mixed and baseline to compare" in caplog.text
+    summary = (tmp_path / "out" / twin.name / "summary.md").read_text()
+    assert "nothing here is compared" in summary and "| bar | 0.667" in summary
+    assert "no mixed and baseline to compare" in caplog.text and "summary.md" in caplog.text
     assert "evaluation report" not in caplog.text
 
 

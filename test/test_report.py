@@ -464,3 +464,32 @@ def test_a_stopped_run_reports_whole_comparisons_only(tmp_path):
     left_out = "left out, not finished in the runs (a run stopped or still going): t_shape seed 0"
     assert left_out in markdown
     assert {r.object for r in read_results_csv(files.results_csv)} == {"bottle", "bar"}
+
+
+def test_a_run_without_the_pair_gets_a_summary_with_its_rates_and_table_two(tmp_path):
+    """A control or an ablation run on its own (no mixed and baseline) cannot be
+    compared, but its rates and its voting learner's Table II are written."""
+    from mixadv_ros.experiment.report import write_summary
+    from mixadv_ros.experiment.stats import MIXED_RESCALED_VOTE, PRIOR
+
+    adv, col = "adversarial", "collaborative"
+    results = [TestResult("bar", learner, test, 98, 90, post, seed)
+               for seed in (0, 1) for test in (1, 2)
+               for learner, post in ((MIXED_RESCALED_VOTE, 80 + seed), (PRIOR, 50 + test))]
+    records = [ForceRecord("bar", MIXED_RESCALED_VOTE, 0, 40, col, False, col, None, 3.0,
+                           0.0, 0.5, 0.6, 12, 17)] * 3
+    records += [ForceRecord("bar", MIXED_RESCALED_VOTE, 0, 40, adv, False, col, None, 3.0,
+                            0.0, 0.5, 0.6, 12, 17)]
+    with pytest.raises(ValueError, match="comparing learners needs"):
+        write_report(tmp_path / "report", results, records)
+    markdown = write_summary(tmp_path, results, records).read_text("utf-8")
+    assert "nothing here is compared" in markdown
+    (rates,) = table_after(markdown, "## Robust rate, mean over seeds [95 % CI]")
+    rescaled = [v for k, v in rates.items() if k.endswith(f"({MIXED_RESCALED_VOTE})")][0]
+    assert rescaled.startswith(f"{(80.5 / 90):.3f}")
+    rows = table_after(markdown, f"## Table II of the vote on the lifted views at the table's "
+                                 f"scale ({MIXED_RESCALED_VOTE})")
+    by_force = {r["force"]: r["vs intent: detected / total"] for r in rows}
+    assert by_force == {col: "3/3", adv: "0/1"}
+    with pytest.raises(ValueError, match="no test results"):
+        write_summary(tmp_path, [])

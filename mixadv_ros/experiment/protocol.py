@@ -1423,13 +1423,16 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
     if not {"mixed", "baseline"} <= set(setting.learners):
         # A run of other learners (a control, an ablation on its own) has no comparison of
         # its own: its tests and forces, for `python -m mixadv_ros.experiment.report`
-        # to combine with a run of the same seeds that has mixed and baseline.
+        # to combine with a run of the same seeds that has mixed and baseline, and a
+        # summary of its rates and Table II.
         report.write_results_csv(out_dir / "results.csv", run.results(setting.name))
         report.write_classification_csv(out_dir / "classification.csv",
                                         run.forces(setting.name))
-        log.info("%s: no mixed and baseline to compare; wrote results.csv and "
-                 "classification.csv (combine: python -m mixadv_ros.experiment.report "
-                 "RUN... --out DIR)", setting.name)
+        report.write_summary(out_dir, run.results(setting.name), run.forces(setting.name),
+                             extra=extra)
+        log.info("%s: no mixed and baseline to compare; wrote results.csv, "
+                 "classification.csv and summary.md (for the comparisons, combine: python "
+                 "-m mixadv_ros.experiment.report RUN... --out DIR)", setting.name)
         return
     report.write_report(out_dir, run.results(setting.name), run.forces(setting.name),
                         seeds={"training": ",".join(map(str, config.run_seeds))}, extra=extra,

@@ -1016,6 +1016,53 @@ def write_report(
     return files
 
 
+def write_summary(out_dir: Path | str, results: Sequence[TestResult],
+                  records: Sequence[ForceRecord] = (), extra: Sequence[str] = ()) -> Path:
+    """``summary.md`` of a run without the paired learners (a control or an ablation on
+    its own: no "mixed" and "baseline" to compare): per object and learner the robust
+    rate and the post-successes, mean over seeds [95 % CI], and the Table II of each
+    voting learner. No comparison: :func:`combine_runs` with a run of the same seeds
+    that has the pair gives those.
+
+    Raises
+    ------
+    ValueError
+        If there are no results.
+    """
+    if len(results) == 0:
+        raise ValueError("no test results given")
+    frame = results_frame(results)
+    objects = object_order(frame["object"])
+    present = set(frame["learner"])
+    learners = [le for le in KNOWN_LEARNERS if le in present]
+    episodes = ", ".join(str(e) for e in sorted(frame["episodes"].unique()))
+    titles = "; ".join(f"{le} = {LEARNER_TITLES[le]}" for le in learners)
+    lines = ["# Summary of a run without a comparison", "",
+             f"{len(frame)} tests; objects: {', '.join(objects)}; "
+             f"{frame['seed'].nunique()} training seed(s); episodes per test: {episodes}. "
+             f"Learners: {titles}.", "",
+             "The run has no mixed and baseline pair, so nothing here is compared. For the "
+             "tests against other learners of the same seeds, combine it with their run: "
+             "`python -m mixadv_ros.experiment.report THIS_RUN OTHER_RUN... --out DIR`.", ""]
+    lines += [f"- {line}" for line in extra] + ([""] if extra else [])
+    lines += ["## Robust rate, mean over seeds [95 % CI]", ""]
+    lines += _summary_table(results, objects, learners, "robust_rate", 3, 1.0, None, ())
+    lines += [f"## Post-successes per test (of {episodes} episodes), mean over seeds "
+              "[95 % CI]", ""]
+    lines += _summary_table(results, objects, learners, "post_success", 1, 1.0, None, ())
+    for learner in VOTING_LEARNERS:
+        own = [r for r in records if r.learner == learner]
+        if own:
+            lines += [f"## Table II of {LEARNER_TITLES[learner]} ({learner})", ""]
+            lines += _classification_rows(own, PAPER, learner)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "summary.md"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    logger.info("wrote the summary %s (no comparison)", path)
+    return path
+
+
 # ----------------------------------------------------------------------- combined runs
 
 def combine_runs(run_dirs: Sequence[Path | str], out_dir: Path | str,
