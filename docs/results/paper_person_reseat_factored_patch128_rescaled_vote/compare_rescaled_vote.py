@@ -9,7 +9,12 @@ machine kind: the bottle's run J
 (``../paper_person_reseat_factored_patch128_tb_onekind/rows_bottle_cap09_012/``: baseline,
 printed vote, coin) and the T-shape's run F
 (``../paper_person_reseat_factored_patch128_tb_caps/rows_tshape_cap09_012/``: baseline,
-printed vote). Held forces are the ones the object survived; snatches are counted apart.
+printed vote). Where ``rows_bottle_345/`` exists (run R2: the bottle, seeds 3-5, the same
+learner; rules C4 and Q4, written before run R's rows existed), the bottle over six seeds
+beside the committed seeds 3-5 rows
+(``../paper_person_reseat_factored_cap09_patch128_tb/rows_seeds345/``: baseline, printed
+vote, coin at 0.698). Held forces are the ones the object survived; snatches are counted
+apart.
 """
 
 import sys
@@ -29,6 +34,8 @@ sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"
 from compare_table_vote import held_votes  # noqa: E402
 
 RUN_R = HERE / "rows"
+RUN_R2 = HERE / "rows_bottle_345"
+LATE = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb" / "rows_seeds345"
 REFERENCE = {"bottle": RESULTS / "paper_person_reseat_factored_patch128_tb_onekind"
                        / "rows_bottle_cap09_012",
              "t_shape": RESULTS / "paper_person_reseat_factored_patch128_tb_caps"
@@ -37,10 +44,13 @@ RESCALED = "mixed_rescaled_vote"
 VOTERS = ("mixed", RESCALED)
 LEARNERS = ("prior", "baseline", "mixed", RESCALED)
 NAMES = {"prior": "prior", "baseline": "baseline", "mixed": "printed vote",
-         RESCALED: "rescaled vote"}
+         RESCALED: "rescaled vote", "mixed_random": "coin at 0.698"}
 RULES = (("Q2a", RESCALED, "baseline"), ("Q2b", RESCALED, "mixed"),
          ("(reference) printed vote − baseline", "mixed", "baseline"))
 MIN_ABOVE = 2  # of 3 seeds, as the earlier three-seed rules
+SIX = (("Q4a", RESCALED, "baseline"), ("Q4b", RESCALED, "mixed"),
+       ("Q4c", RESCALED, "mixed_random"), ("(reference) printed vote − baseline", "mixed",
+                                          "baseline"))
 
 
 def right(forces: pd.DataFrame, learner: str) -> tuple[float, float]:
@@ -103,12 +113,49 @@ def one_object(obj: str) -> None:
           f"{int(snatched.sum())} of {len(snatched)}")
 
 
+def bottle_six_seeds() -> None:
+    """C4 and Q4: the bottle over seeds 0-5 (4 of 6 seeds in the mean for a verdict)."""
+    obj, learners = "bottle", ("prior", "baseline", "mixed", "mixed_random", RESCALED)
+    late_rows, late_forces = load(LATE)
+    r2_rows, r2_forces = load(RUN_R2)
+    print(f"\n## bottle, help_cap 0.9, seeds 0–5 (run R2: {wall_time(RUN_R2)})\n")
+    if not priors_agree(r2_rows, late_rows, obj, "C4: run R2's prior against rows_seeds345's"):
+        print("C4 failed: the rows are not comparable; nothing below is read.")
+        return
+    early_rows, early_forces = load(REFERENCE[obj])
+    r_rows, r_forces = load(RUN_R)
+    rows = pd.concat([r[(r.object == obj) & r.learner.isin(learners[:4])]
+                      for r in (early_rows, late_rows)]
+                     + [r[(r.object == obj) & (r.learner == RESCALED)] for r in (r_rows, r2_rows)])
+    forces = pd.concat([f[(f.object == obj) & f.learner.isin(("mixed", "mixed_random"))]
+                        for f in (early_forces, late_forces)]
+                       + [f[(f.object == obj) & (f.learner == RESCALED)]
+                          for f in (r_forces, r2_forces)])
+    print("| learner | seeds 0–5 | per seed | recorded |")
+    print("|---|---|---|---|")
+    for learner in learners:
+        rates = pooled.rates(rows, obj, learner)
+        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
+        share = pooled.kept_share(forces, learner) if learner != "prior" \
+            and learner != "baseline" else "–"
+        print(f"| {NAMES[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+    print()
+    rules_table(rows, obj, NAMES, SIX, 4)
+    print("\nQ4d, Table II on held forces against intent over six seeds, attacks / helps (n):\n")
+    for learner in VOTERS:
+        a, h = right(forces, learner)
+        print(f"- {NAMES[learner]}: {pooled.table_ii(forces, learner)}: "
+              f"{'met' if min(a, h) >= 0.80 else 'missed'}; {evidence(forces, learner)}")
+
+
 def main() -> None:
     if not exists(RUN_R):
         raise SystemExit(f"{RUN_R}: no rows yet")
     print(f"Run R: {wall_time(RUN_R)}")
     for obj in REFERENCE:
         one_object(obj)
+    if exists(RUN_R2):
+        bottle_six_seeds()
 
 
 if __name__ == "__main__":
