@@ -15,6 +15,7 @@ accuracy on the weaker class (cut chosen on the same rows: optimistic).
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
@@ -104,12 +105,29 @@ def verdicts() -> list[str]:
     return lines + [""]
 
 
+def motion() -> list[str]:
+    """What the held forces did in the hand and to the hold output, both sets pooled."""
+    held = pd.concat([load(name) for name in SETS])
+    held = held.assign(lever_change_cm=100 * (held.lever_after_m - held.lever_arm_m),
+                       turn_deg=held.rotation_rad.abs() * 180 / np.pi)
+    lines = ["### What the held forces did (seeds 0-5 pooled)", "",
+             "| object | intent | n | lever arm change cm | turn deg | displacement px | "
+             f"mean change: {VARIANTS[0].name} | {VARIANTS[1].name} |",
+             "|---|---|---|---|---|---|---|---|"]
+    for (obj, intent), g in held.groupby(["object", "intent"]):
+        lines.append(f"| {obj} | {intent} | {len(g)} | {g.lever_change_cm.mean():+.2f} | "
+                     f"{g.turn_deg.mean():.1f} | {g.displacement_px.mean():.1f} | "
+                     f"{g.v0_delta.mean():+.3f} | {g.v1_delta.mean():+.3f} |")
+    return lines + [""]
+
+
 def main() -> None:
     for set_name in SETS:
         if (HERE / "probes" / set_name).is_dir():
             print("\n".join(table(set_name)))
     if all((HERE / "probes" / name).is_dir() for name in SETS):
         print("\n".join(verdicts()))
+        print("\n".join(motion()))
 
 
 if __name__ == "__main__":
