@@ -120,9 +120,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     net = GraspNet(checkpoint.config)
     net.load_state_dict(checkpoint.state_dict)
     net.eval()
-    if vote_head == "hold" and not net.factored:
-        raise ValueError(f"{weights}: vote_head 'hold' needs a factored net (reward_model "
-                         f"'factored'), this one is {net.config.reward_model!r}")
+    net.check_output(vote_head)  # "hold" needs a factored net
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=64))
     config = CellConfig()
     magnification = lifted_magnification(config)

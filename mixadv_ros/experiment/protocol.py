@@ -942,10 +942,11 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
     v = LEARNER_VARIANTS[variant]
     kind = v.kind
     branch = stage.learner.fork(kind)
+    magnification = lifted_magnification(cell.config)
     branch.config = dataclasses.replace(
         branch.config, force_rule=v.force_rule, vote_weights=v.vote_weights,
-        vote_view=v.vote_view, lifted_magnification=lifted_magnification(cell.config),
-        vote_rescale=lifted_magnification(cell.config) if v.vote_rescale else None,
+        vote_view=v.vote_view, lifted_magnification=magnification,
+        vote_rescale=magnification if v.vote_rescale else None,
         vote_samples=v.vote_samples, vote_sigma_px=v.vote_sigma_px,
         random_keep_share=(dict(config.random_keep_shares)[obj]
                            if v.force_rule == "random_keep" else None),

@@ -301,16 +301,24 @@ def _table_two(records: Sequence[ForceRecord], paper: PaperTables) -> list[str]:
         return lines + ["No force records were given.", ""]
     lines += _classification_rows(voted, paper)
     for learner in VOTING_LEARNERS[1:]:
-        own = [r for r in records if r.learner == learner]
-        if own:
-            lines += [f"### Table II of {LEARNER_TITLES[learner]} ({learner})", ""]
-            lines += _classification_rows(own, paper, learner)
+        lines += _own_table_two(records, learner, paper, "###")
     snatches = snatch_table(voted)
     lines += ["### Snatched forces (adversarial by rule, no vote)", ""]
     lines += _md_table(["object", "agent's intent", "snatched / applied", "fraction"],
                        [[s.object, s.intent, f"{s.snatched}/{s.total}", _fmt(s.fraction, 3)]
                         for s in snatches])
     return lines
+
+
+def _own_table_two(records: Sequence[ForceRecord], learner: str, paper: PaperTables,
+                   level: str) -> list[str]:
+    """A voting learner's own Table II under a heading of ``level`` ("##", "###"), or
+    nothing where it has no forces."""
+    own = [r for r in records if r.learner == learner]
+    if not own:
+        return []
+    return [f"{level} Table II of {LEARNER_TITLES[learner]} ({learner})", "",
+            *_classification_rows(own, paper, learner)]
 
 
 def _classification_rows(voted: Sequence[ForceRecord], paper: PaperTables,
@@ -1051,10 +1059,7 @@ def write_summary(out_dir: Path | str, results: Sequence[TestResult],
               "[95 % CI]", ""]
     lines += _summary_table(results, objects, learners, "post_success", 1, 1.0, None, ())
     for learner in VOTING_LEARNERS:
-        own = [r for r in records if r.learner == learner]
-        if own:
-            lines += [f"## Table II of {LEARNER_TITLES[learner]} ({learner})", ""]
-            lines += _classification_rows(own, PAPER, learner)
+        lines += _own_table_two(records, learner, PAPER, "##")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "summary.md"

@@ -97,12 +97,11 @@ def one_object(obj: str) -> None:
     rules_table(rows, obj, NAMES, RULES, MIN_ABOVE)
     print("\nQ1, Table II on held forces against intent, attacks / helps (n), seeds pooled; "
           "issue 7's >= 0.80 on both classes:\n")
-    for learner in VOTERS:
-        a, h = right(forces, learner)
+    called = {learner: right(forces, learner) for learner in VOTERS}
+    for learner, (a, h) in called.items():
         met = "met" if min(a, h) >= 0.80 else "missed"
         print(f"- {NAMES[learner]}: {pooled.table_ii(forces, learner)}: {met}")
-    a_r, h_r = right(forces, RESCALED)
-    a_p, h_p = right(forces, "mixed")
+    (a_r, h_r), (a_p, h_p) = called[RESCALED], called["mixed"]
     print(f"- the rescaled vote against the printed: attacks {a_r - a_p:+.3f}, "
           f"helps {h_r - h_p:+.3f}")
     print("\nQ3, the vote's own evidence in training (post hoc cut, as in ../vote_evidence/):\n")

@@ -13,6 +13,7 @@ accuracy on the weaker class (cut chosen on the same rows: optimistic).
 """
 
 import sys
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -28,8 +29,10 @@ from mixadv_ros.experiment.probe import VARIANTS  # noqa: E402
 SETS = {"screen": (0, 1, 2), "confirm": (3, 4, 5)}
 
 
+@cache
 def load(set_name: str) -> pd.DataFrame:
-    """Held forces of every probe of ``set_name``, with object and seed columns."""
+    """Held forces of every probe of ``set_name``, with object and seed columns (read
+    once; callers do not change it)."""
     parts = []
     for path in sorted((HERE / "probes" / set_name).glob("*_seed*/forces.csv")):
         obj, seed = path.parent.name.rsplit("_seed", 1)

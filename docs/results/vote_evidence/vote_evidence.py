@@ -21,6 +21,7 @@ target is >= 0.80 on both classes.
 """
 
 import sys
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -49,11 +50,20 @@ ROWS = {
 TARGET = 0.80
 
 
+@cache
+def _forces(folder: str) -> pd.DataFrame:
+    """A rows folder's forces, read once (the nuts' and seeds 3-5 folders serve two
+    objects)."""
+    return pd.read_csv(RESULTS / folder / "classification.csv.gz")
+
+
+@cache
 def load(obj: str) -> pd.DataFrame:
-    """The vote learner's held, voted forces on ``obj`` over its six seeds."""
+    """The vote learner's held, voted forces on ``obj`` over its six seeds (read once;
+    callers do not change it)."""
     parts = []
     for folder in ROWS[obj]:
-        forces = pd.read_csv(RESULTS / folder / "classification.csv.gz")
+        forces = _forces(folder)
         parts.append(held_votes(forces[forces.object == obj], "mixed"))
     held = pd.concat(parts)
     seeds = sorted(held.seed.unique())
