@@ -345,6 +345,7 @@ def test_the_prior_vote_refuses_a_factored_prior_whose_hold_output_never_learnt(
     assert np.all(prior.predict(patches, output="hold") == 0.5)
     with pytest.raises(ValueError, match="P\\(hold \\| lift\\) output is flat"):
         learner.vote_with(prior)
+    assert prior.output_scale("hold") == 0.0 and prior.output_scale("lift") > 0.0
     with pytest.raises(ValueError, match="one output of a factored net"):
         prior.output_is_flat("reward")
     with pytest.raises(ValueError, match="needs a factored net"):

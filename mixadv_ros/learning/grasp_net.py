@@ -489,23 +489,27 @@ class GraspNet(nn.Module):
         half = 0.5 * float(self.config.factored_alpha)
         return lift * (1.0 - half + half * hold)
 
-    def output_is_flat(self, output: str, tolerance: float = 1e-6) -> bool:
-        """Whether one output of a factored net ("lift" or "hold") is the same for every
-        patch: its rows of the last layer (weights and biases) all within ``tolerance`` of
-        zero, so it answers 0.5 everywhere. A factored R^R prior never learns P(hold |
-        lift) (no force is applied while it trains), and weight decay takes that output
-        there."""
+    def output_scale(self, output: str) -> float:
+        """The largest absolute weight or bias of the last layer's rows of one output of a
+        factored net ("lift" or "hold")."""
         self.check_output(output)
         if output == "reward":
-            raise ValueError("output_is_flat takes one output of a factored net: 'lift' "
-                             "or 'hold'")
+            raise ValueError("output_scale takes one output of a factored net: 'lift' or "
+                             "'hold'")
         last = list(self.classifier.children())[-1]
         na = self.num_angles
         rows = slice(0, na) if output == "lift" else slice(na, 2 * na)
         with torch.no_grad():
-            largest = max(float(last.weight[rows].abs().max()),
-                          float(last.bias[rows].abs().max()))
-        return largest <= tolerance
+            return max(float(last.weight[rows].abs().max()),
+                       float(last.bias[rows].abs().max()))
+
+    def output_is_flat(self, output: str, tolerance: float = 1e-6) -> bool:
+        """Whether one output of a factored net ("lift" or "hold") is the same for every
+        patch: its rows of the last layer (weights and biases) all within ``tolerance`` of
+        zero (:meth:`output_scale`), so it answers 0.5 everywhere. A factored R^R prior
+        never learns P(hold | lift) (no force is applied while it trains), and weight
+        decay takes that output there (``docs/results/vote_evidence/prior_hold.py``)."""
+        return self.output_scale(output) <= tolerance
 
     def check_output(self, output: str) -> None:
         if output not in NET_OUTPUTS:

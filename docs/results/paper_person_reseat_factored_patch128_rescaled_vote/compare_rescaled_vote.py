@@ -141,10 +141,13 @@ def bottle_six_seeds() -> None:
     print()
     rules_table(rows, obj, NAMES, SIX, 4)
     print("\nQ4d, Table II on held forces against intent over six seeds, attacks / helps (n):\n")
-    for learner in VOTERS:
-        a, h = right(forces, learner)
+    called = {learner: right(forces, learner) for learner in VOTERS}
+    for learner, (a, h) in called.items():
         print(f"- {NAMES[learner]}: {pooled.table_ii(forces, learner)}: "
               f"{'met' if min(a, h) >= 0.80 else 'missed'}; {evidence(forces, learner)}")
+    (a_r, h_r), (a_p, h_p) = called[RESCALED], called["mixed"]
+    print(f"- the rescaled vote against the printed: attacks {a_r - a_p:+.3f}, "
+          f"helps {h_r - h_p:+.3f}")
 
 
 def main() -> None:
