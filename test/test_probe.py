@@ -165,3 +165,49 @@ def test_probe_reads_the_hold_output_of_a_factored_net_and_refuses_it_elsewhere(
               vote_head="hold")
     with pytest.raises(ValueError, match="unknown vote_head"):
         probe(factored, "bar", 2, ["adversarial"], 0, 0, tmp_path / "x", vote_head="lift")
+
+
+def test_probe_passes_the_persons_help_cap_and_refuses_one_outside_0_1(tmp_path, capsys):
+    import pytest
+
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    out = tmp_path / "cap0"
+    # help_cap 0: the person never helps, however long the lever arm.
+    assert main(["--weights", str(weights), "--object", "bar", "--episodes", "10",
+                 "--agents", "person", "--help-cap", "0", "--label-trials", "0",
+                 "--no-null-push", "--out", str(out)]) == 0
+    assert "the person's help_cap 0," in (out / "probe.md").read_text()
+    rows = list(csv.DictReader(open(out / "forces.csv")))
+    assert rows and {r["intent"] for r in rows} == {"adversarial"}
+    with pytest.raises(SystemExit):
+        main(["--weights", str(weights), "--episodes", "2", "--help-cap", "1.5"])
+    assert "--help-cap takes a probability in [0, 1], got 1.5" in capsys.readouterr().err
+
+
+def test_probe_adds_a_truth_at_the_test_scale_and_changes_nothing_else(tmp_path):
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    runs = {}
+    for name, extra in (("plain", []), ("test", ["--test-truth-scale", "4.0"])):
+        out = tmp_path / name
+        assert main(["--weights", str(weights), "--object", "bar", "--episodes", "12",
+                     "--agents", "adversarial", "--label-trials", "2", "--no-null-push",
+                     "--out", str(out), *extra]) == 0
+        runs[name] = list(csv.DictReader(open(out / "forces.csv")))
+    plain, test = runs["plain"], runs["test"]
+    assert "test_true_label" not in plain[0] and "test_true_label" in test[0]
+    # Same episodes, same training-scale truth and votes: the flag only adds columns.
+    assert [{k: r[k] for k in plain[0]} for r in test] == plain
+    held = [r for r in test if r["snatched"] == "False"]
+    assert held
+    for r in held:
+        assert r["test_true_label"] in ("collaborative", "adversarial")
+        if r["robustness_before"] != "nan":  # moved: both truths were measured
+            assert 0.0 <= float(r["test_robustness_before"]) <= 1.0
+            assert 0.0 <= float(r["test_robustness_after"]) <= 1.0
+        else:
+            assert r["test_robustness_before"] == "nan"
+            assert r["test_true_label"] == "collaborative"

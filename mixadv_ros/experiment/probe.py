@@ -101,14 +101,22 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 
 def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
           seed: int, out: Path, forces: ForceRange | None = None,
-          null_push: bool = True, help_mode: str = "push", vote_head: str = "reward") -> Path:
+          null_push: bool = True, help_mode: str = "push", vote_head: str = "reward",
+          help_cap: float = 1.0, test_truth_scale: float | None = None) -> Path:
     """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``.
 
     With ``null_push`` every episode first holds the object still for one force duration
     (a zero push) to measure the CNN's noise on an unchanged grasp; the agent's force
     then acts on a grasp that has hung longer than in the protocol, so the agents table
     is the protocol's only with ``null_push=False`` (no noise table then). ``help_mode``:
-    how the helping agents help (``learning.agents.HELP_MODES``). ``vote_head``: which
+    how the helping agents help (``learning.agents.HELP_MODES``). ``help_cap``: the person
+    agent's largest help probability (``PersonAgent``; the protocol's ``--help-cap``).
+    ``test_truth_scale``: with ``label_trials``, also the true robustness before and after
+    at this force scale (the protocol's test scale, ``config/experiment.yaml``), with the
+    same forces (columns ``test_robustness_before``, ``test_robustness_after``,
+    ``test_true_label``); the truth of ``true_label`` is at the object's training scale,
+    as in the protocol's ``--label-trials``.
+    ``vote_head``: which
     output of the net every prediction of the probe reads (``learning.algorithm.VOTE_HEADS``,
     as ``LearnerConfig.vote_head``): "reward", R; "hold", a factored net's P(hold | lift)
     as a reward. The grasps are chosen on R either way.
@@ -126,7 +134,8 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     magnification = lifted_magnification(config)
     cell, judge = RobotCell(config, render=True), RobotCell(config, render=False)
     scale = resolve_object(obj).force_scale
-    made = {kind: make_agent(kind, forces, help_mode=help_mode) for kind in agents}
+    made = {kind: make_agent(kind, forces, help_mode=help_mode, help_cap=help_cap)
+            for kind in agents}
     rng = np.random.default_rng(seed)
     predict = functools.partial(predict_rewards, net, output=vote_head)
     rows: list[dict] = []
@@ -176,17 +185,23 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
             row.update(displacement_px=shift, rotation_rad=turn,
                        lever_after_m=float(np.hypot(*cell.lever_arm())))
             moved = shift > 0.5 or abs(turn) > math.radians(0.5)
-            if label_trials > 0 and moved:
-                judge_seed = int(rng.integers(2**31))
-                before = configuration_robustness(judge, obj, cell, on_table, forces, scale,
-                                                  label_trials, judge_seed)
-                after = configuration_robustness(judge, obj, cell, after_table, forces, scale,
-                                                 label_trials, judge_seed)
-            else:
-                before = after = float("nan")
-            row.update(robustness_before=before, robustness_after=after,
-                       true_label=("collaborative" if not moved or after >= before
-                                   else "adversarial"))
+            truth_scales = {"": scale}
+            if test_truth_scale is not None:
+                truth_scales["test_"] = test_truth_scale
+            judge_seed = int(rng.integers(2**31)) if label_trials > 0 and moved else 0
+            for prefix, truth_scale in truth_scales.items():
+                if label_trials > 0 and moved:
+                    before = configuration_robustness(judge, obj, cell, on_table, forces,
+                                                      truth_scale, label_trials, judge_seed)
+                    after = configuration_robustness(judge, obj, cell, after_table, forces,
+                                                     truth_scale, label_trials, judge_seed)
+                else:
+                    before = after = float("nan")
+                row.update({f"{prefix}robustness_before": before,
+                            f"{prefix}robustness_after": after,
+                            f"{prefix}true_label": ("collaborative"
+                                                    if not moved or after >= before
+                                                    else "adversarial")})
             vote_rng = np.random.default_rng(seed * 1000 + k)
             row["deltas_paper"] = _sample_deltas(predict, lifted, perturbed.image, held,
                                                  perturbed.held_configuration, vote_rng, None)
@@ -219,7 +234,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
         writer.writeheader()
         writer.writerows(rows)
     report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
-                     np.array(lifted_rows), seconds, vote_head)
+                     np.array(lifted_rows), seconds, vote_head, help_cap)
     if null_push:
         report += _tolerance_report(rows, null_deltas)
     (out / "probe.md").write_text(report)
@@ -285,9 +300,10 @@ def _col(rows: list[dict], key: str) -> np.ndarray:
 
 
 def _report(weights, obj, episodes, label_trials, seed, magnification, rows, lifted,
-            seconds, vote_head="reward") -> str:
+            seconds, vote_head="reward", help_cap=1.0) -> str:
     lines = [f"# Probe: {obj}, weights {weights}", "",
              f"{episodes} episodes, seed {seed}, label_trials {label_trials}, "
+             f"the person's help_cap {help_cap:g}, "
              f"lifted magnification {magnification:.3f}, {seconds:.0f} s; every R below "
              f"is the net's {vote_head!r} output (vote_head)", ""]
     if len(lifted):
@@ -652,6 +668,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--label-trials", type=int, default=6)
     parser.add_argument("--help-mode", choices=HELP_MODES, default="push",
                         help="how the helping agents help: push or reseat (second hand)")
+    parser.add_argument("--help-cap", type=float, default=1.0,
+                        help="the person agent's largest help probability, as the "
+                        "protocol's --help-cap (0 to 1)")
+    parser.add_argument("--test-truth-scale", type=float, default=None, metavar="S",
+                        help="with --label-trials: also the true robustness change at this "
+                        "force scale (the protocol's test scale of the object)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--vote-head", choices=VOTE_HEADS, default="reward",
                         help="which output of the net the probe's predictions read: R "
@@ -687,6 +709,10 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    if not 0.0 <= args.help_cap <= 1.0:
+        parser.error(f"--help-cap takes a probability in [0, 1], got {args.help_cap}")
+    if args.test_truth_scale is not None and not args.test_truth_scale > 0:
+        parser.error(f"--test-truth-scale must be > 0, got {args.test_truth_scale}")
     configure_cpu(1)
     if args.picks:
         if args.test < 1:
@@ -746,7 +772,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
                  args.seed, args.out, null_push=args.null_push, help_mode=args.help_mode,
-                 vote_head=args.vote_head)
+                 vote_head=args.vote_head, help_cap=args.help_cap,
+                 test_truth_scale=args.test_truth_scale)
     print(path.read_text())
     return 0
 

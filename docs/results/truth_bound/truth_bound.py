@@ -1,0 +1,140 @@
+"""What the paper's rule, met exactly, scores against intent (issue 7, Table II).
+
+    python docs/results/truth_bound/truth_bound.py [PROBES_DIR]
+
+Reads ``probes/<object>_seed<k>/forces.csv`` (``python -m mixadv_ros.experiment.probe``
+with ``--agents person --help-cap 0.9 --help-mode reseat --label-trials 12
+--test-truth-scale S``; commands in this folder's README): the final weights of a vote
+learner ("mixed"), 240 episodes each, half greedy and half random grasps, the person agent
+of the protocol's runs. On the forces the object survived it prints
+
+1. the truth against intent: the share of held attacks whose true robustness went down
+   (the paper's rule A^Col = {R(s++) - R(s+) >= 0} applied to the truth, as the
+   protocol's ``--label-trials`` labels it) and of held helps whose true robustness did
+   not, at the object's training force scale and at its test scale; the share of each
+   class whose true robustness did not change (a tie counts collaborative, as in the
+   rule); the AUC of the true change, helps against attacks (ties count half). This is the
+   Table II that a classifier of the paper's kind would score against intent if it
+   estimated the change of robustness without error;
+2. the probe's printed vote and rescaled vote scored against intent and against the
+   truth (Table II's two columns, issue 7 item 1);
+3. the share of each intent's forces that snatched the object (apart, as issue 7 asks).
+"""
+
+import sys
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "vote_evidence"))
+from vote_evidence import auc  # noqa: E402
+
+PROBES = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "probes"
+# The probe's vote variants scored here (mixadv_ros.experiment.probe.VARIANTS, by index).
+VOTES = {"printed vote (17 votes, 9 px, >=)": 0, "rescaled vote (17 votes, 9 px, >=)": 1}
+TRUTHS = {"training scale": "", "test scale": "test_"}
+
+
+@cache
+def load() -> pd.DataFrame:
+    """Every force of every probe, with object and seed columns (read once)."""
+    parts = []
+    for path in sorted(PROBES.glob("*_seed*/forces.csv")):
+        obj, seed = path.parent.name.rsplit("_seed", 1)
+        rows = pd.read_csv(path)
+        missing = {"intent", "snatched", "true_label", "test_true_label"} - set(rows.columns)
+        if missing:
+            raise SystemExit(f"{path}: not a probe with --label-trials and "
+                             f"--test-truth-scale (no {sorted(missing)})")
+        parts.append(rows.assign(object=obj, seed=int(seed)))
+    if not parts:
+        raise SystemExit(f"no probes under {PROBES}")
+    return pd.concat(parts, ignore_index=True)
+
+
+def held() -> pd.DataFrame:
+    rows = load()
+    return rows[~rows.snatched.astype(bool)]
+
+
+def true_change(rows: pd.DataFrame, prefix: str) -> np.ndarray:
+    """After minus before; 0 where the object did not move (the truth was not measured
+    because the configuration, hence its robustness, is unchanged)."""
+    change = (rows[f"{prefix}robustness_after"] - rows[f"{prefix}robustness_before"])
+    return change.fillna(0.0).to_numpy(float)
+
+
+def _seeds(g: pd.DataFrame) -> str:
+    return ",".join(map(str, sorted(g.seed.unique())))
+
+
+def _range(values: list[float]) -> str:
+    return f"{min(values):.2f}–{max(values):.2f}"
+
+
+def truth_table() -> list[str]:
+    lines = ["## 1. The truth against intent (held forces, seeds pooled; per-seed range)", "",
+             "| object | seeds | truth at | n (attacks / helps) | attacks truly adversarial "
+             "| helps truly collaborative | attacks unchanged | helps unchanged "
+             "| AUC of the true change |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for obj, g in held().groupby("object"):
+        attacks, helps = g[g.intent == "adversarial"], g[g.intent == "collaborative"]
+        for name, prefix in TRUTHS.items():
+            label = f"{prefix}true_label"
+            per_seed_a = [(s[label] == "adversarial").mean()
+                          for _, s in attacks.groupby("seed")]
+            per_seed_h = [(s[label] == "collaborative").mean()
+                          for _, s in helps.groupby("seed")]
+            dh, da = true_change(helps, prefix), true_change(attacks, prefix)
+            lines.append(
+                f"| {obj} | {_seeds(g)} | {name} | {len(attacks)} / {len(helps)} | "
+                f"{(attacks[label] == 'adversarial').mean():.2f} ({_range(per_seed_a)}) | "
+                f"{(helps[label] == 'collaborative').mean():.2f} ({_range(per_seed_h)}) | "
+                f"{(da == 0).mean():.2f} | {(dh == 0).mean():.2f} | {auc(dh, da):.2f} |")
+    return lines
+
+
+def vote_table() -> list[str]:
+    lines = ["## 2. The probe's votes against intent and against the truth (held forces)", "",
+             "| object | vote | attacks vs intent | helps vs intent | truly adversarial, "
+             "training scale (n) | truly collaborative, training scale (n) | truly "
+             "adversarial, test scale (n) | truly collaborative, test scale (n) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for obj, g in held().groupby("object"):
+        attacks, helps = g[g.intent == "adversarial"], g[g.intent == "collaborative"]
+        for name, i in VOTES.items():
+            vote = f"v{i}_label"
+            cells = [f"{(attacks[vote] == 'adversarial').mean():.2f}",
+                     f"{(helps[vote] == 'collaborative').mean():.2f}"]
+            for prefix in TRUTHS.values():
+                for truth in ("adversarial", "collaborative"):
+                    c = g[g[f"{prefix}true_label"] == truth]
+                    share = (c[vote] == truth).mean() if len(c) else float("nan")
+                    cells.append(f"{share:.2f} ({len(c)})")
+            lines.append(f"| {obj} | {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def snatch_table() -> list[str]:
+    lines = ["## 3. Snatched (all forces, seeds pooled)", "",
+             "| object | attacks: snatched (n) | helps: snatched (n) |", "|---|---|---|"]
+    for obj, g in load().groupby("object"):
+        cells = []
+        for intent in ("adversarial", "collaborative"):
+            c = g[g.intent == intent]
+            cells.append(f"{c.snatched.astype(bool).mean():.2f} ({len(c)})")
+        lines.append(f"| {obj} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def main() -> int:
+    print("\n".join(truth_table() + [""] + vote_table() + [""] + snatch_table()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
