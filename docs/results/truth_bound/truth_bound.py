@@ -18,7 +18,10 @@ of the protocol's runs. On the forces the object survived it prints
    estimated the change of robustness without error;
 2. the probe's printed vote and rescaled vote scored against intent and against the
    truth (Table II's two columns, issue 7 item 1);
-3. the share of each intent's forces that snatched the object (apart, as issue 7 asks).
+3. the share of each intent's forces that snatched the object (apart, as issue 7 asks);
+4. (added after 1-3 had been read) the AUC of each vote's mean change on the same forces,
+   against intent and against the truth; 5. (added with 4) the mean true robustness
+   before and after, by intent.
 """
 
 import sys
@@ -131,8 +134,44 @@ def snatch_table() -> list[str]:
     return lines
 
 
+def evidence_table() -> list[str]:
+    """Added after the three tables above had been read (not part of the rule): the AUC of
+    each vote's mean change R(s++) - R(s+) on the same held forces, helps against attacks
+    (beside the true change's AUC of table 1) and truly collaborative against truly
+    adversarial (training scale)."""
+    lines = ["## 4. The votes' evidence on the same forces (added after tables 1-3 were read)",
+             "", "| object | vote | AUC, helps against attacks | AUC, truly collaborative "
+             "against truly adversarial (training scale) |", "|---|---|---|---|"]
+    for obj, g in held().groupby("object"):
+        for name, i in VOTES.items():
+            delta = g[f"v{i}_delta"].to_numpy(float)
+            by_intent = auc(delta[(g.intent == "collaborative").to_numpy()],
+                            delta[(g.intent == "adversarial").to_numpy()])
+            by_truth = auc(delta[(g.true_label == "collaborative").to_numpy()],
+                           delta[(g.true_label == "adversarial").to_numpy()])
+            lines.append(f"| {obj} | {name} | {by_intent:.2f} | {by_truth:.2f} |")
+    return lines
+
+
+def before_table() -> list[str]:
+    """Added with table 4: the mean true robustness of the held forces' grasps before and
+    after the force, by intent, where the object moved (the truth was measured)."""
+    lines = ["## 5. Mean true robustness before → after, held forces that moved (added with "
+             "table 4)", "", "| object | truth at | attacks | helps |", "|---|---|---|---|"]
+    for obj, g in held().groupby("object"):
+        for name, prefix in TRUTHS.items():
+            cells = []
+            for intent in ("adversarial", "collaborative"):
+                c = g[(g.intent == intent) & g[f"{prefix}robustness_before"].notna()]
+                cells.append(f"{c[f'{prefix}robustness_before'].mean():.3f} → "
+                             f"{c[f'{prefix}robustness_after'].mean():.3f} ({len(c)})")
+            lines.append(f"| {obj} | {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main() -> int:
-    print("\n".join(truth_table() + [""] + vote_table() + [""] + snatch_table()))
+    print("\n".join(truth_table() + [""] + vote_table() + [""] + snatch_table() + [""]
+                    + evidence_table() + [""] + before_table()))
     return 0
 
 
