@@ -123,14 +123,17 @@ def vote_table() -> list[str]:
 
 
 def snatch_table() -> list[str]:
-    lines = ["## 3. Snatched (all forces, seeds pooled)", "",
-             "| object | attacks: snatched (n) | helps: snatched (n) |", "|---|---|---|"]
+    lines = ["## 3. Snatched (all forces, seeds pooled), and the held ones' in-hand "
+             "displacement (px, median; added with table 4)", "",
+             "| object | attacks: snatched (n) | helps: snatched (n) | attacks: displacement "
+             "| helps: displacement |", "|---|---|---|---|---|"]
     for obj, g in load().groupby("object"):
-        cells = []
+        cells, moved = [], []
         for intent in ("adversarial", "collaborative"):
             c = g[g.intent == intent]
             cells.append(f"{c.snatched.astype(bool).mean():.2f} ({len(c)})")
-        lines.append(f"| {obj} | " + " | ".join(cells) + " |")
+            moved.append(f"{c[~c.snatched.astype(bool)].displacement_px.median():.1f}")
+        lines.append(f"| {obj} | " + " | ".join(cells + moved) + " |")
     return lines
 
 
