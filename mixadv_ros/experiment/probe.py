@@ -115,11 +115,10 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     at this force scale (the protocol's test scale, ``config/experiment.yaml``), with the
     same forces (columns ``test_robustness_before``, ``test_robustness_after``,
     ``test_true_label``); the truth of ``true_label`` is at the object's training scale,
-    as in the protocol's ``--label-trials``.
-    ``vote_head``: which
-    output of the net every prediction of the probe reads (``learning.algorithm.VOTE_HEADS``,
-    as ``LearnerConfig.vote_head``): "reward", R; "hold", a factored net's P(hold | lift)
-    as a reward. The grasps are chosen on R either way.
+    as in the protocol's ``--label-trials``. ``vote_head``: which output of the net every
+    prediction of the probe reads (``learning.algorithm.VOTE_HEADS``, as
+    ``LearnerConfig.vote_head``): "reward", R; "hold", a factored net's P(hold | lift) as a
+    reward. The grasps are chosen on R either way.
     """
     if vote_head not in VOTE_HEADS:
         raise ValueError(f"unknown vote_head {vote_head!r}: expected {VOTE_HEADS}")
