@@ -53,6 +53,19 @@ SIX = (("Q4a", RESCALED, "baseline"), ("Q4b", RESCALED, "mixed"),
                                           "baseline"))
 
 
+def rate_table(rows: pd.DataFrame, forces: pd.DataFrame, obj: str, learners: tuple[str, ...],
+               names: dict[str, str], recording: tuple[str, ...], seeds: str) -> None:
+    """Each learner's robust rate (mean over seeds [95 % CI over seeds]), per seed, and the
+    share of held forces it recorded (for the learners in ``recording``)."""
+    print(f"| learner | {seeds} | per seed | recorded |")
+    print("|---|---|---|---|")
+    for learner in learners:
+        rates = pooled.rates(rows, obj, learner)
+        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
+        share = pooled.kept_share(forces, learner) if learner in recording else "–"
+        print(f"| {names[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+
+
 def right(forces: pd.DataFrame, learner: str) -> tuple[float, float]:
     """Held attacks and helps called right against intent."""
     held = held_votes(forces, learner)
@@ -86,13 +99,7 @@ def one_object(obj: str) -> None:
                                     & (mine_forces.learner == RESCALED)]])
     print("\nRobust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
           "per seed; per seed; the share of held forces recorded\n")
-    print("| learner | seeds 0–2 | per seed | recorded |")
-    print("|---|---|---|---|")
-    for learner in LEARNERS:
-        rates = pooled.rates(rows, obj, learner)
-        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
-        share = pooled.kept_share(forces, learner) if learner in VOTERS else "–"
-        print(f"| {NAMES[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+    rate_table(rows, forces, obj, LEARNERS, NAMES, VOTERS, "seeds 0–2")
     print()
     rules_table(rows, obj, NAMES, RULES, MIN_ABOVE)
     print("\nQ1, Table II on held forces against intent, attacks / helps (n), seeds pooled; "
@@ -130,14 +137,7 @@ def bottle_six_seeds() -> None:
                         for f in (early_forces, late_forces)]
                        + [f[(f.object == obj) & (f.learner == RESCALED)]
                           for f in (r_forces, r2_forces)])
-    print("| learner | seeds 0–5 | per seed | recorded |")
-    print("|---|---|---|---|")
-    for learner in learners:
-        rates = pooled.rates(rows, obj, learner)
-        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
-        share = pooled.kept_share(forces, learner) if learner != "prior" \
-            and learner != "baseline" else "–"
-        print(f"| {NAMES[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+    rate_table(rows, forces, obj, learners, NAMES, learners[2:], "seeds 0–5")
     print()
     rules_table(rows, obj, NAMES, SIX, 4)
     print("\nQ4d, Table II on held forces against intent over six seeds, attacks / helps (n):\n")

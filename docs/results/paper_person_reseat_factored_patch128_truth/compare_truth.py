@@ -21,6 +21,9 @@ RESULTS = HERE.parent
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_patch128_tb_caps"))
 from compare_tb_caps import exists, load, pooled, priors_agree, rules_table, wall_time  # noqa: E402
 
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_patch128_rescaled_vote"))
+from compare_rescaled_vote import rate_table  # noqa: E402
+
 RUN_T = HERE / "rows"
 LATE = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb" / "rows_seeds345"
 INTENT = RESULTS / "paper_person_reseat_factored_patch128_tb_controls" / "rows_intent345"
@@ -65,13 +68,7 @@ def one_object(obj: str, rows_t: pd.DataFrame, forces_t: pd.DataFrame) -> None:
         forces_t[(forces_t.object == obj) & (forces_t.learner == TRUTH)]])
     print("Robust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
           "per seed; per seed; the share of held forces recorded\n")
-    print("| learner | seeds 3–5 | per seed | recorded |")
-    print("|---|---|---|---|")
-    for learner in LEARNERS:
-        rates = pooled.rates(rows, obj, learner)
-        per = ", ".join(f"{m:.3f}" for m in rates.groupby("seed").robust_rate.mean())
-        share = pooled.kept_share(forces, learner) if learner in RECORDING else "–"
-        print(f"| {NAMES[learner]} | {pooled.interval(rates)} | {per} | {share} |")
+    rate_table(rows, forces, obj, LEARNERS, NAMES, RECORDING, "seeds 3–5")
     print()
     rules_table(rows, obj, NAMES, RULES, MIN_ABOVE)
     print("\nT5, each learner's labels on its held forces against intent, attacks / helps "
