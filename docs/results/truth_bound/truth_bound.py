@@ -21,7 +21,7 @@ of the protocol's runs. On the forces the object survived it prints
 3. the share of each intent's forces that snatched the object (apart, as issue 7 asks);
 4. (added after 1-3 had been read) the AUC of each vote's mean change on the same forces,
    against intent and against the truth; 5. (added with 4) the mean true robustness
-   before and after, by intent.
+   before and after, by intent; 6. run N (the round nut's net) against the committed rows.
 """
 
 import sys
@@ -172,9 +172,38 @@ def before_table() -> list[str]:
     return lines
 
 
+RUN_N = HERE / "run_n"
+NUTS = HERE.parent / "paper_person_reseat_factored_cap09_patch128_nuts" / "rows"
+
+
+def run_n_check() -> list[str]:
+    """Run N (the round nut's seed 0 net, rebuilt) against the committed seed 0 rows: the
+    prior's test rows and each learner's robust rate (post-successes / pre-successes)."""
+    if not (RUN_N / "results.csv").exists():
+        return []
+    new = pd.read_csv(RUN_N / "results.csv")
+    old = pd.read_csv(NUTS / "results.csv")
+    old = old[(old.object == "round_nut") & (old.seed == 0)]
+    cols = ["test", "episodes", "pre_success", "post_success"]
+
+    def prior(rows: pd.DataFrame) -> list[list[int]]:
+        return rows[rows.learner == "prior"].sort_values("test")[cols].values.tolist()
+
+    def rate(rows: pd.DataFrame, learner: str) -> float:
+        own = rows[rows.learner == learner]
+        return own.post_success.sum() / own.pre_success.sum()
+
+    same = "the same" if prior(new) == prior(old) else "DIFFERENT"
+    return ["## 6. Run N against the committed round nut seed 0 rows", "",
+            f"- the prior's {len(prior(new))} test rows: {same}",
+            f"- robust rate, run N / committed: prior {rate(new, 'prior'):.3f} / "
+            f"{rate(old, 'prior'):.3f}; vote learner {rate(new, 'mixed'):.3f} / "
+            f"{rate(old, 'mixed'):.3f}"]
+
+
 def main() -> int:
     print("\n".join(truth_table() + [""] + vote_table() + [""] + snatch_table() + [""]
-                    + evidence_table() + [""] + before_table()))
+                    + evidence_table() + [""] + before_table() + [""] + run_n_check()))
     return 0
 
 
