@@ -24,6 +24,9 @@ from compare_tb_caps import exists, load, pooled, priors_agree, rules_table, wal
 sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_patch128_rescaled_vote"))
 from compare_rescaled_vote import rate_table  # noqa: E402
 
+sys.path.insert(0, str(RESULTS / "paper_person_reseat_factored_cap09_table_vote"))
+from compare_table_vote import called_right  # noqa: E402
+
 RUN_T = HERE / "rows"
 LATE = RESULTS / "paper_person_reseat_factored_cap09_patch128_tb" / "rows_seeds345"
 INTENT = RESULTS / "paper_person_reseat_factored_patch128_tb_controls" / "rows_intent345"
@@ -40,14 +43,12 @@ RULES = (("T1", TRUTH, "baseline"), ("T2", TRUTH, "mixed_intent"),
 MIN_ABOVE = 2  # of 3 seeds, as the earlier three-seed rules
 
 
-def called_right(forces: pd.DataFrame, learner: str) -> str:
-    """The learner's labels on all its held forces against intent, attacks / helps (n)."""
+def held_table_ii(forces: pd.DataFrame, learner: str) -> str:
+    """The learner's labels on all its held forces against intent, attacks / helps (n):
+    ``pooled.table_ii`` without its restriction to voted forces (an oracle takes no vote)."""
     own = forces[(forces.learner == learner) & ~forces.snatched.astype(bool)]
-    cells = []
-    for intent in ("adversarial", "collaborative"):
-        c = own[own.intent == intent]
-        cells.append(f"{(c.label == intent).mean():.2f} ({len(c)})")
-    return " / ".join(cells)
+    return " / ".join(called_right(own[own.intent == i])
+                      for i in ("adversarial", "collaborative"))
 
 
 def one_object(obj: str, rows_t: pd.DataFrame, forces_t: pd.DataFrame) -> None:
@@ -75,7 +76,7 @@ def one_object(obj: str, rows_t: pd.DataFrame, forces_t: pd.DataFrame) -> None:
           "(n), seeds pooled (the true-change oracle's: the truth at the training scale, "
           "6 trials):\n")
     print(f"- {NAMES['mixed']} (the forces it voted on): {pooled.table_ii(forces, 'mixed')}")
-    print(f"- {NAMES[TRUTH]}: {called_right(forces, TRUTH)}")
+    print(f"- {NAMES[TRUTH]}: {held_table_ii(forces, TRUTH)}")
     snatched = forces[forces.learner == TRUTH].snatched.astype(bool)
     print(f"\nSnatches among the true-change oracle's forces (adversarial by rule): "
           f"{int(snatched.sum())} of {len(snatched)}")

@@ -24,6 +24,7 @@ of the protocol's runs. On the forces the object survived it prints
    before and after, by intent; 6. run N (the round nut's net) against the committed rows.
 """
 
+import json
 import sys
 from functools import cache
 from pathlib import Path
@@ -194,7 +195,8 @@ def run_n_check() -> list[str]:
         return own.post_success.sum() / own.pre_success.sum()
 
     same = "the same" if prior(new) == prior(old) else "DIFFERENT"
-    return ["## 6. Run N against the committed round nut seed 0 rows", "",
+    wall = json.loads((RUN_N / "runs.json").read_text())["wall_seconds"]
+    return [f"## 6. Run N ({wall:.0f} s) against the committed round nut seed 0 rows", "",
             f"- the prior's {len(prior(new))} test rows: {same}",
             f"- robust rate, run N / committed: prior {rate(new, 'prior'):.3f} / "
             f"{rate(old, 'prior'):.3f}; vote learner {rate(new, 'mixed'):.3f} / "
