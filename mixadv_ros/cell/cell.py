@@ -229,6 +229,11 @@ LEVEL_RATE, LEVEL_ARM, LEVEL_HOLD = 20.0, 0.10, 0.3
 #: (m/s) at which it slides the object through the fingers, and how long (s) it holds the
 #: object still before it lets go. Fixed before any protocol run with the reseat help.
 RESEAT_KEEP, RESEAT_SPEED, RESEAT_HOLD = 0.25, 0.03, 0.2
+#: ``RobotCell.pull_through``: how far (m) the attacking hand pulls the object through the
+#: fingers. Chosen on the agents' physics alone, before any learner ran against it: of
+#: 2, 3 and 4 cm, the pull that left held grasps least robust (true robustness of lifted
+#: random grasps, docs/results/pull_screen/).
+PULL_SHIFT = 0.04
 
 
 def _upright(quat: np.ndarray) -> np.ndarray:
@@ -674,8 +679,7 @@ class RobotCell:
                              f"{keep!r}")
         if not self._holding:
             raise RuntimeError("reseat() needs a held object: the last grasp did not lift it")
-        model, data, body = cell.model, self._data, cell.object_body
-        weld, mocap = cell.helper_weld, cell.helper_mocap
+        data, body = self._data, cell.object_body
         grip = data.site_xpos[cell.grasp_site].copy()  # the gripper stays where it is
         start_pos, start_quat = data.xpos[body].copy(), data.xquat[body].copy()
         rot = data.xmat[body].reshape(3, 3)
@@ -683,14 +687,91 @@ class RobotCell:
         arm_local = rot.T @ (data.xipos[body] - grip)
         arm_local[2] = 0.0  # along the object's resting plane
         end_local = grip_local + (1.0 - keep) * arm_local
-        upright = _upright(start_quat)
+        return self._second_hand(grip, grip_local, end_local, start_quat,
+                                 _upright(start_quat), speed, hold)
+
+    def pull_through(self, direction: Sequence[float], shift: float = PULL_SHIFT,
+                     speed: float = RESEAT_SPEED, hold: float = RESEAT_HOLD) -> PerturbOutcome:
+        """A person's attack with a second hand, the mirror of ``reseat``: the hand takes
+        the held object and pulls it ``shift`` m through the fingers, along the pads (the
+        horizontal axis across the closing axis) in the sense nearest ``direction`` (world
+        x, y), so that the grasp centre's point on the object moves ``shift`` along the
+        object's resting plane the other way; then it holds the object still for ``hold``
+        s and lets go, and the cell waits ``post_force_time`` and checks whether the
+        object is still held. Pulled away from the centre of mass (``direction`` along
+        the lever arm) the grasp ends further from it, the less robust configuration.
+
+        The object keeps its orientation while it slides (``reseat`` also sets it
+        upright), at ``speed`` m/s (eased, at least 0.2 s). As in ``reseat`` the gripper
+        keeps squeezing with its force limit, the hand is welded to the object and pulls
+        as hard as the pads' friction asks, and the contacts decide whether the fingers
+        keep the object: a pull past the object's end takes it out of the fingers. The
+        outcome's ``force`` is the peak horizontal force the hand applied.
+
+        Raises
+        ------
+        ValueError
+            For a direction that is not a finite (x, y) with a component along the pads,
+            or a shift, speed or hold that is not a finite non-negative (shift, hold) or
+            positive (speed) number.
+        RuntimeError
+            If no object is held.
+        SimulationError
+            If the physics went unstable (the episode is invalid).
+        """
+        cell = self._require_reset()
+        d = np.asarray(direction, dtype=float)
+        if d.shape != (2,) or not np.isfinite(d).all():
+            raise ValueError(f"pull_through direction must be a finite (x, y), got {direction!r}")
+        for name, value, low in (("shift", shift, 0.0), ("speed", speed, None),
+                                 ("hold", hold, 0.0)):
+            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
+                    and (value > 0 if low is None else value >= low)):
+                raise ValueError(f"pull_through {name} must be a finite number "
+                                 f"{'> 0' if low is None else '>= 0'}, got {value!r}")
+        if not self._holding:
+            raise RuntimeError("pull_through() needs a held object: the last grasp did not lift it")
+        data, body = self._data, cell.object_body
+        yaw = float(data.qpos[cell.hand_qpos[3]])
+        along_pads = np.array([-math.sin(yaw), math.cos(yaw)])  # the hand's y axis
+        sense = float(along_pads @ d)
+        if not abs(sense) > 1e-9 * max(1.0, float(np.hypot(*d))):
+            raise ValueError(f"pull_through direction {direction!r} has no component along the "
+                             f"pads ({along_pads[0]:.3f}, {along_pads[1]:.3f})")
+        pull = math.copysign(1.0, sense) * along_pads
+        grip = data.site_xpos[cell.grasp_site].copy()
+        start_pos, start_quat = data.xpos[body].copy(), data.xquat[body].copy()
+        rot = data.xmat[body].reshape(3, 3)
+        grip_local = rot.T @ (grip - start_pos)
+        pull_local = rot.T @ np.array([pull[0], pull[1], 0.0])
+        pull_local[2] = 0.0  # along the object's resting plane
+        norm = float(np.linalg.norm(pull_local))
+        if norm < 1e-6:  # the object stands on end: its resting plane is vertical
+            raise ValueError("pull_through needs an object whose resting plane is not vertical")
+        end_local = grip_local - shift * pull_local / norm
+        return self._second_hand(grip, grip_local, end_local, start_quat, start_quat,
+                                 speed, hold)
+
+    def _second_hand(self, grip: np.ndarray, grip_local: np.ndarray, end_local: np.ndarray,
+                     start_quat: np.ndarray, end_quat: np.ndarray, speed: float,
+                     hold: float) -> PerturbOutcome:
+        """The person's second hand (``reseat``, ``pull_through``): welded to the object, it
+        moves it so that the fixed grasp centre ``grip`` (world) runs from the object's
+        point ``grip_local`` to ``end_local`` (object frame) while the object turns from
+        ``start_quat`` to ``end_quat``, at ``speed`` m/s along the object (eased, at least
+        0.2 s); it holds for ``hold`` s and lets go. The outcome's ``force`` is the peak
+        horizontal force of the weld."""
+        cell = self._cell
+        model, data = cell.model, self._data
+        weld, mocap = cell.helper_weld, cell.helper_mocap
         duration = max(float(np.linalg.norm(end_local - grip_local)) / speed, 0.2)
         dt = model.opt.timestep * self.config.control_substeps
         # The weld aligns the object's body frame with the hand's (identity relative pose).
         model.eq_data[weld, :] = 0.0
         model.eq_data[weld, 6] = 1.0  # relative orientation quaternion (1, 0, 0, 0)
         model.eq_data[weld, 10] = 1.0  # torque scale
-        data.mocap_pos[mocap], data.mocap_quat[mocap] = start_pos, start_quat
+        data.mocap_pos[mocap] = data.xpos[cell.object_body].copy()
+        data.mocap_quat[mocap] = start_quat
         data.eq_active[weld] = 1
         state = {"time": 0.0, "peak": np.zeros(3)}
         frame = np.zeros(9)
@@ -708,7 +789,7 @@ class RobotCell:
                 data.eq_active[weld] = 0
                 return
             s = _ease(state["time"] / duration)
-            quat = _slerp(start_quat, upright, s)
+            quat = _slerp(start_quat, end_quat, s)
             mujoco.mju_quat2Mat(frame, quat)
             data.mocap_quat[mocap] = quat
             # the grasp centre stays on the point grip_local -> end_local of the object

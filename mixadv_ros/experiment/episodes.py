@@ -147,9 +147,12 @@ def _moved(before: GraspPose, after: GraspPose,
 def apply_force(cell: RobotCell, force: AgentForce) -> PerturbOutcome:
     """Push the held object with the agent's force: at the centre of mass, or at the
     material point com + offset (contract C1); or, for ``force.reseat``, the second
-    hand's help (``RobotCell.reseat``)."""
+    hand's help (``RobotCell.reseat``), for ``force.pull`` its attack
+    (``RobotCell.pull_through`` along the force)."""
     if force.reseat:
         return cell.reseat()
+    if force.pull:
+        return cell.pull_through(force.force[:2])
     point = None
     if force.offset is not None:
         com = cell.centre_of_mass()

@@ -42,7 +42,13 @@ from mixadv_ros.experiment.episodes import (
     in_hand_motion,
     in_hand_robustness,
 )
-from mixadv_ros.learning.agents import AGENT_KINDS, HELP_MODES, Intent, make_agent
+from mixadv_ros.learning.agents import (
+    AGENT_KINDS,
+    ATTACK_MODES,
+    HELP_MODES,
+    Intent,
+    make_agent,
+)
 from mixadv_ros.learning.algorithm import VOTE_HEADS
 from mixadv_ros.learning.checkpoints import load_checkpoint
 from mixadv_ros.learning.force_classifier import ForceLabel, classify_force, rescale_lifted
@@ -102,15 +108,18 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trials: int,
           seed: int, out: Path, forces: ForceRange | None = None,
           null_push: bool = True, help_mode: str = "push", vote_head: str = "reward",
-          help_cap: float = 1.0, test_truth_scale: float | None = None) -> Path:
+          help_cap: float = 1.0, test_truth_scale: float | None = None,
+          attack_mode: str = "twist") -> Path:
     """Run the probe and write ``probe.md`` and ``forces.csv`` into ``out``.
 
     With ``null_push`` every episode first holds the object still for one force duration
     (a zero push) to measure the CNN's noise on an unchanged grasp; the agent's force
     then acts on a grasp that has hung longer than in the protocol, so the agents table
     is the protocol's only with ``null_push=False`` (no noise table then). ``help_mode``:
-    how the helping agents help (``learning.agents.HELP_MODES``). ``help_cap``: the person
-    agent's largest help probability (``PersonAgent``; the protocol's ``--help-cap``).
+    how the helping agents help (``learning.agents.HELP_MODES``); ``attack_mode``: how
+    the attacking ones attack (``ATTACK_MODES``, the protocol's ``--attack-mode``).
+    ``help_cap``: the person agent's largest help probability (``PersonAgent``; the
+    protocol's ``--help-cap``).
     ``test_truth_scale``: with ``label_trials``, also the true robustness before and after
     at this force scale (the protocol's test scale, ``config/experiment.yaml``), with the
     same forces (columns ``test_robustness_before``, ``test_robustness_after``,
@@ -133,7 +142,8 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
     magnification = lifted_magnification(config)
     cell, judge = RobotCell(config, render=True), RobotCell(config, render=False)
     scale = resolve_object(obj).force_scale
-    made = {kind: make_agent(kind, forces, help_mode=help_mode, help_cap=help_cap)
+    made = {kind: make_agent(kind, forces, help_mode=help_mode, help_cap=help_cap,
+                             attack_mode=attack_mode)
             for kind in agents}
     rng = np.random.default_rng(seed)
     predict = functools.partial(predict_rewards, net, output=vote_head)
@@ -233,7 +243,7 @@ def probe(weights: Path, obj: str, episodes: int, agents: list[str], label_trial
         writer.writeheader()
         writer.writerows(rows)
     report = _report(weights, obj, episodes, label_trials, seed, magnification, rows,
-                     np.array(lifted_rows), seconds, vote_head, help_cap)
+                     np.array(lifted_rows), seconds, vote_head, help_cap, attack_mode)
     if null_push:
         report += _tolerance_report(rows, null_deltas)
     (out / "probe.md").write_text(report)
@@ -299,11 +309,12 @@ def _col(rows: list[dict], key: str) -> np.ndarray:
 
 
 def _report(weights, obj, episodes, label_trials, seed, magnification, rows, lifted,
-            seconds, vote_head="reward", help_cap=1.0) -> str:
+            seconds, vote_head="reward", help_cap=1.0, attack_mode="twist") -> str:
     lines = [f"# Probe: {obj}, weights {weights}", "",
              f"{episodes} episodes, seed {seed}, label_trials {label_trials}, "
              f"the person's help_cap {help_cap:g}, "
-             f"lifted magnification {magnification:.3f}, {seconds:.0f} s; every R below "
+             + (f"attacks: {attack_mode}, " if attack_mode != "twist" else "")
+             + f"lifted magnification {magnification:.3f}, {seconds:.0f} s; every R below "
              f"is the net's {vote_head!r} output (vote_head)", ""]
     if len(lifted):
         t, raw, scaled = lifted.T
@@ -667,6 +678,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--label-trials", type=int, default=6)
     parser.add_argument("--help-mode", choices=HELP_MODES, default="push",
                         help="how the helping agents help: push or reseat (second hand)")
+    parser.add_argument("--attack-mode", choices=ATTACK_MODES, default="twist",
+                        help="how the attacking agents attack: twist or pull (second hand)")
     parser.add_argument("--help-cap", type=float, default=1.0,
                         help="the person agent's largest help probability, as the "
                         "protocol's --help-cap (0 to 1)")
@@ -772,7 +785,7 @@ def main(argv: list[str] | None = None) -> int:
     path = probe(args.weights, args.object, args.episodes, args.agents, args.label_trials,
                  args.seed, args.out, null_push=args.null_push, help_mode=args.help_mode,
                  vote_head=args.vote_head, help_cap=args.help_cap,
-                 test_truth_scale=args.test_truth_scale)
+                 test_truth_scale=args.test_truth_scale, attack_mode=args.attack_mode)
     print(path.read_text())
     return 0
 

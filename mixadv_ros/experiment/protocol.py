@@ -56,6 +56,7 @@ from mixadv_ros.experiment.stages import (
 from mixadv_ros.experiment.stats import ForceRecord, TestResult
 from mixadv_ros.learning.agents import (
     AGENT_KINDS,
+    ATTACK_MODES,
     HELP_MODES,
     PersonAgent,
     RandomAgent,
@@ -126,6 +127,8 @@ LEARNER_VARIANTS: dict[str, Variant] = {
 UNTRAINED_AFTER_FORK: frozenset[str] = frozenset({"shared"})
 #: The agents that help at times, so that their help mode matters.
 HELPING_AGENTS: frozenset[str] = frozenset({"collaborative", "mixed", "person"})
+#: The agents that attack at times, so that their attack mode matters.
+ATTACKING_AGENTS: frozenset[str] = frozenset({"adversarial", "mixed", "person"})
 
 #: Where the calibrated test force scales live (``calibrate`` in ``experiment.study``).
 CALIBRATION_FILE = Path(__file__).resolve().parents[2] / "config" / "experiment.yaml"
@@ -191,6 +194,10 @@ class ExperimentConfig:
     # How the helping agents help (learning.agents.HELP_MODES): "push" at the centre of
     # mass, or "reseat" with a second hand (RobotCell.reseat).
     help_mode: str = "push"
+    # How the attacking agents attack (learning.agents.ATTACK_MODES): "twist" (a push
+    # beyond the centre of mass) or "pull" with a second hand (RobotCell.pull_through).
+    # The setting is named ``..._pull`` unless it is "twist".
+    attack_mode: str = "twist"
     label_trials: int = 6  # ground-truth robustness trials per configuration (Table II)
     num_patches: int = 128  # Ng
     # The planner's candidates (learning.policy.CandidateMode): "sampled_dense" scores the
@@ -247,7 +254,8 @@ class ExperimentConfig:
         if self.shared_agent is not None and self.shared_agent not in AGENT_KINDS:
             raise ValueError(f"unknown shared agent {self.shared_agent!r}: expected "
                              f"{AGENT_KINDS}")
-        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
+        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode,
+                    attack_mode=self.attack_mode)  # refuses bad values
         if not 0 <= self.unclassified_iterations <= self.iterations:
             raise ValueError("unclassified_iterations must be within [0, iterations]")
         for name in ("pretrain_episodes", "iterations", "episodes_per_iteration", "tests",
@@ -620,6 +628,7 @@ class Setting:
     help_cap: float = 1.0  # the person agent's largest help probability
     help_mode: str = "push"  # how the helping agents help (learning.agents.HELP_MODES)
     lifted_views: bool = False  # LearnerConfig.lifted_views of every learner, shared stage on
+    attack_mode: str = "twist"  # how the attacking agents attack (learning.agents.ATTACK_MODES)
 
     @property
     def shared_stage_agent(self) -> str:
@@ -913,7 +922,8 @@ def shared_job(stage: StageState, setting: Setting, config: ExperimentConfig
     learner.config = _shared_learner_config(config, seed, setting)
     policy = _policy(learner.net, config)
     agent = make_agent(setting.shared_stage_agent, ForceRange(), setting.p_help,
-                       help_cap=setting.help_cap, help_mode=setting.help_mode)
+                       help_cap=setting.help_cap, help_mode=setting.help_mode,
+                       attack_mode=setting.attack_mode)
     clock = PhaseClock()
     with clock.phase("shared"), clock.training(learner, policy):
         for _ in _progress(range(config.unclassified_iterations),
@@ -967,7 +977,7 @@ def branch_job(stage: StageState, setting: Setting, variant: str, config: Experi
                      obj, seed, setting.name, variant, branch.iteration)
     policy = _policy(branch.net, config)
     agent = make_agent(setting.agent, ForceRange(), setting.p_help, help_cap=setting.help_cap,
-                       help_mode=setting.help_mode)
+                       help_mode=setting.help_mode, attack_mode=setting.attack_mode)
     bar = _progress(None, f"{obj} s{seed} {setting.name} {variant}",
                     total=last - branch.iteration)
     kept_at = time.perf_counter()
@@ -1112,6 +1122,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
         name += f"_cap{config.help_cap:g}"
     if config.help_mode != "push" and {config.agent, config.shared_agent} & HELPING_AGENTS:
         name += f"_{config.help_mode}"
+    if config.attack_mode != "twist" and {config.agent, config.shared_agent} & ATTACKING_AGENTS:
+        name += f"_{config.attack_mode}"
     shared = config.shared_agent if config.shared_agent != config.agent else None
     if shared is not None:
         name += f"_shared_{shared}"
@@ -1125,7 +1137,8 @@ def default_settings(config: ExperimentConfig) -> tuple[Setting, ...]:
         name += "_priorforces"
     return (Setting(name, config.agent, config.p_help, config.objects, config.learners,
                     shared_agent=shared, help_cap=config.help_cap,
-                    help_mode=config.help_mode, lifted_views=config.lifted_views),)
+                    help_mode=config.help_mode, lifted_views=config.lifted_views,
+                    attack_mode=config.attack_mode),)
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, workers: int | None = None,
@@ -1392,6 +1405,8 @@ def write_setting_report(run: ExperimentRun, setting: Setting, out_dir: Path) ->
         + (f" (help_cap {setting.help_cap:g})" if setting.agent == "person"
            and setting.help_cap < 1 else "")
         + (f"; its helps: {setting.help_mode}" if setting.agent in HELPING_AGENTS else "")
+        + (f"; its attacks: {setting.attack_mode}" if setting.agent in ATTACKING_AGENTS
+           and setting.attack_mode != "twist" else "")
         + (f"; in the {config.unclassified_iterations} shared iterations: "
            f"{setting.shared_agent}" if setting.shared_agent else ""),
         f"training seeds: {', '.join(map(str, config.run_seeds))}; tests seeded by "
@@ -1472,6 +1487,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="how the helping agents help: push (at the centre of mass, "
                              "the default) or reseat (a second hand slides the object "
                              "through the fingers towards its centre of mass)")
+    parser.add_argument("--attack-mode", choices=ATTACK_MODES, default=None,
+                        help="how the attacking agents attack: twist (a push beyond the "
+                             "centre of mass, the default) or pull (a second hand pulls the "
+                             "object through the fingers away from the grasp)")
     parser.add_argument("--shared-agent", choices=AGENT_KINDS, default=None,
                         help="the second agent of the shared, unclassified iterations "
                              "(default: --agent; random = the paper's prior refinement)")
@@ -1543,6 +1562,7 @@ def main(argv: list[str] | None = None) -> int:
                                  ("agent", args.agent), ("p_help", args.p_help),
                                  ("help_cap", args.help_cap),
                                  ("help_mode", args.help_mode),
+                                 ("attack_mode", args.attack_mode),
                                  ("shared_agent", args.shared_agent),
                                  ("seeds", tuple(args.seeds) if args.seeds else None),
                                  ("candidates", args.candidates),

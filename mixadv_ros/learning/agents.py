@@ -14,6 +14,12 @@ mixadv_ros.experiment.probe agents``):
   grasps less robust (bar -0.08, t_shape -0.04; measured with the cell's 1 s timing).
   Because the offset is perpendicular to the force, the wrench contract's torque.z
   (offset x force) gives the bridge back the same application point.
+  With ``attack_mode="pull"`` the attacker uses a second hand instead, the mirror of the
+  helper's reseat (``RobotCell.pull_through``): it pulls the held object 4 cm through the
+  fingers away from the grasp, so that the grasp ends further from the centre of mass.
+  Measured on 60 lifted random grasps per object, weighted as the person attacks them
+  (``docs/results/pull_screen/``): it snatches 9-22 % where the twist snatches 20-45 %,
+  and the held grasps' true robustness falls on every object (-0.03 to -0.13).
 * ``CollaborativeAgent`` helps: it pushes the centre of mass straight towards the grasp
   (no torque about it), so that the object slides in the fingers and the grasp ends up
   nearer the centre of mass, the more robust configuration. Finger friction holds the
@@ -77,6 +83,8 @@ class AgentForce:
     (``RobotCell.reseat``: the hand slides the object through the fingers towards its
     centre of mass and sets it upright); ``force`` then only records the direction it
     moves the object in (towards the grasp), and the cell reports the force it took.
+    ``pull`` is an attack with that hand (``RobotCell.pull_through``): ``force`` records
+    the direction the hand pulls the object in (away from the grasp).
     """
 
     direction: Direction
@@ -85,8 +93,11 @@ class AgentForce:
     force: np.ndarray = field(default=None)  # type: ignore[assignment]
     offset: np.ndarray | None = None
     reseat: bool = False
+    pull: bool = False
 
     def __post_init__(self) -> None:
+        if self.reseat and self.pull:
+            raise ValueError("AgentForce is a reseat (help) or a pull (attack), not both")
         if self.force is None:
             object.__setattr__(self, "force", self.direction.vector * float(self.magnitude))
         force = np.asarray(self.force, dtype=float)
@@ -104,13 +115,18 @@ class AgentForce:
             object.__setattr__(self, "offset", offset)
 
     @classmethod
-    def push(cls, force: np.ndarray, intent: Intent,
-             offset: np.ndarray | None = None, reseat: bool = False) -> AgentForce:
+    def push(cls, force: np.ndarray, intent: Intent, offset: np.ndarray | None = None,
+             reseat: bool = False, pull: bool = False) -> AgentForce:
         """A push of any horizontal force vector (fx, fy) in N (or, with ``reseat``, the
-        second hand's help in that direction)."""
+        second hand's help in that direction; with ``pull``, its attack)."""
         vector = np.array([force[0], force[1], 0.0], dtype=float)
         return cls(nearest_direction(vector), float(np.linalg.norm(vector)), intent, vector,
-                   offset, reseat)
+                   offset, reseat, pull)
+
+    @property
+    def second_hand(self) -> bool:
+        """Whether the second hand acts (a reseat or a pull) instead of a push."""
+        return self.reseat or self.pull
 
     @property
     def torque(self) -> float:
@@ -156,6 +172,16 @@ class RandomAgent:
 #: measured; at 10 cm the point lies beyond the bar's end for grasps 4 cm off centre).
 DEFAULT_TWIST_OFFSET = 0.06
 
+#: How an attacker attacks: ``twist`` (the push beyond the centre of mass, perpendicular
+#: to the lever arm) or ``pull`` (the second hand pulls the object through the fingers
+#: away from the grasp, ``RobotCell.pull_through``).
+ATTACK_MODES = ("twist", "pull")
+
+
+def _check_attack_mode(attack_mode: str) -> None:
+    if attack_mode not in ATTACK_MODES:
+        raise ValueError(f"attack_mode must be one of {ATTACK_MODES}, got {attack_mode!r}")
+
 
 @dataclass(frozen=True)
 class AdversarialAgent:
@@ -165,14 +191,20 @@ class AdversarialAgent:
     ``twist_offset = 0`` is the earlier push at the centre of mass.
 
     With the lever arm unknown or zero (a grasp at the centre of mass) the arm's axis is
-    drawn at random, so the attack still twists."""
+    drawn at random, so the attack still twists.
+
+    ``attack_mode="pull"`` makes the same draws, but the second hand pulls the object
+    through the fingers along the lever arm, away from the grasp (``AgentForce.pull``;
+    the force only records the direction and the drawn magnitude)."""
 
     forces: ForceRange = ForceRange()
     twist_offset: float = DEFAULT_TWIST_OFFSET
+    attack_mode: str = "twist"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.twist_offset) and self.twist_offset >= 0):
             raise ValueError(f"twist_offset must be a length >= 0 (m), got {self.twist_offset}")
+        _check_attack_mode(self.attack_mode)
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
@@ -185,6 +217,8 @@ class AdversarialAgent:
         else:
             unit = arm[0]
         sense = 1.0 if rng.random() < 0.5 else -1.0
+        if self.attack_mode == "pull":  # away from the grasp: the lever arm grows
+            return AgentForce.push(magnitude * unit, Intent.ADVERSARIAL, pull=True)
         perpendicular = sense * np.array([-unit[1], unit[0]])
         offset = None if self.twist_offset == 0 else self.twist_offset * unit
         return AgentForce.push(magnitude * perpendicular, Intent.ADVERSARIAL, offset)
@@ -245,19 +279,23 @@ class MixedAgent:
     help_band: tuple[float, float] = DEFAULT_HELP_BAND
     twist_offset: float = DEFAULT_TWIST_OFFSET
     help_mode: str = "push"
+    attack_mode: str = "twist"
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.p_help <= 1.0:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
-        AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
+        self._attacker()  # refuses a bad twist_offset or attack_mode
         _check_help_mode(self.help_mode)
+
+    def _attacker(self) -> AdversarialAgent:
+        return AdversarialAgent(self.forces, self.twist_offset, self.attack_mode)
 
     def act(self, rng: np.random.Generator, lever_arm: np.ndarray | None,
             scale: float) -> AgentForce:
         if rng.random() < self.p_help:
             return CollaborativeAgent(self.forces, self.help_band,
                                       self.help_mode).act(rng, lever_arm, scale)
-        return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
+        return self._attacker().act(rng, lever_arm, scale)
 
 
 #: Person: lever arm (m) from which it always helps (issue 7's person-like helper).
@@ -279,14 +317,18 @@ class PersonAgent:
     twist_offset: float = DEFAULT_TWIST_OFFSET
     help_cap: float = 1.0
     help_mode: str = "push"
+    attack_mode: str = "twist"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.help_lever) and self.help_lever > 0):
             raise ValueError(f"help_lever must be a positive length (m), got {self.help_lever}")
         if not (isinstance(self.help_cap, (int, float)) and 0.0 <= self.help_cap <= 1.0):
             raise ValueError(f"help_cap must be a probability in [0, 1], got {self.help_cap!r}")
-        AdversarialAgent(self.forces, self.twist_offset)  # refuses a bad twist_offset
+        self._attacker()  # refuses a bad twist_offset or attack_mode
         _check_help_mode(self.help_mode)
+
+    def _attacker(self) -> AdversarialAgent:
+        return AdversarialAgent(self.forces, self.twist_offset, self.attack_mode)
 
     def help_probability(self, lever_arm: np.ndarray | None) -> float:
         """min(help_cap, |lever arm| / help_lever); 0 when the lever arm is unknown."""
@@ -300,7 +342,7 @@ class PersonAgent:
         if rng.random() < self.help_probability(lever_arm):
             return CollaborativeAgent(self.forces, self.help_band,
                                       self.help_mode).act(rng, lever_arm, scale)
-        return AdversarialAgent(self.forces, self.twist_offset).act(rng, lever_arm, scale)
+        return self._attacker().act(rng, lever_arm, scale)
 
 
 AGENT_KINDS = ("random", "adversarial", "collaborative", "mixed", "person")
@@ -310,7 +352,8 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
                help_lever: float = DEFAULT_HELP_LEVER,
                help_band: tuple[float, float] = DEFAULT_HELP_BAND,
                twist_offset: float = DEFAULT_TWIST_OFFSET,
-               help_cap: float = 1.0, help_mode: str = "push") -> SecondAgent:
+               help_cap: float = 1.0, help_mode: str = "push",
+               attack_mode: str = "twist") -> SecondAgent:
     """Build a second agent by name: random, adversarial, collaborative, mixed or person.
 
     ``twist_offset`` (m) is the adversarial role's application point beyond the centre of
@@ -318,6 +361,8 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
     test forces) always pushes at the centre of mass. ``help_cap``: the person's largest
     help probability (``PersonAgent``). ``help_mode``: how the helping roles help
     (collaborative, mixed, person): ``push`` or ``reseat`` (``HELP_MODES``).
+    ``attack_mode``: how the attacking roles attack (adversarial, mixed, person):
+    ``twist`` or ``pull`` (``ATTACK_MODES``).
 
     Raises
     ------
@@ -325,14 +370,16 @@ def make_agent(kind: str, forces: ForceRange | None = None, p_help: float = 0.5,
         For an unknown kind or a bad setting.
     """
     forces = forces or ForceRange()
+    _check_attack_mode(attack_mode)
     if kind == "random":
         return RandomAgent(forces)
     if kind == "adversarial":
-        return AdversarialAgent(forces, twist_offset)
+        return AdversarialAgent(forces, twist_offset, attack_mode)
     if kind == "collaborative":
         return CollaborativeAgent(forces, help_band, help_mode)
     if kind == "mixed":
-        return MixedAgent(p_help, forces, help_band, twist_offset, help_mode)
+        return MixedAgent(p_help, forces, help_band, twist_offset, help_mode, attack_mode)
     if kind == "person":
-        return PersonAgent(help_lever, forces, help_band, twist_offset, help_cap, help_mode)
+        return PersonAgent(help_lever, forces, help_band, twist_offset, help_cap, help_mode,
+                           attack_mode)
     raise ValueError(f"unknown second agent {kind!r}: expected one of {AGENT_KINDS}")
