@@ -170,3 +170,41 @@ def test_the_attack_pushes_beyond_the_centre_of_mass_along_the_lever_arm():
             AdversarialAgent(FORCES, bad)
         with pytest.raises(ValueError, match="twist_offset"):
             make_agent("person", FORCES, twist_offset=bad)
+
+
+def test_a_pulling_attacker_makes_the_same_draws_as_the_twisting_one():
+    """attack_mode pull turns the twist into the second hand's pull (AgentForce.pull)
+    along the lever arm, away from the grasp, from the same random draws (magnitude in
+    the upper half of the range); helps and the random agent never pull, and a pull is
+    not also a reseat."""
+    from mixadv_ros.learning.agents import AdversarialAgent, AgentForce
+
+    arm = np.array([0.03, -0.04])
+    for kind in ("adversarial", "mixed", "person"):
+        twist = make_agent(kind, FORCES, p_help=0.5, help_cap=0.5, help_mode="reseat")
+        pull = make_agent(kind, FORCES, p_help=0.5, help_cap=0.5, help_mode="reseat",
+                          attack_mode="pull")
+        a, b = np.random.default_rng(4), np.random.default_rng(4)
+        for _ in range(50):
+            twisted, pulled = twist.act(a, arm, 1.0), pull.act(b, arm, 1.0)
+            assert twisted.intent is pulled.intent and not twisted.pull
+            assert pulled.pull == (pulled.intent is Intent.ADVERSARIAL)
+            assert pulled.second_hand
+            if pulled.pull:
+                assert pulled.magnitude == pytest.approx(twisted.magnitude)
+                assert pulled.offset is None and pulled.torque == 0.0
+                assert pulled.force[:2] @ arm == pytest.approx(pulled.magnitude * 0.05)
+            else:
+                assert np.array_equal(twisted.force, pulled.force) and pulled.reseat
+    centred = AdversarialAgent(FORCES, attack_mode="pull").act(np.random.default_rng(2),
+                                                                np.zeros(2), 1.0)
+    assert centred.pull and np.hypot(*centred.force[:2]) > 0  # a random axis
+    assert not any(make_agent("random", FORCES, attack_mode="pull").act(
+        np.random.default_rng(k), arm, 1.0).pull for k in range(20))
+    with pytest.raises(ValueError, match="not both"):
+        AgentForce.push(np.array([1.0, 0.0]), Intent.ADVERSARIAL, reseat=True, pull=True)
+    for bad in ("shove", "", None):
+        with pytest.raises(ValueError, match="attack_mode"):
+            AdversarialAgent(attack_mode=bad)
+        with pytest.raises(ValueError, match="attack_mode"):
+            make_agent("random", FORCES, attack_mode=bad)

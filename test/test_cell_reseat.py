@@ -10,7 +10,7 @@ from test_cell_slide import POSE, _off_centre_grasps
 from mixadv_ros.cell.cell import RobotCell
 from mixadv_ros.cell.forces import ForceRange
 from mixadv_ros.cell.objects import resolve_object
-from mixadv_ros.experiment.episodes import in_hand_robustness
+from mixadv_ros.experiment.episodes import in_hand_robustness, lifting_object_grasps
 
 
 def _weld_rows(cell: RobotCell) -> int:
@@ -72,4 +72,53 @@ def test_a_reseat_is_refused_without_a_held_object_or_with_bad_settings():
                 {"hold": -1.0}):
         with pytest.raises(ValueError, match="reseat"):
             cell.reseat(**bad)
+    cell.close()
+
+
+def _near_centre_grasps(cell: RobotCell, count: int):
+    """Lifted bar grasps within 1.5 cm of the centre of mass (robust ones, as the person
+    attacks them; seeded)."""
+    found = lifting_object_grasps(cell, "bar", POSE, np.random.default_rng(5), count,
+                                  lambda c: np.hypot(*c.lever_arm()) < 0.015, 300)
+    assert len(found) == count
+    return found
+
+
+def test_a_pull_moves_the_grasp_away_from_the_centre_of_mass_along_the_pads():
+    """The second hand's attack: pulled along the lever arm, the held bar slides about the
+    pull's length through the fingers, the grasp ends further from the centre of mass, the
+    hand lets go, and the hand is off again; the pull takes force against the pads."""
+    cell = RobotCell(render=True)
+    held = 0
+    for grasp in _near_centre_grasps(cell, 3):
+        cell.reset("bar", pose=POSE)
+        cell.grasp(*grasp)
+        arm = cell.lever_arm()
+        yaw = cell.data.qpos[cell._cell.hand_qpos[3]]
+        pads = np.array([-np.sin(yaw), np.cos(yaw)])
+        away = pads * np.sign(pads @ arm if abs(pads @ arm) > 1e-6 else 1.0)
+        outcome = cell.pull_through(away, shift=0.03)
+        assert cell.data.eq_active[cell._cell.helper_weld] == 0 and _weld_rows(cell) == 0
+        if not outcome.withstood:
+            continue
+        held += 1
+        moved = cell.lever_arm() - arm
+        assert 0.02 < float(moved @ away) < 0.04  # the centre of mass went the pull's way
+        assert np.hypot(*cell.lever_arm()) > np.hypot(*arm) + 0.015
+        assert np.hypot(*outcome.force[:2]) > 0
+    assert held >= 2  # the fingers keep most pulled bars (the screen: 13 % snatched)
+    cell.close()
+
+
+def test_a_pull_is_refused_without_a_held_object_or_with_bad_settings():
+    cell = RobotCell(render=False)
+    cell.reset("bar", pose=POSE)
+    with pytest.raises(RuntimeError, match="held object"):
+        cell.pull_through((1.0, 0.0))
+    for bad in ({"direction": (float("nan"), 0.0)}, {"direction": (1.0, 0.0, 0.0)},
+                {"direction": (1.0, 0.0), "shift": -0.01},
+                {"direction": (1.0, 0.0), "speed": 0.0},
+                {"direction": (1.0, 0.0), "hold": float("inf")}):
+        with pytest.raises(ValueError, match="pull_through"):
+            cell.pull_through(**bad)
     cell.close()

@@ -53,7 +53,8 @@ def test_an_attack_on_a_fragile_bar_grasp_snatches_or_twists_it_in_most_episodes
     assert sum(harmed) >= 6
 
 
-def _centred_attacks(twist_offset: float, seeds: range) -> list[float | None]:
+def _centred_attacks(twist_offset: float, seeds: range,
+                     attack_mode: str = "twist") -> list[float | None]:
     """Lever arm change (m) of an attack on a bar grasp 0-2 cm from the centre of mass
     per seeded episode; None when it snatched the bar."""
     cell = RobotCell(render=False)
@@ -62,7 +63,8 @@ def _centred_attacks(twist_offset: float, seeds: range) -> list[float | None]:
         rng = np.random.default_rng(seed)
         assert _fragile_bar_grasp(cell, 0.02 * rng.random(), rng.uniform(-0.7, 0.7))
         lever = float(np.linalg.norm(cell.lever_arm()))
-        attack = AdversarialAgent(ForceRange(), twist_offset).act(rng, cell.lever_arm(), SCALE)
+        attack = AdversarialAgent(ForceRange(), twist_offset, attack_mode).act(
+            rng, cell.lever_arm(), SCALE)
         held = apply_force(cell, attack).withstood
         out.append(float(np.linalg.norm(cell.lever_arm())) - lever if held else None)
     cell.close()
@@ -77,6 +79,13 @@ def test_an_attack_on_a_centred_bar_grasp_keeps_it_held_but_twists_it_off_the_ce
     assert sum(c is not None and c > 0.01 for c in twisted) >= 6, twisted
     at_com = _centred_attacks(0.0, range(8))
     assert sum(c is not None and c > 0.01 for c in at_com) <= 2, at_com
+
+
+def test_a_pull_on_a_centred_bar_grasp_keeps_it_held_and_moves_the_grasp_off_the_centre():
+    # The second hand's pull (attack_mode pull, through apply_force): the bar stays in
+    # the fingers, and the grasp ends about the pull's 4 cm further from the centre of mass.
+    pulled = _centred_attacks(0.06, range(6), attack_mode="pull")
+    assert sum(c is not None and 0.025 < c < 0.05 for c in pulled) >= 5, pulled
 
 
 class _GraspAtOffset:

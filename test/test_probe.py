@@ -186,6 +186,21 @@ def test_probe_passes_the_persons_help_cap_and_refuses_one_outside_0_1(tmp_path,
     assert "--help-cap takes a probability in [0, 1], got 1.5" in capsys.readouterr().err
 
 
+def test_probe_passes_the_persons_attack_mode(tmp_path):
+    torch.manual_seed(0)
+    weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,
+                              learner_kind="prior", seed=0)
+    out = tmp_path / "pull"
+    # help_cap 0 with the pull: every force is the second hand's pull, away from the grasp.
+    assert main(["--weights", str(weights), "--object", "bar", "--episodes", "40",
+                 "--agents", "person", "--help-cap", "0", "--attack-mode", "pull",
+                 "--label-trials", "0", "--no-null-push", "--out", str(out)]) == 0
+    assert "attacks: pull," in (out / "probe.md").read_text()
+    held = [r for r in csv.DictReader(open(out / "forces.csv")) if r["snatched"] == "False"]
+    assert len(held) >= 2  # an untrained net lifts the bar in about one episode of ten
+    assert all(float(r["lever_after_m"]) > float(r["lever_arm_m"]) + 0.02 for r in held)
+
+
 def test_probe_adds_a_truth_at_the_test_scale_and_changes_nothing_else(tmp_path):
     torch.manual_seed(0)
     weights = save_checkpoint(tmp_path / "w.safetensors", GraspNet(), iteration=0,

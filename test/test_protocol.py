@@ -243,6 +243,15 @@ def test_a_reseating_helper_gets_a_setting_of_its_own():
     assert plain.name == "adversarial"
     with pytest.raises(ValueError, match="help_mode"):
         dataclasses.replace(TINY, help_mode="shove")
+    # The pull names its setting too, for an agent that attacks (attack_mode).
+    (pulled,) = default_settings(dataclasses.replace(config, attack_mode="pull"))
+    assert pulled.name == "person_cap0.5_reseat_pull_shared_random"
+    assert pulled.attack_mode == "pull"
+    (helper,) = default_settings(dataclasses.replace(config, agent="collaborative",
+                                                     shared_agent=None, attack_mode="pull"))
+    assert helper.name == "collaborative_reseat"
+    with pytest.raises(ValueError, match="attack_mode"):
+        dataclasses.replace(TINY, attack_mode="shove")
     with pytest.raises(ValueError, match="label_trials"):
         dataclasses.replace(TINY, label_trials=-1)
 
