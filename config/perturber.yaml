@@ -13,6 +13,9 @@
                            # beyond help_lever is helped)
     help_mode: push        # collaborative/mixed/person: push (at the centre of mass) or
                            # reseat (the second hand; wrench_command in frame helper_hand)
+    attack_mode: twist     # adversarial/mixed/person: twist (a push beyond the centre of
+                           # mass) or pull (the second hand pulls the object through the
+                           # fingers; wrench_command in frame pulling_hand)
     # help_band: [low, high]  # collaborative/mixed/person: a help is U(low, high) x
     #                         # force_base x scale; unset = learning.agents.DEFAULT_HELP_BAND
     seed: 0                # run seed: forces = EpisodeStreams.from_seed(seed).agent (read-only)

@@ -72,6 +72,29 @@ def test_the_second_hand_travels_in_its_own_frame_and_a_push_is_not_taken_for_it
     assert contract.applied_from_msg(push)[0] == pytest.approx([1.0, 0.0, 0.0])
 
 
+def test_the_pull_travels_in_a_frame_of_its_own():
+    attack = AgentForce.push(np.array([3.0, 4.0]), Intent.ADVERSARIAL, pull=True)
+    msg = contract.wrench_to_msg(attack.force, stamp_from_key(4),
+                                 frame_id=contract.PULLING_HAND_FRAME)
+    assert contract.is_pull(msg) and not contract.is_reseat(msg)
+    assert contract.pull_from_msg(msg) == pytest.approx([3.0, 4.0, 0.0])
+    with pytest.raises(ValueError, match="frame"):
+        contract.push_from_msg(msg)
+    with pytest.raises(ValueError, match="reseat frame"):
+        contract.reseat_from_msg(msg)  # a help reader refuses the pull
+    with pytest.raises(ValueError, match="pull frame"):
+        contract.pull_from_msg(contract.wrench_to_msg(np.array([1.0, 0.0, 0.0]),
+                                                      stamp_from_key(4)))
+    for force, reason in (((0.0, 0.0, 0.0), "zero"), ((150.0, 0.0, 0.0), "limit"),
+                          ((float("inf"), 0.0, 0.0), "non-finite")):
+        with pytest.raises(ValueError, match=reason):
+            contract.pull_from_msg(contract.wrench_to_msg(
+                np.array(force), stamp_from_key(4), frame_id=contract.PULLING_HAND_FRAME))
+    peak = contract.wrench_to_msg(np.array([0.0, 0.0, 0.0]), stamp_from_key(4),
+                                  frame_id=contract.PULLING_HAND_FRAME)
+    assert contract.applied_from_msg(peak) == (pytest.approx([0.0, 0.0, 0.0]), 0.0)
+
+
 @pytest.mark.parametrize("name, settings", [("sim_bridge", SimBridgeConfig),
                                             ("perturber", PerturberConfig)])
 def test_the_shipped_parameter_file_matches_the_settings(name, settings):

@@ -47,6 +47,9 @@ def test_bringup_refuses_a_bad_help_setting():
         BringupConfig(help_mode="shove")
     with pytest.raises(ValueError, match="help_cap"):
         BringupConfig(help_cap=2.0)
+    assert BringupConfig(attack_mode="pull").attack_mode == "pull"
+    with pytest.raises(ValueError, match="attack_mode"):
+        BringupConfig(attack_mode="shove")
 
 
 def test_bringup_tests_at_the_calibrated_force_scale_unless_told_otherwise(monkeypatch,

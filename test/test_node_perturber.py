@@ -327,6 +327,25 @@ def test_a_reseating_person_sends_the_second_hand_for_a_fragile_grasp(driver):
     assert driver.set("help_mode", "push").successful
 
 
+def test_a_pulling_person_sends_the_second_hand_to_attack_a_robust_grasp(driver):
+    """attack_mode pull: the attack is a wrench_command in frame pulling_hand along the
+    lever arm, away from the grasp (contract C2); a bad mode is refused."""
+    assert driver.set("mode", "person").successful
+    assert driver.set("attack_mode", "pull").successful
+    key = driver.new_episode()
+    driver.lever_arm(key, 0.001, 0.0)  # robust: challenged, with the pull
+    driver.held(key)
+    assert driver.spin_until(lambda: driver.answers(key), 3.0)
+    (msg,) = driver.answers(key)
+    assert contract.is_pull(msg)
+    direction = contract.pull_from_msg(msg)
+    assert direction[:2] / np.linalg.norm(direction) == pytest.approx([1.0, 0.0])
+    assert 6.0 <= np.linalg.norm(direction) <= 9.0  # the twist's draw: upper half
+    refused = driver.set("attack_mode", "shove")
+    assert not refused.successful and "attack_mode" in refused.reason
+    assert driver.set("attack_mode", "twist").successful
+
+
 def test_the_perturber_loads_neither_torch_nor_mujoco():
     code = ("import sys, mixadv_ros.nodes.perturber; "
             "print(sorted(m for m in ('torch', 'mujoco') if m in sys.modules))")

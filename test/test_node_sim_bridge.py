@@ -315,6 +315,8 @@ def test_bad_parameters_are_refused_with_a_reason(driver):
 def lift_the_bar(driver) -> int:
     """A new episode whose grasp across the bar's middle lifted it (a rare slip retried);
     returns its key, waiting for a wrench_command."""
+    assert driver.spin_until(lambda: driver.msgs[contract.CAMERA_INFO]
+                             and driver.msgs[contract.CAMERA_POSE], 5.0)
     camera = contract.camera_from_msgs(driver.msgs[contract.CAMERA_INFO][0],
                                        driver.msgs[contract.CAMERA_POSE][0])
     for _ in range(3):  # a grasp across the bar's middle lifts it; retry a rare slip
@@ -339,6 +341,28 @@ def test_a_diagonal_push_off_the_centre_of_mass_is_applied_as_given(driver):
     assert (applied.wrench.force.x, applied.wrench.force.y) == pytest.approx((2.0, -2.0))
     assert applied.wrench.torque.z == pytest.approx(0.05, abs=1e-9)
     assert driver.spin_until(lambda: driver.terminals(key), 3.0)
+
+
+def test_a_wrench_command_in_pulling_hand_is_the_second_hands_pull(driver, bridge):
+    """Contract C2's second hand, attacking: a wrench_command in frame pulling_hand runs
+    RobotCell.pull_through in its direction; episode/wrench comes back in pulling_hand
+    with the hand's peak force; a pull with a torque is dropped with the reason, and the
+    episode waits for a valid one."""
+    key = lift_the_bar(driver)
+    bad = contract.wrench_to_msg(np.array([1.0, 1.0, 0.0]), stamp_from_key(key),
+                                 frame_id=contract.PULLING_HAND_FRAME, torque_z=0.1)
+    driver.wrench_pub.publish(bad)
+    assert driver.spin_until(lambda: "pull must be a horizontal force without torque"
+                             in log_text(bridge), 3.0)
+    assert not driver.stamped(contract.EPISODE_WRENCH, key)
+    driver.wrench_pub.publish(contract.wrench_to_msg(
+        np.array([1.0, 1.0, 0.0]), stamp_from_key(key), frame_id=contract.PULLING_HAND_FRAME))
+    applied = driver.wait_for(contract.EPISODE_WRENCH, key)
+    assert contract.is_pull(applied) and not contract.is_reseat(applied)
+    peak = contract.pull_from_msg(applied, max_force=None)
+    assert np.linalg.norm(peak) > 0 and applied.wrench.torque.z == 0.0
+    assert driver.spin_until(lambda: driver.terminals(key), 5.0)
+    assert driver.stamped(contract.EPISODE_AFTER_FORCE, key)
 
 
 def test_a_wrench_command_in_helper_hand_is_the_second_hand_not_a_push(driver, bridge):

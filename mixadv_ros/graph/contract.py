@@ -24,6 +24,9 @@ CAMERA_FRAME = "top_camera_optical"
 # A wrench_command in this frame is the person's second hand (RobotCell.reseat), not a
 # push: its force gives only the direction of the help (msg_docs: Wrenches).
 HELPER_HAND_FRAME = "helper_hand"
+# ... and in this frame the second hand's attack (RobotCell.pull_through): its force gives
+# only the direction the hand pulls the object in, through the fingers.
+PULLING_HAND_FRAME = "pulling_hand"
 
 # --- topics, relative to a cell's namespace (e.g. /cell0) ------------------------------
 CAMERA_IMAGE = "camera/image_raw"
@@ -254,17 +257,43 @@ def reseat_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FOR
     return np.array([fx, fy, 0.0])
 
 
-def applied_from_msg(msg: WrenchStamped) -> tuple[np.ndarray, float]:
-    """``episode/wrench`` -> (force, torque.z): a push as ``push_from_msg`` checks it, or
-    the second hand's peak force (frame ``helper_hand``, torque 0).
+def is_pull(msg: WrenchStamped) -> bool:
+    """Whether a ``wrench_command`` or ``episode/wrench`` is the second hand's pull (frame
+    ``pulling_hand``) rather than a push (frame ``world``)."""
+    return msg.header.frame_id == PULLING_HAND_FRAME
+
+
+def pull_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FORCE
+                  ) -> np.ndarray:
+    """``WrenchStamped`` in ``pulling_hand`` -> the direction (fx, fy, 0) in which the
+    second hand pulls the object through the fingers, as sent (a ``wrench_command``:
+    non-zero, at most ``max_force``), or the peak force it applied (``episode/wrench``:
+    ``max_force=None``, zero allowed).
 
     Raises
     ------
     ValueError
-        As ``push_from_msg`` or ``reseat_from_msg``.
+        For another frame, non-finite values, a vertical force or any torque, or (with
+        ``max_force``) a zero force or one above it.
+    """
+    fx, fy, _ = _horizontal_force(msg, PULLING_HAND_FRAME, "pull", False,
+                                  max_force, max_force is None)
+    return np.array([fx, fy, 0.0])
+
+
+def applied_from_msg(msg: WrenchStamped) -> tuple[np.ndarray, float]:
+    """``episode/wrench`` -> (force, torque.z): a push as ``push_from_msg`` checks it, or
+    the second hand's peak force (frame ``helper_hand`` or ``pulling_hand``, torque 0).
+
+    Raises
+    ------
+    ValueError
+        As ``push_from_msg``, ``reseat_from_msg`` or ``pull_from_msg``.
     """
     if is_reseat(msg):
         return reseat_from_msg(msg, max_force=None), 0.0
+    if is_pull(msg):
+        return pull_from_msg(msg, max_force=None), 0.0
     return push_from_msg(msg)
 
 

@@ -15,8 +15,10 @@ Each force is published as contract C2's wrench: the agent's ``AgentForce.force`
 (any horizontal direction) and, for a push off the centre of mass, ``torque.z`` =
 offset x force about the centre of mass. With ``help_mode`` ``reseat`` a help is the
 person's second hand instead: a ``wrench_command`` in frame ``helper_hand`` whose force
-gives the help's direction (the sim bridge runs ``RobotCell.reseat``). The node loads
-neither MuJoCo nor torch.
+gives the help's direction (the sim bridge runs ``RobotCell.reseat``); with
+``attack_mode`` ``pull`` an attack is that hand's pull, a ``wrench_command`` in frame
+``pulling_hand`` whose force gives the direction it pulls the object in, through the
+fingers (``RobotCell.pull_through``). The node loads neither MuJoCo nor torch.
 
 ``teleop`` mode maps an operator's input, received within ``teleop_window`` s after
 ``episode/held``, to the force: ``geometry_msgs/Twist`` on ``cmd_vel`` or
@@ -88,6 +90,10 @@ class PerturberConfig:
     help_mode: str = setting("push", "collaborative, mixed, person: how they help: push (at "
                              "the centre of mass) or reseat (the second hand: a "
                              "wrench_command in frame helper_hand)", read_only=False)
+    attack_mode: str = setting("twist", "adversarial, mixed, person: how they attack: twist "
+                               "(a push beyond the centre of mass) or pull (the second hand "
+                               "pulls the object through the fingers: a wrench_command in "
+                               "frame pulling_hand)", read_only=False)
     seed: int = setting(0, "run seed; forces come from EpisodeStreams.from_seed(seed).agent")
     force_base: float = setting(_FORCES.base, "N; F ~ base * scale * U(low, high) (default: "
                                 "the forces section of config/cell.yaml)", read_only=False)
@@ -119,9 +125,10 @@ class PerturberConfig:
         for name in ("force_base", "force_low", "force_high"):
             check_finite(name, getattr(self, name))
         ForceRange(self.force_base, self.force_low, self.force_high)  # low <= high, base > 0
-        for kind in ("collaborative", "mixed", "person"):  # each agent checks its own
+        for kind in ("adversarial", "collaborative", "mixed", "person"):  # each checks its own
             make_agent(kind, self.forces, self.p_help, self.help_lever, self.help_band,
-                       help_cap=self.help_cap, help_mode=self.help_mode)
+                       help_cap=self.help_cap, help_mode=self.help_mode,
+                       attack_mode=self.attack_mode)
         check_finite("force_scale", self.force_scale, minimum=0.0)
         resolve_object(self.object)
         for name in ("teleop_window", "teleop_gain"):
@@ -233,14 +240,15 @@ class Perturber(Node):
         mode = settings.mode if settings.mode in AGENT_KINDS else "random"
         agent = make_agent(mode, settings.forces, settings.p_help, settings.help_lever,
                            settings.help_band, help_cap=settings.help_cap,
-                           help_mode=settings.help_mode)
+                           help_mode=settings.help_mode, attack_mode=settings.attack_mode)
         lever_arm = self._lever_arms.get(key) if mode in NEEDS_LEVER_ARM else None
         if mode in NEEDS_LEVER_ARM and lever_arm is None:
             self.counters["acted_without_lever_arm"] += 1
         force = agent.act(self._agent_rng, lever_arm, settings.scale)
         self._publish(key, force.force, describe(mode, force), torque_z=force.torque,
-                      frame_id=contract.HELPER_HAND_FRAME if force.reseat
-                      else contract.WORLD_FRAME)
+                      frame_id=(contract.HELPER_HAND_FRAME if force.reseat
+                                else contract.PULLING_HAND_FRAME if force.pull
+                                else contract.WORLD_FRAME))
 
     def _publish(self, key: int, force: np.ndarray, what: str, torque_z: float = 0.0,
                  frame_id: str = contract.WORLD_FRAME) -> None:
@@ -342,6 +350,9 @@ def describe(mode: str, force: AgentForce) -> str:
     fx, fy = float(force.force[0]), float(force.force[1])
     if force.reseat:
         return f"{mode} ({force.intent.value}): the second hand reseats towards ({fx:.3f}, " \
+               f"{fy:.3f})"
+    if force.pull:
+        return f"{mode} ({force.intent.value}): the second hand pulls towards ({fx:.3f}, " \
                f"{fy:.3f})"
     where = "at the centre of mass" if force.offset is None else \
         f"at offset ({force.offset[0]:.3f}, {force.offset[1]:.3f}) m"

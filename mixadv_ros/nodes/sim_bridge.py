@@ -23,8 +23,9 @@ centre of mass of a push off the centre of mass) as the application point
 com + (F x tau) / |F|^2, through ``RobotCell.perturb(F, None, None, point)``. The paper's
 four directions are only how its random agent samples. ``episode/wrench`` records the
 force and torque actually applied. A ``wrench_command`` in frame ``helper_hand`` is the
-person's second hand instead (``RobotCell.reseat``); ``episode/wrench`` then carries the
-hand's peak force in that frame.
+person's second hand instead (``RobotCell.reseat``), and one in frame ``pulling_hand``
+its attack (``RobotCell.pull_through`` in the command's direction); ``episode/wrench``
+then carries the hand's peak force in that frame.
 
 Stamps: commands and learner acknowledgements stamped more than ``max_clock_skew`` s from
 this node's clock are refused (``graph.stamps.EpisodeStampGate``); the rest must name the
@@ -488,11 +489,13 @@ class SimBridge(Node):
         stamp = msg.header.stamp
         if not self._check_episode("wrench_command", stamp, Phase.WAIT_FORCE):
             return
-        reseat = contract.is_reseat(msg)
+        reseat, pull = contract.is_reseat(msg), contract.is_pull(msg)
         try:
             if reseat:  # the person's second hand (frame helper_hand), not a push
                 contract.reseat_from_msg(msg)
                 outcome = self.cell.reseat()
+            elif pull:  # the second hand's attack (frame pulling_hand)
+                outcome = self.cell.pull_through(contract.pull_from_msg(msg)[:2])
             else:
                 force, torque_z = contract.push_from_msg(msg)
                 com = self.cell.data.xipos[self._object_body].copy()
@@ -504,9 +507,9 @@ class SimBridge(Node):
         except SimulationError as exc:
             self._finish(contract.EPISODE_ABORTED, str(exc))
             return
-        if reseat:  # the hand's peak force, in its frame
+        if reseat or pull:  # the hand's peak force, in its frame
             self._wrench_pub.publish(contract.wrench_to_msg(
-                outcome.force, stamp, frame_id=contract.HELPER_HAND_FRAME))
+                outcome.force, stamp, frame_id=msg.header.frame_id))
         else:
             # The torque of the push about the centre of mass at its start, from the point.
             applied_torque = 0.0 if point is None else float(

@@ -82,6 +82,10 @@ class BringupConfig:
     help_mode: str = field(default="reseat", metadata={
         "help": "how the helping agents help: reseat (the person's second hand slides the "
                 "object towards its centre of mass) or push (at the centre of mass)"})
+    attack_mode: str = field(default="twist", metadata={
+        "help": "how the attacking agents attack: twist (a push beyond the centre of mass) "
+                "or pull (the person's second hand pulls the object through the fingers, "
+                "away from the grasp)"})
     episodes_per_iteration: int = field(default=10, metadata={
         "help": "M: episodes per update of W"})
     unclassified_iterations: int = field(default=5, metadata={
@@ -150,7 +154,8 @@ class BringupConfig:
             raise ValueError(f"p_help must be in [0, 1], got {self.p_help}")
         from mixadv_ros.learning.agents import PersonAgent
 
-        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode)  # refuses bad values
+        PersonAgent(help_cap=self.help_cap, help_mode=self.help_mode,
+                    attack_mode=self.attack_mode)  # refuses bad values
 
     @functools.cached_property
     def test_scale(self) -> float:
@@ -240,7 +245,7 @@ def classification_probe(path: Path, config: BringupConfig) -> ProbeResult:
     cell = RobotCell(cell_config, render=True)
     policy = GraspPolicy(net, GraspPolicyConfig(num_patches=128))
     agent = make_agent(config.agent, forces, config.p_help, help_cap=config.help_cap,
-                       help_mode=config.help_mode)
+                       help_mode=config.help_mode, attack_mode=config.attack_mode)
     streams = EpisodeStreams.from_seed([config.seed, 2000])
     scale = resolve_object(config.object).force_scale
     probe, failed, k = ProbeResult(), True, 0
@@ -314,7 +319,8 @@ def write_results(config: BringupConfig, evaluations: dict, training: dict[str, 
     table = "\n".join(rows + _probe_lines(probe))
     trained = "\n".join(f"- {kind}: {line}" for kind, line in training.items())
     agent = config.agent + (f" (help_cap {config.help_cap:g})" if config.help_cap < 1 else "") \
-        + (f" (helps: {config.help_mode})" if config.help_mode != "push" else "")
+        + (f" (helps: {config.help_mode})" if config.help_mode != "push" else "") \
+        + (f" (attacks: {config.attack_mode})" if config.attack_mode != "twist" else "")
     text = (f"# mixadv_ros run: {config.object}, {config.cells} cell(s), agent {agent}, "
             f"learners {', '.join(config.learner_kinds)}, {config.minutes:g} min each\n\n"
             f"Training through the graph:\n{trained}\n\n"
@@ -402,7 +408,7 @@ def train_through_graph(config: BringupConfig, kind: str, prior: Path, domain_id
             group.start("perturber", cell, {
                 "mode": config.agent, "p_help": config.p_help, "object": config.object,
                 "help_cap": config.help_cap, "help_mode": config.help_mode,
-                "seed": config.seed + i})
+                "attack_mode": config.attack_mode, "seed": config.seed + i})
         deadline = time.monotonic() + 60.0 * config.minutes
         while time.monotonic() < deadline:
             _spin_watching(monitor, group, deadline, log_dir)
