@@ -236,6 +236,17 @@ RESEAT_KEEP, RESEAT_SPEED, RESEAT_HOLD = 0.25, 0.03, 0.2
 PULL_SHIFT = 0.04
 
 
+def _check_hand_settings(what: str, **values: float) -> None:
+    """The second hand's settings: ``speed`` a finite number > 0, every other one a finite
+    number >= 0; raises ``ValueError`` naming ``what`` and the setting."""
+    for name, value in values.items():
+        positive = name == "speed"
+        if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
+                and (value > 0 if positive else value >= 0)):
+            raise ValueError(f"{what} {name} must be a finite number "
+                             f"{'> 0' if positive else '>= 0'}, got {value!r}")
+
+
 def _upright(quat: np.ndarray) -> np.ndarray:
     """The orientation nearest ``quat`` (w, x, y, z) with the body's up axis vertical: the
     shortest turn that sets it upright, so the yaw is kept (objects rest with their body z
@@ -668,12 +679,7 @@ class RobotCell:
             If the physics went unstable (the episode is invalid).
         """
         cell = self._require_reset()
-        for name, value, low in (("keep", keep, 0.0), ("speed", speed, None),
-                                 ("hold", hold, 0.0)):
-            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
-                    and (value > 0 if low is None else value >= low)):
-                raise ValueError(f"reseat {name} must be a finite number "
-                                 f"{'> 0' if low is None else '>= 0'}, got {value!r}")
+        _check_hand_settings("reseat", keep=keep, speed=speed, hold=hold)
         if keep > 1.0:
             raise ValueError(f"reseat keep must be a share of the lever arm in [0, 1], got "
                              f"{keep!r}")
@@ -723,12 +729,7 @@ class RobotCell:
         d = np.asarray(direction, dtype=float)
         if d.shape != (2,) or not np.isfinite(d).all():
             raise ValueError(f"pull_through direction must be a finite (x, y), got {direction!r}")
-        for name, value, low in (("shift", shift, 0.0), ("speed", speed, None),
-                                 ("hold", hold, 0.0)):
-            if not (isinstance(value, (int, float, np.number)) and np.isfinite(value)
-                    and (value > 0 if low is None else value >= low)):
-                raise ValueError(f"pull_through {name} must be a finite number "
-                                 f"{'> 0' if low is None else '>= 0'}, got {value!r}")
+        _check_hand_settings("pull_through", shift=shift, speed=speed, hold=hold)
         if not self._holding:
             raise RuntimeError("pull_through() needs a held object: the last grasp did not lift it")
         data, body = self._data, cell.object_body
