@@ -66,13 +66,19 @@ def one_object(obj: str) -> None:
     print("\nRobust rate, mean over seeds [95 % CI over seeds], 5 tests × 98 greedy episodes "
           "per seed; per seed; the share of held forces recorded. The person attacks with "
           "the pull:\n")
-    rate_table(rows, forces, obj, LEARNERS, NAMES, RECORDING, "seeds 0–2")
+    # The bottle's run has no intent oracle (dropped for time before its rows; README).
+    present = tuple(le for le in LEARNERS if le in set(rows.learner))
+    rate_table(rows, forces, obj, present, NAMES, RECORDING, "seeds 0–2")
     print("\nThe same seeds, priors and tests, the person attacking with the twist "
           "(committed rows):\n")
     rate_table(twist_rows, twist_forces, obj, ("baseline", "mixed"), NAMES, ("mixed",),
                "seeds 0–2")
     print()
-    rules_table(rows, obj, NAMES, RULES, MIN_ABOVE)
+    rules_table(rows, obj, NAMES, tuple(r for r in RULES if {r[1], r[2]} <= set(present)),
+                MIN_ABOVE)
+    for rule, a, b in RULES:
+        if not {a, b} <= set(present):
+            print(f"- {rule} ({NAMES[a]} − {NAMES[b]}): not run")
     print("\nU4, Table II of the printed vote on held forces against intent, attacks / helps "
           "(n), seeds pooled, issue 7's target >= 0.80 on both classes:\n")
     for name, f in (("pull", forces), ("twist", twist_forces)):
