@@ -189,7 +189,7 @@ def test_a_pulling_attacker_makes_the_same_draws_as_the_twisting_one():
             twisted, pulled = twist.act(a, arm, 1.0), pull.act(b, arm, 1.0)
             assert twisted.intent is pulled.intent and not twisted.pull
             assert pulled.pull == (pulled.intent is Intent.ADVERSARIAL)
-            assert pulled.second_hand
+            assert not (pulled.pull and pulled.reseat)
             if pulled.pull:
                 assert pulled.magnitude == pytest.approx(twisted.magnitude)
                 assert pulled.offset is None and pulled.torque == 0.0

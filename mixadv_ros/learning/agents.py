@@ -124,11 +124,6 @@ class AgentForce:
                    offset, reseat, pull)
 
     @property
-    def second_hand(self) -> bool:
-        """Whether the second hand acts (a reseat or a pull) instead of a push."""
-        return self.reseat or self.pull
-
-    @property
     def torque(self) -> float:
         """Torque z about the centre of mass (offset x force), N m; 0 at the centre."""
         if self.offset is None:
@@ -216,7 +211,7 @@ class AdversarialAgent:
             unit = np.array([math.cos(angle), math.sin(angle)])
         else:
             unit = arm[0]
-        sense = 1.0 if rng.random() < 0.5 else -1.0
+        sense = 1.0 if rng.random() < 0.5 else -1.0  # drawn in both modes: the same draws
         if self.attack_mode == "pull":  # away from the grasp: the lever arm grows
             return AgentForce.push(magnitude * unit, Intent.ADVERSARIAL, pull=True)
         perpendicular = sense * np.array([-unit[1], unit[0]])
