@@ -685,12 +685,8 @@ class RobotCell:
                              f"{keep!r}")
         if not self._holding:
             raise RuntimeError("reseat() needs a held object: the last grasp did not lift it")
-        data, body = self._data, cell.object_body
-        grip = data.site_xpos[cell.grasp_site].copy()  # the gripper stays where it is
-        start_pos, start_quat = data.xpos[body].copy(), data.xquat[body].copy()
-        rot = data.xmat[body].reshape(3, 3)
-        grip_local = rot.T @ (grip - start_pos)  # the grasp centre's point on the object
-        arm_local = rot.T @ (data.xipos[body] - grip)
+        grip, start_quat, rot, grip_local = self._held_frame()
+        arm_local = rot.T @ (self._data.xipos[cell.object_body] - grip)
         arm_local[2] = 0.0  # along the object's resting plane
         end_local = grip_local + (1.0 - keep) * arm_local
         return self._second_hand(grip, grip_local, end_local, start_quat,
@@ -732,18 +728,14 @@ class RobotCell:
         _check_hand_settings("pull_through", shift=shift, speed=speed, hold=hold)
         if not self._holding:
             raise RuntimeError("pull_through() needs a held object: the last grasp did not lift it")
-        data, body = self._data, cell.object_body
-        yaw = float(data.qpos[cell.hand_qpos[3]])
+        yaw = float(self._data.qpos[cell.hand_qpos[3]])
         along_pads = np.array([-math.sin(yaw), math.cos(yaw)])  # the hand's y axis
         sense = float(along_pads @ d)
         if not abs(sense) > 1e-9 * max(1.0, float(np.hypot(*d))):
             raise ValueError(f"pull_through direction {direction!r} has no component along the "
                              f"pads ({along_pads[0]:.3f}, {along_pads[1]:.3f})")
         pull = math.copysign(1.0, sense) * along_pads
-        grip = data.site_xpos[cell.grasp_site].copy()
-        start_pos, start_quat = data.xpos[body].copy(), data.xquat[body].copy()
-        rot = data.xmat[body].reshape(3, 3)
-        grip_local = rot.T @ (grip - start_pos)
+        grip, start_quat, rot, grip_local = self._held_frame()
         pull_local = rot.T @ np.array([pull[0], pull[1], 0.0])
         pull_local[2] = 0.0  # along the object's resting plane
         norm = float(np.linalg.norm(pull_local))
@@ -752,6 +744,16 @@ class RobotCell:
         end_local = grip_local - shift * pull_local / norm
         return self._second_hand(grip, grip_local, end_local, start_quat, start_quat,
                                  speed, hold)
+
+    def _held_frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Where the second hand takes the held object: the grasp centre (world; the
+        gripper stays there), the object's orientation quaternion and rotation matrix,
+        and the grasp centre's point on the object (object frame)."""
+        cell, data = self._cell, self._data
+        body = cell.object_body
+        grip = data.site_xpos[cell.grasp_site].copy()
+        rot = data.xmat[body].reshape(3, 3).copy()
+        return grip, data.xquat[body].copy(), rot, rot.T @ (grip - data.xpos[body])
 
     def _second_hand(self, grip: np.ndarray, grip_local: np.ndarray, end_local: np.ndarray,
                      start_quat: np.ndarray, end_quat: np.ndarray, speed: float,

@@ -252,9 +252,7 @@ def reseat_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FOR
         For another frame, non-finite values, a vertical force or any torque, or (with
         ``max_force``) a zero force or one above it.
     """
-    fx, fy, _ = _horizontal_force(msg, HELPER_HAND_FRAME, "reseat", False,
-                                  max_force, max_force is None)
-    return np.array([fx, fy, 0.0])
+    return _second_hand_from_msg(msg, HELPER_HAND_FRAME, "reseat", max_force)
 
 
 def is_pull(msg: WrenchStamped) -> bool:
@@ -276,8 +274,14 @@ def pull_from_msg(msg: WrenchStamped, max_force: float | None = MAX_WRENCH_FORCE
         For another frame, non-finite values, a vertical force or any torque, or (with
         ``max_force``) a zero force or one above it.
     """
-    fx, fy, _ = _horizontal_force(msg, PULLING_HAND_FRAME, "pull", False,
-                                  max_force, max_force is None)
+    return _second_hand_from_msg(msg, PULLING_HAND_FRAME, "pull", max_force)
+
+
+def _second_hand_from_msg(msg: WrenchStamped, frame: str, what: str,
+                          max_force: float | None) -> np.ndarray:
+    """The second hand's wrench in ``frame`` -> (fx, fy, 0): no torque; a command
+    (``max_force``) non-zero and at most that, the applied peak (None) anything."""
+    fx, fy, _ = _horizontal_force(msg, frame, what, False, max_force, max_force is None)
     return np.array([fx, fy, 0.0])
 
 
